@@ -1,0 +1,1 @@
+//! URDF + sidecar to Rust source (being written).

@@ -1,0 +1,2 @@
+//! walkmimic-codegen CLI (being written).
+fn main() {}

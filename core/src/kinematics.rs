@@ -1,0 +1,1 @@
+//! Floating-base kinematics (being written).

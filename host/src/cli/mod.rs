@@ -1,0 +1,41 @@
+//! The `walkmimic` command line: one module per subcommand.
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod kinematics;
+mod model;
+
+/// walkmimic: a humanoid robot imitates a walking human, live.
+#[derive(Parser, Debug)]
+#[command(name = "walkmimic", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Print a human-readable summary of the built-in robot model.
+    Model(model::Args),
+    /// Forward kinematics, Jacobians and COM at one configuration.
+    Kinematics(kinematics::Args),
+}
+
+/// Parses the command line and runs the subcommand.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Model(a) => model::run(a),
+        Command::Kinematics(a) => kinematics::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("walkmimic: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The error every subcommand returns: a message for the user.
+pub type CliResult = Result<(), Box<dyn std::error::Error>>;

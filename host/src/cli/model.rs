@@ -1,0 +1,6 @@
+//! `walkmimic model` (being written).
+/// Arguments.
+#[derive(clap::Args, Debug)]
+pub struct Args {}
+/// Runs it.
+pub fn run(_a: Args) -> super::CliResult { Err("walkmimic model: not written yet".into()) }

@@ -1,0 +1,7 @@
+//! # walkmimic (host)
+//!
+//! The std shell around [`walkmimic_core`]: the command line, and (as the
+//! issues land) the real-time thread, the Xsens network reader, recordings,
+//! joint interfaces and reports. The host only moves data in and out of the
+//! core; it owns every thread and all I/O.
+pub mod cli;

@@ -1,0 +1,4 @@
+//! The `walkmimic` command line (see `walkmimic --help`).
+fn main() -> std::process::ExitCode {
+    walkmimic::cli::main()
+}

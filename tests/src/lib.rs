@@ -1,0 +1,29 @@
+//! Shared helpers of the integration tests.
+use std::path::PathBuf;
+
+/// Root of the workspace (the directory holding `core/`, `robots/`, ...).
+pub fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ has a parent")
+        .to_path_buf()
+}
+
+/// The recordings directory named by `WALKMIMIC_DATA`. Panics (fails the
+/// test loudly) with instructions when it is not set or not there.
+pub fn mocap_dir() -> PathBuf {
+    let Some(dir) = std::env::var_os("WALKMIMIC_DATA") else {
+        panic!(
+            "WALKMIMIC_DATA is not set: point it at the recordings directory \
+             (in this repository's CI: ../shared/mocap), e.g. \
+             WALKMIMIC_DATA=../shared/mocap cargo test"
+        );
+    };
+    let dir = PathBuf::from(dir);
+    assert!(
+        dir.is_dir(),
+        "WALKMIMIC_DATA={} is not a directory: point it at the recordings",
+        dir.display()
+    );
+    dir
+}
