@@ -1,6 +1,9 @@
-//! Generates the selected robot's model source (see `walkmimic_codegen`).
-//! TEMPORARY while the generator is being written: writes an empty file.
+//! Generates the selected robot's model source: a thin call into
+//! `walkmimic_codegen` (robot chosen by `WALKMIMIC_ROBOT`, a sidecar path,
+//! default `robots/toro.toml`).
 fn main() {
-    let out = std::path::PathBuf::from(std::env::var_os("OUT_DIR").unwrap()).join("robot.rs");
-    std::fs::write(out, "").unwrap();
+    if let Err(e) = walkmimic_codegen::build_script_main() {
+        eprintln!("walkmimic-core build: {e}");
+        std::process::exit(1);
+    }
 }

@@ -7,4 +7,9 @@
 //! [`MODEL`], the controller's [`ROBOT`] information and index constants in
 //! [`joints`] and [`frames`].
 
+use crate::model::{
+    Frame, HeldJoint, HumanDof, HumanMapping, Inertia, Joint, JointKind, JointLimits, Leg, Model,
+    Placement, RobotInfo, Side, SoleRect,
+};
+
 include!(concat!(env!("OUT_DIR"), "/robot.rs"));
