@@ -32,7 +32,6 @@ inertias. The script aborts if any entry disagrees by more than 1e-6.
 
 import argparse
 import json
-import math
 import os
 import sys
 import xml.etree.ElementTree as ET
