@@ -27,3 +27,19 @@ pub fn mocap_dir() -> PathBuf {
     );
     dir
 }
+
+/// TALOS (PAL Robotics), generated at build time from the URDF of the PyPI
+/// package example-robot-data (see `tests/build.rs`); empty when that URDF
+/// was not found (cfg `talos_missing`).
+#[cfg(not(talos_missing))]
+pub mod talos {
+    use walkmimic_core::model::{
+        Frame, HeldJoint, HumanDof, HumanMapping, Inertia, Joint, JointKind, JointLimits, Leg,
+        Model, Placement, RobotInfo, Side, SoleRect,
+    };
+    include!(concat!(env!("OUT_DIR"), "/talos.rs"));
+}
+
+/// Why the TALOS model is missing (the tests that need it fail with this).
+#[cfg(talos_missing)]
+pub const TALOS_MISSING: &str = env!("WALKMIMIC_TALOS_MISSING");
