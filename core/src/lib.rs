@@ -16,6 +16,8 @@
 #![deny(missing_docs)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
+pub mod human;
 pub mod kinematics;
 pub mod model;
+pub mod mvn;
 pub mod robot;
