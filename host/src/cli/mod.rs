@@ -2,6 +2,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod inspect;
 mod kinematics;
 mod model;
 
@@ -19,6 +20,8 @@ enum Command {
     Model(model::Args),
     /// Forward kinematics, Jacobians and COM at one configuration.
     Kinematics(kinematics::Args),
+    /// Summarise a recording (MVNX, BVH, C3D): rate, duration, distance, knee range.
+    Inspect(inspect::Args),
 }
 
 /// Parses the command line and runs the subcommand.
@@ -27,6 +30,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Model(a) => model::run(a),
         Command::Kinematics(a) => kinematics::run(a),
+        Command::Inspect(a) => inspect::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
