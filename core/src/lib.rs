@@ -20,4 +20,5 @@ pub mod human;
 pub mod kinematics;
 pub mod model;
 pub mod mvn;
+pub mod qp;
 pub mod robot;

@@ -1,0 +1,971 @@
+//! The dual active-set iteration and its caller-owned [`Workspace`].
+//!
+//! Notation (see the module documentation of [`crate::qp`]): `H = L Lᵀ`,
+//! `v = L⁻¹ f`, every working-set constraint is oriented as `nᵀx ≤ d`
+//! (`n = a, d = u` for an upper side, `n = -a, d = -l` for a lower side,
+//! `n = a, d = b` for an equality) and transformed to `m = L⁻¹ n`. With
+//! `u = Lᵀx` the stationarity condition is `u = -v - M_Wᵀ λ`, and the dual is
+//! `min ½ λᵀ G λ + d̄ᵀ λ`, `G = M_W M_Wᵀ = L_G D L_Gᵀ`, `d̄ = d + M v`, with
+//! `λ ≥ 0` for inequalities and free for equalities.
+use super::linalg::{axpy, backward, cholesky, dot, forward};
+use super::{Constraint, Field, InputError, Problem, Settings, Side, Size, Solution, Status};
+
+/// Membership of a constraint in the working set.
+const OUT: u8 = 0;
+const IN: u8 = 1;
+/// Below this fraction of `‖m‖²` the Gram pivot is recomputed from the
+/// projected row (the cheap formula has cancelled).
+const NEAR_DEPENDENT: f64 = 1e-6;
+
+/// Caller-owned storage of the solver for problems of at most `N`
+/// variables, `ME` equality rows and `MI` general rows. It keeps the working
+/// set of the previous solve for the next one (warm start), and holds the
+/// solution (`x`, multipliers, active set) until the next solve.
+///
+/// It is large (about `(4N² + 10N + 2ME + 2MI) · 8` bytes); build it once,
+/// e.g. in a `static` or inside the controller (`const fn new`).
+pub struct Workspace<const N: usize, const ME: usize, const MI: usize> {
+    n: usize,
+    me: usize,
+    mi: usize,
+    /// Cholesky factor of H (lower, row-major) and the inverses of its diagonal.
+    l: [[f64; N]; N],
+    inv_diag: [f64; N],
+    /// `v = L⁻¹ f`.
+    v: [f64; N],
+    /// Working set: `q` constraints, their transformed rows `m` (nonzero from
+    /// `mstart`), the unit lower factor `ld` and diagonal `dd` of their Gram
+    /// matrix, `d̄`, the current multipliers `lam` and the trial `lam_star`.
+    q: usize,
+    wid: [Constraint; N],
+    mstart: [usize; N],
+    m: [[f64; N]; N],
+    ld: [[f64; N]; N],
+    dd: [f64; N],
+    dbar: [f64; N],
+    lam: [f64; N],
+    lam_star: [f64; N],
+    /// The constraint being added (row `pk` from `pstart`, `d̄`, multiplier).
+    pk: [f64; N],
+    pstart: usize,
+    pid: Constraint,
+    pdbar: f64,
+    plam: f64,
+    /// Scratch: Gram column / its forward solve, and a second vector.
+    g: [f64; N],
+    t: [f64; N],
+    pz: [f64; N],
+    /// Primal point and `u = Lᵀ x`.
+    x: [f64; N],
+    u: [f64; N],
+    /// Membership flags.
+    row_in: [u8; MI],
+    bnd_in: [u8; N],
+    /// Multipliers in the caller's convention (see [`Workspace::y_rows`]).
+    y_eq: [f64; ME],
+    y_in: [f64; MI],
+    y_b: [f64; N],
+    /// Inequalities of the last optimal working set (warm start).
+    warm: [Constraint; N],
+    n_warm: usize,
+}
+
+impl<const N: usize, const ME: usize, const MI: usize> Default for Workspace<N, ME, MI> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Where a row of the working set comes from, oriented as `nᵀx ≤ d`.
+#[derive(Clone, Copy)]
+enum Source {
+    /// Dense row `a` times `sign`.
+    Dense(usize, f64, Kind),
+    /// `sign · e_j`.
+    Unit(usize, f64),
+}
+
+#[derive(Clone, Copy)]
+enum Kind {
+    Eq,
+    Row,
+}
+
+fn sign_of(side: Side) -> f64 {
+    match side {
+        Side::Lower => -1.0,
+        Side::Upper | Side::Both => 1.0,
+    }
+}
+
+/// Worst-case floating-point operations (multiplications and additions
+/// counted separately) of one solve with `n` variables, `me` equality rows,
+/// `mi` general rows and the iteration cap `max_iter`: the setup (Cholesky,
+/// `v`, the equality and fixed rows, a warm start of up to `n` rows) plus
+/// `max_iter` times the dearest iteration, with the working set bounded by
+/// `n`. Removals (`≈ 3q² + q·n` copies) are cheaper than the add counted here.
+pub const fn worst_case_flops(n: usize, me: usize, mi: usize, max_iter: u32) -> u64 {
+    let (n, me, mi) = (n as u64, me as u64, mi as u64);
+    let chol = n * n * n / 3 + 2 * n * n;
+    let v = n * n;
+    // One row entering: triangular solve n², Gram column 2·q·n, its
+    // forward solve q², the pivot 3q + 2n, the d̄ dot 2n; q ≤ n.
+    let row = n * n + 2 * n * n + n * n + 5 * n;
+    // Equality/fixed rows and warm-start rows enter once each in the setup.
+    let setup_rows = me + mi + 2 * n;
+    let setup = chol + v + setup_rows * row;
+    // One iteration: a row entering (or a dual step: 2q² + 2q), the
+    // multiplier solve 2q² + q, the primal point 2qn + n² + n, the check
+    // 2n·mi + 4(n + mi), the step bookkeeping 6q.
+    let iter = row + 2 * n * n + n + 2 * n * n + n * n + n + 2 * n * mi + 4 * (n + mi) + 6 * n;
+    // Refinement: H x (2n²), Nᵀλ (2n²), a forward and a backward solve
+    // (2n²), M w and Mᵀ Δλ (4n²), an LDL solve (2n²).
+    let refine = 12 * n * n;
+    setup + (max_iter as u64) * iter + refine
+}
+
+impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
+    /// An empty workspace (no warm start).
+    pub const fn new() -> Self {
+        Self {
+            n: 0,
+            me: 0,
+            mi: 0,
+            l: [[0.0; N]; N],
+            inv_diag: [0.0; N],
+            v: [0.0; N],
+            q: 0,
+            wid: [Constraint::Eq(0); N],
+            mstart: [0; N],
+            m: [[0.0; N]; N],
+            ld: [[0.0; N]; N],
+            dd: [0.0; N],
+            dbar: [0.0; N],
+            lam: [0.0; N],
+            lam_star: [0.0; N],
+            pk: [0.0; N],
+            pstart: 0,
+            pid: Constraint::Eq(0),
+            pdbar: 0.0,
+            plam: 0.0,
+            g: [0.0; N],
+            t: [0.0; N],
+            pz: [0.0; N],
+            x: [0.0; N],
+            u: [0.0; N],
+            row_in: [OUT; MI],
+            bnd_in: [OUT; N],
+            y_eq: [0.0; ME],
+            y_in: [0.0; MI],
+            y_b: [0.0; N],
+            warm: [Constraint::Eq(0); N],
+            n_warm: 0,
+        }
+    }
+
+    /// Forgets the working set kept for the next solve (the next solve is
+    /// cold).
+    pub fn clear_warm_start(&mut self) {
+        self.n_warm = 0;
+    }
+
+    /// The solution `x` of the last solve (`n` entries).
+    pub fn x(&self) -> &[f64] {
+        &self.x[..self.n.min(N)]
+    }
+
+    /// Multipliers of the equality rows (`me` entries), with the KKT
+    /// convention `H x + f + A_eqᵀ y_eq + Aᵀ y_rows + y_bounds = 0`.
+    pub fn y_eq(&self) -> &[f64] {
+        &self.y_eq[..self.me.min(ME)]
+    }
+
+    /// Multipliers of the general rows (`mi` entries): `> 0` where the upper
+    /// side is active, `< 0` where the lower side is, `0` where inactive.
+    pub fn y_rows(&self) -> &[f64] {
+        &self.y_in[..self.mi.min(MI)]
+    }
+
+    /// Multipliers of the bounds (`n` entries), signed as [`Self::y_rows`].
+    pub fn y_bounds(&self) -> &[f64] {
+        &self.y_b[..self.n.min(N)]
+    }
+
+    /// The final working set of the last solve (equalities included, in the
+    /// order they entered).
+    pub fn active_set(&self) -> &[Constraint] {
+        &self.wid[..self.q.min(N)]
+    }
+
+    /// Solves `p` with `settings`. Never panics and never allocates; the
+    /// vectors of the solution are read with [`Self::x`], [`Self::y_eq`],
+    /// [`Self::y_rows`], [`Self::y_bounds`] and [`Self::active_set`].
+    pub fn solve(&mut self, p: &Problem<N, ME, MI>, settings: &Settings) -> Solution {
+        let mut sol = Solution {
+            status: Status::Optimal,
+            iterations: 0,
+            objective: f64::NAN,
+            active: 0,
+        };
+        self.q = 0;
+        if let Err(e) = settings.validate() {
+            self.n = 0;
+            self.me = 0;
+            self.mi = 0;
+            sol.status = Status::InvalidSettings(e);
+            return sol;
+        }
+        if let Err(e) = check_input(p) {
+            self.n = 0;
+            self.me = 0;
+            self.mi = 0;
+            self.n_warm = 0;
+            sol.status = Status::InvalidInput(e);
+            return sol;
+        }
+        let (n, me, mi) = (p.n, p.me, p.mi);
+        self.n = n;
+        self.me = me;
+        self.mi = mi;
+        self.x[..n].fill(0.0);
+        self.y_eq[..me].fill(0.0);
+        self.y_in[..mi].fill(0.0);
+        self.y_b[..n].fill(0.0);
+        self.row_in[..mi].fill(OUT);
+        self.bnd_in[..n].fill(OUT);
+        if !settings.warm_start {
+            self.n_warm = 0;
+        }
+        let status = self.run(p, settings, &mut sol.iterations);
+        sol.status = status;
+        sol.active = self.q;
+        if matches!(
+            status,
+            Status::Optimal | Status::IterationLimit | Status::Cycling
+        ) && n > 0
+        {
+            sol.objective = p.objective(&self.x[..n]);
+        } else if n == 0 && status == Status::Optimal {
+            sol.objective = 0.0;
+        }
+        // Keep the inequalities of an optimal working set for the next solve.
+        self.n_warm = 0;
+        if status == Status::Optimal {
+            for i in 0..self.q {
+                if let c @ (Constraint::Row(_, Side::Upper | Side::Lower)
+                | Constraint::Bound(_, Side::Upper | Side::Lower)) = self.wid[i]
+                {
+                    self.warm[self.n_warm] = c;
+                    self.n_warm += 1;
+                }
+            }
+        }
+        sol
+    }
+
+    /// The solve proper; sizes and data are valid here.
+    fn run(&mut self, p: &Problem<N, ME, MI>, s: &Settings, iters: &mut u32) -> Status {
+        let (n, me, mi) = (p.n, p.me, p.mi);
+        // Empty or contradictory sides.
+        for i in 0..mi {
+            let (lo, hi) = (p.l[i], p.u[i]);
+            if lo > hi || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
+                return Status::Infeasible;
+            }
+        }
+        for j in 0..n {
+            let (lo, hi) = (p.lb[j], p.ub[j]);
+            if lo > hi || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
+                return Status::Infeasible;
+            }
+        }
+        if n == 0 {
+            // Only constant constraints remain: rows are 0 ≤ ..., b_eq = 0.
+            for i in 0..me {
+                if p.b_eq[i].abs() > s.primal_tol {
+                    return Status::Infeasible;
+                }
+            }
+            for i in 0..mi {
+                if p.l[i] > s.primal_tol || p.u[i] < -s.primal_tol {
+                    return Status::Infeasible;
+                }
+            }
+            return Status::Optimal;
+        }
+        if let Err(row) = cholesky(&p.h, n, s.pd_tol, &mut self.l, &mut self.inv_diag) {
+            return Status::NotPositiveDefinite { row };
+        }
+        self.v[..n].copy_from_slice(&p.f[..n]);
+        forward(&self.l, &self.inv_diag, n, 0, &mut self.v);
+
+        // Equalities, always in the working set; dependent ones are checked
+        // for consistency once the independent ones hold.
+        let mut redundant = false;
+        for i in 0..me {
+            if !self.push(p, Constraint::Eq(i as u32), s) {
+                redundant = true;
+            }
+        }
+        // Fixed rows and bounds (l == u) are equalities too.
+        for i in 0..mi {
+            if p.l[i] == p.u[i] {
+                self.push(p, Constraint::Row(i as u32, Side::Both), s);
+            }
+        }
+        for j in 0..n {
+            if p.lb[j] == p.ub[j] {
+                self.push(p, Constraint::Bound(j as u32, Side::Both), s);
+            }
+        }
+        // Warm start: the inequalities of the previous optimal working set.
+        for w in 0..self.n_warm.min(N) {
+            let c = self.warm[w];
+            let ok = match c {
+                Constraint::Row(i, side) => {
+                    let i = i as usize;
+                    i < mi
+                        && self.row_in[i] == OUT
+                        && match side {
+                            Side::Upper => p.u[i].is_finite(),
+                            Side::Lower => p.l[i].is_finite(),
+                            Side::Both => false,
+                        }
+                }
+                Constraint::Bound(j, side) => {
+                    let j = j as usize;
+                    j < n
+                        && self.bnd_in[j] == OUT
+                        && match side {
+                            Side::Upper => p.ub[j].is_finite(),
+                            Side::Lower => p.lb[j].is_finite(),
+                            Side::Both => false,
+                        }
+                }
+                Constraint::Eq(_) => false,
+            };
+            if ok {
+                self.push(p, c, s);
+            }
+        }
+        self.lam[..self.q].fill(0.0);
+
+        let stall_limit = s.max_stall as usize + n;
+        let mut stall = 0usize;
+        let mut pending = false;
+        let mut refined_mode = false;
+        loop {
+            if pending {
+                if self.try_append(s) {
+                    let q = self.q - 1;
+                    self.lam[q] = self.plam;
+                    pending = false;
+                    continue;
+                }
+                // Dependent: pure dual step along p = (-G⁻¹ M_W m_k, 1);
+                // the primal point does not move.
+                if *iters >= s.max_iter {
+                    self.primal();
+                    return Status::IterationLimit;
+                }
+                *iters += 1;
+                self.null_direction();
+                let mut alpha = f64::INFINITY;
+                let mut block = usize::MAX;
+                for i in 0..self.q {
+                    let pi = self.t[i];
+                    if is_inequality(self.wid[i]) && pi < 0.0 {
+                        let a = self.lam[i] / -pi;
+                        if a < alpha {
+                            alpha = a;
+                            block = i;
+                        }
+                    }
+                }
+                if block == usize::MAX {
+                    // A certificate of infeasibility, unless the violation
+                    // of the dependent constraint is rounding error of a
+                    // badly conditioned working set: refine and look again;
+                    // from then on every primal point is refined.
+                    if refined_mode {
+                        return Status::Infeasible;
+                    }
+                    refined_mode = true;
+                    self.refine(p);
+                    self.refine(p);
+                    if self.violation(p, self.pid, s) > 0.0 {
+                        return Status::Infeasible;
+                    }
+                    pending = false;
+                    continue;
+                }
+                for i in 0..self.q {
+                    self.lam[i] += alpha * self.t[i];
+                }
+                self.plam += alpha;
+                if alpha > 0.0 {
+                    stall = 0;
+                } else {
+                    stall += 1;
+                }
+                self.remove(block);
+                if stall > stall_limit {
+                    self.primal();
+                    return Status::Cycling;
+                }
+                continue;
+            }
+
+            self.solve_lam_star();
+            // Blocking multiplier on the way from lam to lam_star.
+            let mut alpha = f64::INFINITY;
+            let mut block = usize::MAX;
+            for i in 0..self.q {
+                let ls = self.lam_star[i];
+                if ls < -s.dual_tol && is_inequality(self.wid[i]) {
+                    let li = self.lam[i].max(0.0);
+                    let a = li / (li - ls);
+                    if a < alpha {
+                        alpha = a;
+                        block = i;
+                    }
+                }
+            }
+            if block != usize::MAX {
+                if *iters >= s.max_iter {
+                    self.primal();
+                    return Status::IterationLimit;
+                }
+                *iters += 1;
+                for i in 0..self.q {
+                    self.lam[i] += alpha * (self.lam_star[i] - self.lam[i]);
+                }
+                if alpha > 0.0 {
+                    stall = 0;
+                } else {
+                    stall += 1;
+                }
+                self.remove(block);
+                if stall > stall_limit {
+                    self.primal();
+                    return Status::Cycling;
+                }
+                continue;
+            }
+            // Full step: lam_star is dual feasible.
+            self.lam[..self.q].copy_from_slice(&self.lam_star[..self.q]);
+            stall = 0;
+            self.primal();
+            if refined_mode {
+                self.refine(p);
+            }
+            let Some(k) = self.most_violated(p, s) else {
+                break;
+            };
+            if *iters >= s.max_iter {
+                return Status::IterationLimit;
+            }
+            *iters += 1;
+            self.load(p, k);
+            self.plam = 0.0;
+            pending = true;
+        }
+        if s.refine && !refined_mode {
+            self.refine(p);
+        }
+        if redundant {
+            // Dependent equalities hold wherever the independent ones do,
+            // unless they are inconsistent with them.
+            for i in 0..me {
+                let r = dot(&p.a_eq[i][..n], &self.x[..n]) - p.b_eq[i];
+                if r.abs() > s.primal_tol * (1.0 + p.b_eq[i].abs()) {
+                    return Status::Infeasible;
+                }
+            }
+        }
+        self.export();
+        Status::Optimal
+    }
+
+    /// Loads constraint `c` into the pending slot and appends it to the
+    /// working set if it is independent; returns whether it was appended.
+    fn push(&mut self, p: &Problem<N, ME, MI>, c: Constraint, s: &Settings) -> bool {
+        self.load(p, c);
+        self.plam = 0.0;
+        self.try_append(s)
+    }
+
+    /// Computes `m = L⁻¹ n` of constraint `c` into `pk` (with `pstart`) and
+    /// `d̄ = d + mᵀ v` into `pdbar`.
+    fn load(&mut self, p: &Problem<N, ME, MI>, c: Constraint) {
+        let n = self.n;
+        let (src, d) = match c {
+            Constraint::Eq(i) => {
+                let i = i as usize;
+                (Source::Dense(i, 1.0, Kind::Eq), p.b_eq[i])
+            }
+            Constraint::Row(i, side) => {
+                let i = i as usize;
+                let d = match side {
+                    Side::Lower => -p.l[i],
+                    Side::Upper | Side::Both => p.u[i],
+                };
+                (Source::Dense(i, sign_of(side), Kind::Row), d)
+            }
+            Constraint::Bound(j, side) => {
+                let j = j as usize;
+                let d = match side {
+                    Side::Lower => -p.lb[j],
+                    Side::Upper | Side::Both => p.ub[j],
+                };
+                (Source::Unit(j, sign_of(side)), d)
+            }
+        };
+        let start = match src {
+            Source::Dense(i, sg, kind) => {
+                let row = match kind {
+                    Kind::Eq => &p.a_eq[i],
+                    Kind::Row => &p.a[i],
+                };
+                for (o, a) in self.pk[..n].iter_mut().zip(&row[..n]) {
+                    *o = sg * a;
+                }
+                0
+            }
+            Source::Unit(j, sg) => {
+                self.pk[..n].fill(0.0);
+                self.pk[j] = sg;
+                j
+            }
+        };
+        forward(&self.l, &self.inv_diag, n, start, &mut self.pk);
+        self.pstart = start;
+        self.pid = c;
+        self.pdbar = d + dot(&self.pk[start..n], &self.v[start..n]);
+    }
+
+    /// Tries to append the pending row to the Gram factor. On success the
+    /// constraint joins the working set (multiplier 0, caller may set it);
+    /// on failure (dependent, or the set is full) `g` holds `L_G⁻¹ M_W m_k`.
+    fn try_append(&mut self, s: &Settings) -> bool {
+        let (n, q) = (self.n, self.q);
+        let ps = self.pstart;
+        for i in 0..q {
+            let st = self.mstart[i].max(ps);
+            self.g[i] = dot(&self.m[i][st..n], &self.pk[st..n]);
+        }
+        for i in 0..q {
+            let y = self.g[i] - dot(&self.ld[i][..i], &self.g[..i]);
+            self.g[i] = y;
+        }
+        let nrm2 = dot(&self.pk[ps..n], &self.pk[ps..n]);
+        let mut piv = nrm2;
+        for i in 0..q {
+            piv -= self.g[i] * self.g[i] / self.dd[i];
+        }
+        if q > 0 && piv < NEAR_DEPENDENT * nrm2 {
+            // The Schur complement cancelled: recompute it as the squared
+            // norm of the projection z = m_k - M_Wᵀ G⁻¹ M_W m_k.
+            self.null_direction();
+            self.pz[..n].copy_from_slice(&self.pk[..n]);
+            for i in 0..q {
+                let st = self.mstart[i];
+                axpy(self.t[i], &self.m[i][st..n], &mut self.pz[st..n]);
+            }
+            piv = dot(&self.pz[..n], &self.pz[..n]);
+        }
+        if q >= n || piv.is_nan() || piv <= s.dependence_tol * nrm2 {
+            return false;
+        }
+        for i in 0..q {
+            self.ld[q][i] = self.g[i] / self.dd[i];
+        }
+        self.ld[q][q] = 1.0;
+        self.dd[q] = piv;
+        self.m[q][..n].copy_from_slice(&self.pk[..n]);
+        self.mstart[q] = ps;
+        self.wid[q] = self.pid;
+        self.dbar[q] = self.pdbar;
+        self.lam[q] = 0.0;
+        self.set_flag(self.pid, IN);
+        self.q = q + 1;
+        true
+    }
+
+    fn set_flag(&mut self, c: Constraint, f: u8) {
+        match c {
+            Constraint::Eq(_) => {}
+            Constraint::Row(i, _) => {
+                if let Some(r) = self.row_in.get_mut(i as usize) {
+                    *r = f;
+                }
+            }
+            Constraint::Bound(j, _) => {
+                if let Some(b) = self.bnd_in.get_mut(j as usize) {
+                    *b = f;
+                }
+            }
+        }
+    }
+
+    /// `t = -G⁻¹ M_W m_k` from `g = L_G⁻¹ M_W m_k` (after a failed append).
+    fn null_direction(&mut self) {
+        let q = self.q;
+        for i in 0..q {
+            self.t[i] = -self.g[i] / self.dd[i];
+        }
+        for i in (0..q).rev() {
+            let ti = self.t[i];
+            axpy(-ti, &self.ld[i][..i], &mut self.t[..i]);
+        }
+    }
+
+    /// `lam_star = -G⁻¹ d̄` on the working set.
+    fn solve_lam_star(&mut self) {
+        let q = self.q;
+        for i in 0..q {
+            let z = -self.dbar[i] - dot(&self.ld[i][..i], &self.lam_star[..i]);
+            self.lam_star[i] = z;
+        }
+        for i in 0..q {
+            self.lam_star[i] /= self.dd[i];
+        }
+        for i in (0..q).rev() {
+            let zi = self.lam_star[i];
+            axpy(-zi, &self.ld[i][..i], &mut self.lam_star[..i]);
+        }
+    }
+
+    /// `u = -v - M_Wᵀ lam`, `x = L⁻ᵀ u`.
+    fn primal(&mut self) {
+        let n = self.n;
+        for (ui, vi) in self.u[..n].iter_mut().zip(&self.v[..n]) {
+            *ui = -vi;
+        }
+        for i in 0..self.q {
+            let st = self.mstart[i];
+            axpy(-self.lam[i], &self.m[i][st..n], &mut self.u[st..n]);
+        }
+        self.x[..n].copy_from_slice(&self.u[..n]);
+        backward(&self.l, &self.inv_diag, n, &mut self.x);
+    }
+
+    /// The most violated constraint side outside the working set, if any
+    /// is violated beyond the tolerance.
+    fn most_violated(&self, p: &Problem<N, ME, MI>, s: &Settings) -> Option<Constraint> {
+        let n = self.n;
+        let x = &self.x[..n];
+        let mut best = 0.0;
+        let mut pick = None;
+        for i in 0..p.mi {
+            if self.row_in[i] != OUT {
+                continue;
+            }
+            let (lo, hi) = (p.l[i], p.u[i]);
+            if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
+                continue;
+            }
+            let val = dot(&p.a[i][..n], x);
+            let vu = val - hi;
+            if vu > s.primal_tol * (1.0 + hi.abs()) && vu > best {
+                best = vu;
+                pick = Some(Constraint::Row(i as u32, Side::Upper));
+            }
+            let vl = lo - val;
+            if vl > s.primal_tol * (1.0 + lo.abs()) && vl > best {
+                best = vl;
+                pick = Some(Constraint::Row(i as u32, Side::Lower));
+            }
+        }
+        for (j, &xj) in x.iter().enumerate() {
+            if self.bnd_in[j] != OUT {
+                continue;
+            }
+            let (lo, hi) = (p.lb[j], p.ub[j]);
+            let vu = xj - hi;
+            if vu > s.primal_tol * (1.0 + hi.abs()) && vu > best {
+                best = vu;
+                pick = Some(Constraint::Bound(j as u32, Side::Upper));
+            }
+            let vl = lo - xj;
+            if vl > s.primal_tol * (1.0 + lo.abs()) && vl > best {
+                best = vl;
+                pick = Some(Constraint::Bound(j as u32, Side::Lower));
+            }
+        }
+        pick
+    }
+
+    /// Violation of constraint side `c` at `x` beyond the tolerance (`> 0`
+    /// when violated), in the original data.
+    fn violation(&self, p: &Problem<N, ME, MI>, c: Constraint, s: &Settings) -> f64 {
+        let n = self.n;
+        let (val, d, sg) = match c {
+            Constraint::Eq(i) => {
+                let i = i as usize;
+                let r = dot(&p.a_eq[i][..n], &self.x[..n]) - p.b_eq[i];
+                return r.abs() - s.primal_tol * (1.0 + p.b_eq[i].abs());
+            }
+            Constraint::Row(i, side) => {
+                let i = i as usize;
+                let ax = dot(&p.a[i][..n], &self.x[..n]);
+                match side {
+                    Side::Lower => (ax, p.l[i], -1.0),
+                    Side::Upper | Side::Both => (ax, p.u[i], 1.0),
+                }
+            }
+            Constraint::Bound(j, side) => {
+                let j = j as usize;
+                match side {
+                    Side::Lower => (self.x[j], p.lb[j], -1.0),
+                    Side::Upper | Side::Both => (self.x[j], p.ub[j], 1.0),
+                }
+            }
+        };
+        sg * (val - d) - s.primal_tol * (1.0 + d.abs())
+    }
+
+    /// Removes working-set entry `j`: a rank-one update of the trailing
+    /// block of the Gram factor, then the storage shifts up by one.
+    fn remove(&mut self, j: usize) {
+        let q = self.q;
+        if j >= q {
+            return;
+        }
+        let c = self.wid[j];
+        // Rank-one update L33 D3 L33ᵀ + d_j l32 l32ᵀ (Gill-Golub-Murray-
+        // Saunders, method C1); `t` holds l32 as it is transformed.
+        let mut alpha = self.dd[j];
+        for r in j + 1..q {
+            self.t[r] = self.ld[r][j];
+        }
+        for r in j + 1..q {
+            let pr = self.t[r];
+            let dr = self.dd[r];
+            let dn = dr + alpha * pr * pr;
+            let beta = pr * alpha / dn;
+            alpha = dr * alpha / dn;
+            self.dd[r] = dn;
+            for s in r + 1..q {
+                self.t[s] -= pr * self.ld[s][r];
+                self.ld[s][r] += beta * self.t[s];
+            }
+        }
+        // Shift rows j+1.. up and drop column j.
+        for r in j + 1..q {
+            let (lo, hi) = self.ld.split_at_mut(r);
+            let dst = &mut lo[r - 1];
+            let src = &hi[0];
+            dst[..j].copy_from_slice(&src[..j]);
+            dst[j..r - 1].copy_from_slice(&src[j + 1..r]);
+            dst[r - 1] = 1.0;
+        }
+        self.m.copy_within(j + 1..q, j);
+        self.mstart.copy_within(j + 1..q, j);
+        self.wid.copy_within(j + 1..q, j);
+        self.dd.copy_within(j + 1..q, j);
+        self.dbar.copy_within(j + 1..q, j);
+        self.lam.copy_within(j + 1..q, j);
+        self.lam_star.copy_within(j + 1..q, j);
+        self.q = q - 1;
+        self.set_flag(c, OUT);
+    }
+
+    /// One step of iterative refinement of the KKT system of the final
+    /// working set, in the original space.
+    fn refine(&mut self, p: &Problem<N, ME, MI>) {
+        let (n, q) = (self.n, self.q);
+        // t = -(H x + f + N_Wᵀ lam)  (stationarity residual).
+        for i in 0..n {
+            let row = &p.h[i];
+            let xi = self.x[i];
+            let mut acc = dot(&row[..i], &self.x[..i]) + row[i] * xi + p.f[i];
+            // Upper part by symmetry: sum_{k>i} H[k][i] x[k].
+            for k in i + 1..n {
+                acc += p.h[k][i] * self.x[k];
+            }
+            self.t[i] = -acc;
+        }
+        for w in 0..q {
+            let lam = self.lam[w];
+            match self.wid[w] {
+                Constraint::Eq(i) => axpy(-lam, &p.a_eq[i as usize][..n], &mut self.t[..n]),
+                Constraint::Row(i, side) => axpy(
+                    -lam * sign_of(side),
+                    &p.a[i as usize][..n],
+                    &mut self.t[..n],
+                ),
+                Constraint::Bound(j, side) => {
+                    if let Some(tj) = self.t.get_mut(j as usize) {
+                        *tj -= lam * sign_of(side);
+                    }
+                }
+            }
+        }
+        // w = L⁻¹ t (kept in t); rhs_i = m_i·w - (d_i - n_iᵀx) into g, the
+        // primal residual taken from the original data.
+        forward(&self.l, &self.inv_diag, n, 0, &mut self.t);
+        for w in 0..q {
+            let st = self.mstart[w];
+            let mw = dot(&self.m[w][st..n], &self.t[st..n]);
+            let rp = match self.wid[w] {
+                Constraint::Eq(i) => {
+                    let i = i as usize;
+                    p.b_eq[i] - dot(&p.a_eq[i][..n], &self.x[..n])
+                }
+                Constraint::Row(i, side) => {
+                    let i = i as usize;
+                    let ax = dot(&p.a[i][..n], &self.x[..n]);
+                    match side {
+                        Side::Lower => ax - p.l[i],
+                        Side::Upper | Side::Both => p.u[i] - ax,
+                    }
+                }
+                Constraint::Bound(j, side) => {
+                    let j = j as usize;
+                    match side {
+                        Side::Lower => self.x[j] - p.lb[j],
+                        Side::Upper | Side::Both => p.ub[j] - self.x[j],
+                    }
+                }
+            };
+            self.g[w] = mw - rp;
+        }
+        // Δλ = G⁻¹ g (in g).
+        for i in 0..q {
+            let z = self.g[i] - dot(&self.ld[i][..i], &self.g[..i]);
+            self.g[i] = z;
+        }
+        for i in 0..q {
+            self.g[i] /= self.dd[i];
+        }
+        for i in (0..q).rev() {
+            let zi = self.g[i];
+            axpy(-zi, &self.ld[i][..i], &mut self.g[..i]);
+        }
+        // Δu = w - M_Wᵀ Δλ; u += Δu; x += L⁻ᵀ Δu.
+        for w in 0..q {
+            let st = self.mstart[w];
+            axpy(-self.g[w], &self.m[w][st..n], &mut self.t[st..n]);
+            self.lam[w] += self.g[w];
+        }
+        for (ui, di) in self.u[..n].iter_mut().zip(&self.t[..n]) {
+            *ui += di;
+        }
+        backward(&self.l, &self.inv_diag, n, &mut self.t);
+        for (xi, di) in self.x[..n].iter_mut().zip(&self.t[..n]) {
+            *xi += di;
+        }
+    }
+
+    /// Writes the multipliers in the caller's convention.
+    fn export(&mut self) {
+        for w in 0..self.q {
+            let lam = self.lam[w];
+            match self.wid[w] {
+                Constraint::Eq(i) => {
+                    if let Some(y) = self.y_eq.get_mut(i as usize) {
+                        *y = lam;
+                    }
+                }
+                Constraint::Row(i, side) => {
+                    if let Some(y) = self.y_in.get_mut(i as usize) {
+                        *y = signed(lam, side);
+                    }
+                }
+                Constraint::Bound(j, side) => {
+                    if let Some(y) = self.y_b.get_mut(j as usize) {
+                        *y = signed(lam, side);
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn signed(lam: f64, side: Side) -> f64 {
+    match side {
+        Side::Upper => lam.max(0.0),
+        Side::Lower => -lam.max(0.0),
+        Side::Both => lam,
+    }
+}
+
+fn is_inequality(c: Constraint) -> bool {
+    matches!(
+        c,
+        Constraint::Row(_, Side::Upper | Side::Lower)
+            | Constraint::Bound(_, Side::Upper | Side::Lower)
+    )
+}
+
+/// Sizes within capacity; no NaN anywhere, no infinity in `H`, `f`, the rows
+/// and `b_eq`.
+fn check_input<const N: usize, const ME: usize, const MI: usize>(
+    p: &Problem<N, ME, MI>,
+) -> Result<(), InputError> {
+    let too = |size, value, capacity| InputError::TooLarge {
+        size,
+        value,
+        capacity,
+    };
+    if p.n > N {
+        return Err(too(Size::Variables, p.n, N));
+    }
+    if p.me > ME {
+        return Err(too(Size::Equalities, p.me, ME));
+    }
+    if p.mi > MI {
+        return Err(too(Size::Rows, p.mi, MI));
+    }
+    let (n, me, mi) = (p.n, p.me, p.mi);
+    let bad = |field, row, col, value| InputError::NotFinite {
+        field,
+        row,
+        col,
+        value,
+    };
+    for i in 0..n {
+        for j in 0..=i {
+            let v = p.h[i][j];
+            if !v.is_finite() {
+                return Err(bad(Field::H, i, j, v));
+            }
+        }
+        if !p.f[i].is_finite() {
+            return Err(bad(Field::F, i, 0, p.f[i]));
+        }
+        if p.lb[i].is_nan() {
+            return Err(bad(Field::Lb, i, 0, p.lb[i]));
+        }
+        if p.ub[i].is_nan() {
+            return Err(bad(Field::Ub, i, 0, p.ub[i]));
+        }
+    }
+    for i in 0..me {
+        for j in 0..n {
+            let v = p.a_eq[i][j];
+            if !v.is_finite() {
+                return Err(bad(Field::AEq, i, j, v));
+            }
+        }
+        if !p.b_eq[i].is_finite() {
+            return Err(bad(Field::BEq, i, 0, p.b_eq[i]));
+        }
+    }
+    for i in 0..mi {
+        for j in 0..n {
+            let v = p.a[i][j];
+            if !v.is_finite() {
+                return Err(bad(Field::A, i, j, v));
+            }
+        }
+        if p.l[i].is_nan() {
+            return Err(bad(Field::L, i, 0, p.l[i]));
+        }
+        if p.u[i].is_nan() {
+            return Err(bad(Field::U, i, 0, p.u[i]));
+        }
+    }
+    Ok(())
+}
