@@ -5,6 +5,8 @@ use std::process::ExitCode;
 mod inspect;
 mod kinematics;
 mod model;
+mod mvn;
+mod replay;
 
 /// walkmimic: a humanoid robot imitates a walking human, live.
 #[derive(Parser, Debug)]
@@ -22,6 +24,10 @@ enum Command {
     Kinematics(kinematics::Args),
     /// Summarise a recording (MVNX, BVH, C3D): rate, duration, distance, knee range.
     Inspect(inspect::Args),
+    /// Stream a recording as Xsens MVN datagrams, like a live suit.
+    Replay(replay::Args),
+    /// The Xsens MVN network stream: listen live, decode a saved datagram.
+    Mvn(mvn::Args),
 }
 
 /// Parses the command line and runs the subcommand.
@@ -31,6 +37,8 @@ pub fn main() -> ExitCode {
         Command::Model(a) => model::run(a),
         Command::Kinematics(a) => kinematics::run(a),
         Command::Inspect(a) => inspect::run(a),
+        Command::Replay(a) => replay::run(a),
+        Command::Mvn(a) => mvn::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
