@@ -16,9 +16,12 @@
 #![deny(missing_docs)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
+pub mod control;
 pub mod human;
 pub mod kinematics;
+pub mod metrics;
 pub mod model;
 pub mod mvn;
+pub mod pattern;
 pub mod qp;
 pub mod robot;

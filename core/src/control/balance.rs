@@ -1,0 +1,304 @@
+//! COM–ZMP feedback balance control (\[P\] eq. 15, after Choi et al. 2007).
+//!
+//! # Problem
+//! The QP of \[P\] eq. 4 makes the COM move with a commanded horizontal
+//! velocity `u` (an equality `J_com,xy q̇ = u`). The pattern gives the
+//! desired COM `c_d`, its velocity `ċ_d` and the desired ZMP `p_d`; the
+//! robot's sensors give the real ZMP `p_r` (foot force/torque sensors) and
+//! COM `c_r` (joint encoders). Per horizontal axis,
+//! ```text
+//! u = ċ_d − K_p e_p + K_c e_c,     e_p = p_d − p_r,   e_c = c_d − c_r      [P] (15)
+//! ```
+//!
+//! # Stability condition (derived here from the LIPM)
+//! With the linear inverted pendulum of height `c_z`, `ω² = g / c_z`,
+//! `p = c − c̈ / ω²` (\[P\] eq. 2) holds for the reference and for the robot,
+//! so `e_p = e_c − ë_c / ω²`. If the robot's COM velocity follows `u`,
+//! `ė_c = ċ_d − u = K_p e_p − K_c e_c`, and substituting `e_p`:
+//! ```text
+//! (K_p / ω²) ë_c + ė_c + (K_c − K_p) e_c = 0.
+//! ```
+//! A second-order polynomial is Hurwitz iff all its coefficients have one
+//! sign, so the error dynamics are exponentially stable iff
+//! ```text
+//! K_p > 0   and   K_c > K_p          (per axis)
+//! ```
+//! (`K_p = 0` degenerates to pure COM feedback, stable for `K_c > 0` but
+//! blind to the ZMP). Choi et al. state their condition for the same law
+//! as `K_c > ω` and `0 < K_p < ω`, which implies the one above; the
+//! defaults satisfy both with margin. [`BalanceGains::validate`] checks
+//! the derived condition and, because the real loop has sensor lag and the
+//! ZMP can only move inside the sole, the stricter `0 < K_p < ω < K_c`.
+//! The closed-loop poles for the defaults (`K_p = 1`, `K_c = 6`) at
+//! `c_z = 0.92 m` are `−5.3 ± 5.0 i` (damping 0.73).
+use crate::model::SoleRect;
+
+/// Gravity (m/s²).
+pub const GRAVITY: f64 = 9.81;
+
+/// The gains of \[P\] eq. 15 (the same on both horizontal axes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BalanceGains {
+    /// ZMP error gain `K_p` (1/s).
+    pub k_p: f64,
+    /// COM error gain `K_c` (1/s).
+    pub k_c: f64,
+}
+
+impl Default for BalanceGains {
+    fn default() -> Self {
+        BalanceGains { k_p: 1.0, k_c: 6.0 }
+    }
+}
+
+/// Gains that violate the stability condition, with the values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BalanceError {
+    /// `K_p` must be positive and below `ω`.
+    ZmpGain {
+        /// The gain.
+        k_p: f64,
+        /// `ω = sqrt(g / c_z)`.
+        omega: f64,
+    },
+    /// `K_c` must exceed `ω` (and `K_p`).
+    ComGain {
+        /// The gain.
+        k_c: f64,
+        /// `ω = sqrt(g / c_z)`.
+        omega: f64,
+    },
+    /// The COM height must be positive and finite.
+    ComHeight(f64),
+}
+
+impl core::fmt::Display for BalanceError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            BalanceError::ZmpGain { k_p, omega } => {
+                write!(
+                    f,
+                    "balance gain K_p = {k_p} must lie in (0, ω = {omega:.3})"
+                )
+            }
+            BalanceError::ComGain { k_c, omega } => {
+                write!(
+                    f,
+                    "balance gain K_c = {k_c} must exceed ω = {omega:.3} and K_p"
+                )
+            }
+            BalanceError::ComHeight(z) => write!(f, "COM height {z} must be positive"),
+        }
+    }
+}
+
+impl BalanceGains {
+    /// Checks the stability condition for a pendulum of height `com_height`.
+    pub fn validate(&self, com_height: f64) -> Result<(), BalanceError> {
+        if !(com_height.is_finite() && com_height > 0.0) {
+            return Err(BalanceError::ComHeight(com_height));
+        }
+        let omega = libm::sqrt(GRAVITY / com_height);
+        if !(self.k_p > 0.0 && self.k_p < omega) {
+            return Err(BalanceError::ZmpGain {
+                k_p: self.k_p,
+                omega,
+            });
+        }
+        if !(self.k_c > omega && self.k_c > self.k_p && self.k_c.is_finite()) {
+            return Err(BalanceError::ComGain {
+                k_c: self.k_c,
+                omega,
+            });
+        }
+        Ok(())
+    }
+
+    /// The closed-loop error poles `(re, im)` (im ≥ 0) of the ideal LIPM
+    /// loop, for documentation and tests.
+    pub fn poles(&self, com_height: f64) -> [(f64, f64); 2] {
+        let w2 = GRAVITY / com_height;
+        // s² + (ω²/K_p) s + ω² (K_c − K_p)/K_p = 0
+        let b = w2 / self.k_p;
+        let c = w2 * (self.k_c - self.k_p) / self.k_p;
+        let disc = b * b - 4.0 * c;
+        if disc >= 0.0 {
+            let r = libm::sqrt(disc);
+            [((-b + r) / 2.0, 0.0), ((-b - r) / 2.0, 0.0)]
+        } else {
+            let i = libm::sqrt(-disc) / 2.0;
+            [(-b / 2.0, i), (-b / 2.0, -i)]
+        }
+    }
+}
+
+/// \[P\] eq. 15 on both horizontal axes: the commanded COM velocity `u`.
+pub fn balance_command(
+    gains: &BalanceGains,
+    c_d_dot: [f64; 2],
+    p_d: [f64; 2],
+    p_r: [f64; 2],
+    c_d: [f64; 2],
+    c_r: [f64; 2],
+) -> [f64; 2] {
+    let mut u = [0.0; 2];
+    for k in 0..2 {
+        let e_p = p_d[k] - p_r[k];
+        let e_c = c_d[k] - c_r[k];
+        u[k] = c_d_dot[k] - gains.k_p * e_p + gains.k_c * e_c;
+    }
+    u
+}
+
+/// A force/torque reading of a foot sensor, reduced to the sole frame's
+/// origin and expressed in world axes: `force` (N) and `torque` (N m)
+/// that the ground exerts on the foot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FootWrench {
+    /// Force on the foot, world axes.
+    pub force: [f64; 3],
+    /// Torque on the foot about the sole origin, world axes.
+    pub torque: [f64; 3],
+}
+
+impl FootWrench {
+    /// No load.
+    pub const ZERO: FootWrench = FootWrench {
+        force: [0.0; 3],
+        torque: [0.0; 3],
+    };
+}
+
+/// Vertical force below which a foot counts as unloaded in
+/// [`zmp_from_wrenches`] (N).
+pub const MIN_NORMAL_FORCE: f64 = 10.0;
+
+/// The ZMP (world x, y on the ground plane `z = ground_z`) of the ground
+/// reaction on both feet, as a robot's foot F/T sensors give it. `sole`
+/// holds each sole frame origin in the world (the point the wrenches are
+/// reduced to). Returns `None` when the feet carry less than
+/// [`MIN_NORMAL_FORCE`] together (no ZMP exists in the air).
+///
+/// For a wrench `(f, τ)` about point `s`, the moment about a ground point
+/// `p` is `τ + (s − p) × f`; the ZMP is where its horizontal part
+/// vanishes: `p_x = (Σ s_x f_z − (s_z − z) f_x − τ_y) / Σ f_z`,
+/// `p_y = (Σ s_y f_z − (s_z − z) f_y + τ_x) / Σ f_z`.
+pub fn zmp_from_wrenches(
+    sole: [[f64; 3]; 2],
+    wrench: [FootWrench; 2],
+    ground_z: f64,
+) -> Option<[f64; 2]> {
+    let mut fz = 0.0;
+    let mut nx = 0.0;
+    let mut ny = 0.0;
+    for (s, w) in sole.iter().zip(&wrench) {
+        let h = s[2] - ground_z;
+        fz += w.force[2];
+        nx += s[0] * w.force[2] - h * w.force[0] - w.torque[1];
+        ny += s[1] * w.force[2] - h * w.force[1] + w.torque[0];
+    }
+    if !(fz >= MIN_NORMAL_FORCE && nx.is_finite() && ny.is_finite()) {
+        return None;
+    }
+    Some([nx / fz, ny / fz])
+}
+
+/// A convex support polygon in the ground plane (the convex hull of the
+/// loaded soles' corners), at most 8 vertices, counter-clockwise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SupportPolygon {
+    /// Vertices (x, y), counter-clockwise; only the first `len` count.
+    pub vertices: [[f64; 2]; 8],
+    /// Number of vertices.
+    pub len: usize,
+}
+
+impl SupportPolygon {
+    /// The convex hull of the corners of the given soles, each given by its
+    /// rectangle and its world x/y position and yaw.
+    pub fn from_soles(soles: &[(SoleRect, [f64; 2], f64)]) -> SupportPolygon {
+        let mut pts = [[0.0; 2]; 8];
+        let mut n = 0;
+        for (rect, pos, yaw) in soles.iter().take(2) {
+            let (s, c) = (libm::sin(*yaw), libm::cos(*yaw));
+            for (x, y) in [
+                (rect.x_min, rect.y_min),
+                (rect.x_max, rect.y_min),
+                (rect.x_max, rect.y_max),
+                (rect.x_min, rect.y_max),
+            ] {
+                pts[n] = [pos[0] + c * x - s * y, pos[1] + s * x + c * y];
+                n += 1;
+            }
+        }
+        // Andrew's monotone chain on ≤ 8 points (insertion sort, no alloc).
+        let pts = &mut pts[..n];
+        for i in 1..pts.len() {
+            let mut j = i;
+            while j > 0 && (pts[j - 1][0], pts[j - 1][1]) > (pts[j][0], pts[j][1]) {
+                pts.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+            (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+        };
+        let mut hull = [[0.0; 2]; 17];
+        let mut k = 0;
+        for &p in pts.iter() {
+            while k >= 2 && cross(hull[k - 2], hull[k - 1], p) <= 0.0 {
+                k -= 1;
+            }
+            hull[k] = p;
+            k += 1;
+        }
+        let lower = k + 1;
+        for &p in pts.iter().rev().skip(1) {
+            while k >= lower && cross(hull[k - 2], hull[k - 1], p) <= 0.0 {
+                k -= 1;
+            }
+            hull[k] = p;
+            k += 1;
+        }
+        let len = k.saturating_sub(1).min(8);
+        let mut vertices = [[0.0; 2]; 8];
+        vertices[..len].copy_from_slice(&hull[..len]);
+        SupportPolygon { vertices, len }
+    }
+
+    /// Signed distance of `p` to the polygon's boundary: positive inside
+    /// (the margin to the nearest edge), negative outside.
+    pub fn margin(&self, p: [f64; 2]) -> f64 {
+        if self.len < 3 {
+            return f64::NEG_INFINITY;
+        }
+        let mut inside = f64::INFINITY;
+        let mut outside: f64 = 0.0;
+        let mut is_inside = true;
+        for i in 0..self.len {
+            let a = self.vertices[i];
+            let b = self.vertices[(i + 1) % self.len];
+            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+            let l = libm::sqrt(ex * ex + ey * ey);
+            if l <= 0.0 {
+                continue;
+            }
+            // distance to the edge's line, positive on the inner (left) side
+            let d = (ex * (p[1] - a[1]) - ey * (p[0] - a[0])) / l;
+            inside = inside.min(d);
+            if d < 0.0 {
+                is_inside = false;
+                // distance to the segment
+                let t = (((p[0] - a[0]) * ex + (p[1] - a[1]) * ey) / (l * l)).clamp(0.0, 1.0);
+                let (qx, qy) = (a[0] + t * ex - p[0], a[1] + t * ey - p[1]);
+                let dist = libm::sqrt(qx * qx + qy * qy);
+                outside = if outside == 0.0 {
+                    dist
+                } else {
+                    outside.min(dist)
+                };
+            }
+        }
+        if is_inside { inside } else { -outside }
+    }
+}

@@ -1,0 +1,543 @@
+//! The walking-imitation QP (\[P\] eq. 4–14) and the conventional baseline
+//! (\[P\] V-A), assembled each tick from the kinematics and the references.
+//!
+//! # Problem
+//! The variables are the generalised velocities `v = [ṗ_base; ω_base; q̇]`
+//! (`NV = 18` for TORO; base velocities in world axes, see
+//! [`crate::kinematics`]). The imitation QP is
+//! ```text
+//! min_v  w₁‖ω_ref,body − J_body,ori v‖² + w₂‖q̇_ref,knee − S_knee v‖²
+//!        + w₃‖ẋ_ref,swing,xz − J_swing,xz v‖² + λ‖v‖²                  [P] (4)
+//! s.t.   J_com,xy v = u                         (balance, [P] eq. 15)
+//!        J_foot,y,ori v = ẋ_ref,foot,y,ori      (both feet)
+//!        J_foot,xz v = h ẋ_ref,xz + (1 − h) J_foot,xz v_static
+//!                                               (dynamic, [P] eq. 14)
+//!        z̈_min Δt + ż_prev ≤ J_com,z v ≤ z̈_max Δt + ż_prev   ([P] eq. 11, 13)
+//!        lb ≤ v ≤ ub  (joint velocity and position limits, knee [P] eq. 7)
+//! ```
+//! Every velocity reference carries a position feedback term so the tasks
+//! do not drift: `ẋ_ref = ẋ_d + K (x_d − x)` (for orientations the error
+//! is the rotation vector of `R_d Rᵀ`). A foot's x/z rows use the axes of
+//! its target footprint (x along the footprint heading, z up), so turning
+//! walks need no special case. A foot in contact has `h = 1` and a zero
+//! velocity target: it stays where its footprint is.
+//!
+//! Knee bound (\[P\] eq. 7, with the minus sign eq. 6 lacks as printed):
+//! `max(q̇_min, (q_s − q)/Δt, −sqrt(2 (q − q_s) q̈_max)) ≤ q̇_knee`.
+//! Every joint also has `(q_min − q)/Δt ≤ q̇ ≤ (q_max − q)/Δt`, so the
+//! integrated command never leaves the position limits.
+//!
+//! COM height acceleration (\[P\] eq. 10–11): with `e_m` the largest ZMP
+//! error the vertical COM motion may cause (per axis, from the sole size),
+//! `−e_m g² / (c_z |ẍ| + e_m g) ≤ z̈`, and `z̈ ≤ e_m g² / (c_z |ẍ| − e_m g)`
+//! only when `c_z |ẍ| > e_m g`; otherwise eq. 10 does not bound `z̈` from
+//! above (the upper side is `+∞`). The tighter of the x and y limits is used.
+//!
+//! The conventional baseline has the same footprints and COM pattern, the
+//! COM height fixed, the body orientation fixed, no knee tracking, and all
+//! tasks as equalities (COM x, y, z; body orientation; both feet's six
+//! coordinates): 18 equalities for 18 variables.
+use super::balance::GRAVITY;
+use crate::kinematics::{Data, frame_jacobian};
+use crate::model::Side;
+use crate::qp::Problem;
+use crate::robot::{MODEL, NQ, NV, ROBOT};
+use nalgebra::{Matrix3, SMatrix, Vector3};
+
+/// Capacity of equality rows (the conventional QP needs `NV`).
+pub const ME: usize = NV;
+/// Capacity of general rows (the COM-height row).
+pub const MI: usize = 2;
+/// The QP type of the controller.
+pub type Qp = Problem<NV, ME, MI>;
+
+/// Which controller builds the QP.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// \[P\] IV: knee tracking, free COM height, dynamic foot targets.
+    Imitation,
+    /// \[P\] V-A: everything an equality, COM height fixed.
+    Conventional,
+}
+
+/// Tunable parameters of the QP, with documented defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QpParams {
+    /// Body-orientation weight `w₁` (\[P\] V-C: 500).
+    pub w_body: f64,
+    /// Knee-tracking weight `w₂` (\[P\] V-C: 50).
+    pub w_knee: f64,
+    /// Swing-foot x/z weight `w₃ < w₂` (default 5).
+    pub w_foot: f64,
+    /// Regularisation `λ` of every velocity (default 1e-3).
+    pub regularisation: f64,
+    /// Position feedback gain of the foot tasks (1/s, default 20).
+    pub k_foot: f64,
+    /// Orientation feedback gain of the body (1/s, default 20).
+    pub k_body: f64,
+    /// Knee position feedback gain (1/s, default 20).
+    pub k_knee: f64,
+    /// COM height feedback gain of the conventional controller (1/s, default 20).
+    pub k_com_z: f64,
+    /// Knee singularity margin `q_s` (rad, \[P\]: 5°).
+    pub knee_min: f64,
+    /// Largest knee deceleration `q̈_knee,max` of \[P\] eq. 6 (rad/s², default 30).
+    pub knee_acc_max: f64,
+    /// Largest ZMP error allowed from the vertical COM motion, x (m; default:
+    /// half the sole length minus 2 cm).
+    pub e_pxm: f64,
+    /// The same in y (m; default: half the sole width minus 1 cm).
+    pub e_pym: f64,
+    /// Scale of the joint velocity limits (1 = the URDF's; \[P\]'s
+    /// simulation released them; default 1).
+    pub velocity_limit_scale: f64,
+    /// Control period `Δt` (s, default 0.001).
+    pub dt: f64,
+}
+
+impl Default for QpParams {
+    fn default() -> Self {
+        let sole = ROBOT.legs[0].sole;
+        QpParams {
+            w_body: 500.0,
+            w_knee: 50.0,
+            w_foot: 5.0,
+            regularisation: 1e-3,
+            k_foot: 20.0,
+            k_body: 20.0,
+            k_knee: 20.0,
+            k_com_z: 20.0,
+            knee_min: 5.0_f64.to_radians(),
+            knee_acc_max: 30.0,
+            e_pxm: ((sole.x_max - sole.x_min) / 2.0 - 0.02).max(0.01),
+            e_pym: ((sole.y_max - sole.y_min) / 2.0 - 0.01).max(0.005),
+            velocity_limit_scale: 1.0,
+            dt: 0.001,
+        }
+    }
+}
+
+/// A parameter out of its range, with the value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum QpParamError {
+    /// A weight or gain must be positive and finite.
+    NotPositive {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// `w₃` must be below `w₂` (\[P\] IV-B).
+    FootWeightNotBelowKnee {
+        /// `w₃`.
+        w_foot: f64,
+        /// `w₂`.
+        w_knee: f64,
+    },
+}
+
+impl core::fmt::Display for QpParamError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            QpParamError::NotPositive { name, value } => {
+                write!(
+                    f,
+                    "QP parameter {name} = {value} must be positive and finite"
+                )
+            }
+            QpParamError::FootWeightNotBelowKnee { w_foot, w_knee } => {
+                write!(
+                    f,
+                    "foot weight w3 = {w_foot} must be below the knee weight w2 = {w_knee}"
+                )
+            }
+        }
+    }
+}
+
+impl QpParams {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), QpParamError> {
+        for (name, value) in [
+            ("w_body", self.w_body),
+            ("w_knee", self.w_knee),
+            ("w_foot", self.w_foot),
+            ("regularisation", self.regularisation),
+            ("k_foot", self.k_foot),
+            ("k_body", self.k_body),
+            ("k_knee", self.k_knee),
+            ("k_com_z", self.k_com_z),
+            ("knee_min", self.knee_min),
+            ("knee_acc_max", self.knee_acc_max),
+            ("e_pxm", self.e_pxm),
+            ("e_pym", self.e_pym),
+            ("velocity_limit_scale", self.velocity_limit_scale),
+            ("dt", self.dt),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(QpParamError::NotPositive { name, value });
+            }
+        }
+        if self.w_foot >= self.w_knee {
+            return Err(QpParamError::FootWeightNotBelowKnee {
+                w_foot: self.w_foot,
+                w_knee: self.w_knee,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What one foot should do this tick (world frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FootTarget {
+    /// Desired sole-frame origin.
+    pub position: [f64; 3],
+    /// Its desired velocity.
+    pub velocity: [f64; 3],
+    /// Desired heading (the sole is kept parallel to the ground).
+    pub yaw: f64,
+    /// Desired yaw rate.
+    pub yaw_rate: f64,
+    /// Axis of the foot's x/z rows: the target footprint's heading.
+    pub task_yaw: f64,
+    /// Activation `h` of the x/z equality (1: on, 0: off).
+    pub h: f64,
+}
+
+/// Everything the QP needs from the pattern, foot control and balance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TaskReference {
+    /// Right, left (index [`Side::index`]).
+    pub feet: [FootTarget; 2],
+    /// Commanded horizontal COM velocity `u` (\[P\] eq. 15).
+    pub com_velocity_xy: [f64; 2],
+    /// Reference horizontal COM acceleration (for \[P\] eq. 11).
+    pub com_acceleration_xy: [f64; 2],
+    /// Fixed COM height of the conventional controller (m, world z).
+    pub com_height: f64,
+    /// Desired body heading (roll and pitch zero).
+    pub body_yaw: f64,
+    /// Desired body yaw rate.
+    pub body_yaw_rate: f64,
+    /// Knee references `(q, q̇)` per side (robot joint coordinates).
+    pub knee: [[f64; 2]; 2],
+}
+
+/// The current (reference-state) quantities the rows are built from.
+pub struct Rows<'a> {
+    /// Kinematics at the reference state (FK and COM Jacobian done).
+    pub data: &'a Data<NQ, NV>,
+    /// Joint positions of the reference state.
+    pub q: &'a [f64; NQ],
+    /// The previous tick's commanded COM vertical velocity (eq. 12).
+    pub com_z_velocity_prev: f64,
+}
+
+fn rz(yaw: f64) -> Matrix3<f64> {
+    let (s, c) = (libm::sin(yaw), libm::cos(yaw));
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// Rotation vector of `R` (log map), accurate for small and large angles.
+pub fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
+    let v = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    );
+    let s = v.norm() / 2.0; // sin θ
+    let c = ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0); // cos θ
+    let theta = libm::atan2(s, c);
+    if s < 1e-9 {
+        if c > 0.0 {
+            return v / 2.0;
+        }
+        // θ ≈ π: axis from the diagonal
+        let mut axis = Vector3::new(
+            libm::sqrt(((r[(0, 0)] + 1.0) / 2.0).max(0.0)),
+            libm::sqrt(((r[(1, 1)] + 1.0) / 2.0).max(0.0)),
+            libm::sqrt(((r[(2, 2)] + 1.0) / 2.0).max(0.0)),
+        );
+        if r[(0, 1)] < 0.0 {
+            axis[1] = -axis[1];
+        }
+        if r[(0, 2)] < 0.0 {
+            axis[2] = -axis[2];
+        }
+        return axis * theta;
+    }
+    v * (theta / (2.0 * s))
+}
+
+/// The limits of `z̈` from \[P\] eq. 11 for horizontal COM acceleration
+/// `acc` (per axis) at height `c_z`: `(lower, upper)`, `upper = +∞` when
+/// eq. 10 sets none.
+pub fn com_height_acceleration_limits(params: &QpParams, c_z: f64, acc: [f64; 2]) -> (f64, f64) {
+    let g = GRAVITY;
+    let mut lo = f64::NEG_INFINITY;
+    let mut hi = f64::INFINITY;
+    for (e, a) in [(params.e_pxm, acc[0]), (params.e_pym, acc[1])] {
+        let a = libm::fabs(a);
+        lo = lo.max(-e * g * g / (c_z * a + e * g));
+        if c_z * a > e * g {
+            hi = hi.min(e * g * g / (c_z * a - e * g));
+        }
+    }
+    (lo, hi)
+}
+
+/// The velocity bounds of \[P\] eq. 7 and the position limits at velocity
+/// level for joint `j` at position `q`.
+pub fn joint_velocity_bounds(params: &QpParams, j: usize, q: f64) -> (f64, f64) {
+    let Some(joint) = MODEL.joints.get(j) else {
+        return (0.0, 0.0);
+    };
+    let vmax = joint.limits.velocity * params.velocity_limit_scale;
+    let mut lo = -vmax;
+    let mut hi = vmax;
+    if joint.limits.lower.is_finite() {
+        lo = lo.max((joint.limits.lower - q) / params.dt);
+    }
+    if joint.limits.upper.is_finite() {
+        hi = hi.min((joint.limits.upper - q) / params.dt);
+    }
+    if ROBOT.legs.iter().any(|l| l.knee == j) {
+        let qs = params.knee_min;
+        lo = lo.max((qs - q) / params.dt);
+        if q > qs {
+            lo = lo.max(-libm::sqrt(2.0 * (q - qs) * params.knee_acc_max));
+        }
+    }
+    if lo > hi {
+        // Only reachable when q is already outside its limits: move back
+        // toward the allowed range as fast as allowed, never further out.
+        if q > joint.limits.upper {
+            (-vmax, -vmax)
+        } else {
+            (vmax, vmax)
+        }
+    } else {
+        (lo, hi)
+    }
+}
+
+fn add_cost_rows<const R: usize>(p: &mut Qp, w: f64, jac: &SMatrix<f64, R, NV>, target: &[f64; R]) {
+    for r in 0..R {
+        for i in 0..NV {
+            let ji = jac[(r, i)];
+            if ji == 0.0 {
+                continue;
+            }
+            p.f[i] -= w * ji * target[r];
+            for k in 0..=i {
+                p.h[i][k] += w * ji * jac[(r, k)];
+            }
+        }
+    }
+}
+
+fn push_eq(p: &mut Qp, row: &[f64; NV], b: f64) {
+    if p.me < ME {
+        p.a_eq[p.me] = *row;
+        p.b_eq[p.me] = b;
+        p.me += 1;
+    }
+}
+
+/// Foot rows in the task axes: `[x, y, z, ωx, ωy, ωz]` (x, y along and
+/// across the task heading) and their reference velocities.
+struct FootRows {
+    jac: SMatrix<f64, 6, NV>,
+    vel: [f64; 6],
+}
+
+fn foot_rows(params: &QpParams, rows: &Rows<'_>, side: Side, t: &FootTarget) -> FootRows {
+    let leg = &ROBOT.legs[side.index()];
+    let mut j = SMatrix::<f64, 6, NV>::zeros();
+    // Frame index comes from the generated model: always valid.
+    let _ = frame_jacobian(&MODEL, rows.data, leg.sole_frame, &mut j);
+    let pose = crate::kinematics::frame_placement(&MODEL, rows.data, leg.sole_frame)
+        .unwrap_or_else(|_| crate::kinematics::Pose::identity());
+    let axes = rz(t.task_yaw);
+    let mut jt = SMatrix::<f64, 6, NV>::zeros();
+    let lin = axes.transpose() * j.fixed_rows::<3>(0);
+    jt.fixed_rows_mut::<3>(0).copy_from(&lin);
+    jt.fixed_rows_mut::<3>(3).copy_from(&j.fixed_rows::<3>(3));
+    let p = pose.translation.vector;
+    let pd = Vector3::new(t.position[0], t.position[1], t.position[2]);
+    let vd = Vector3::new(t.velocity[0], t.velocity[1], t.velocity[2]);
+    let v_ref = axes.transpose() * (vd + (pd - p) * params.k_foot);
+    let r_err = rz(t.yaw) * pose.rotation.matrix().transpose();
+    let w_ref = Vector3::new(0.0, 0.0, t.yaw_rate) + rotation_vector(&r_err) * params.k_foot;
+    FootRows {
+        jac: jt,
+        vel: [v_ref[0], v_ref[1], v_ref[2], w_ref[0], w_ref[1], w_ref[2]],
+    }
+}
+
+fn row_of(m: &SMatrix<f64, 6, NV>, r: usize) -> [f64; NV] {
+    let mut out = [0.0; NV];
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = m[(r, i)];
+    }
+    out
+}
+
+/// How the dynamic x/z rows of the feet enter a QP.
+#[derive(Clone, Copy, Debug)]
+pub enum Dynamic<'a> {
+    /// Static constraints only: no x/z rows for feet with `h < 1`.
+    StaticOnly,
+    /// \[P\] eq. 14: `J_xz v = h ẋ + (1 − h) J_xz v_static`.
+    Blended(&'a [f64; NV]),
+}
+
+/// Fills `p` with the QP of `mode` for this tick.
+pub fn assemble(
+    mode: Mode,
+    params: &QpParams,
+    rows: &Rows<'_>,
+    reference: &TaskReference,
+    dynamic: Dynamic<'_>,
+    p: &mut Qp,
+) {
+    p.n = NV;
+    p.me = 0;
+    p.mi = 0;
+    for i in 0..NV {
+        p.h[i] = [0.0; NV];
+        p.h[i][i] = params.regularisation;
+        p.f[i] = 0.0;
+        p.lb[i] = f64::NEG_INFINITY;
+        p.ub[i] = f64::INFINITY;
+    }
+    let data = rows.data;
+
+    // Bounds: joint velocity and position limits, knee constraint.
+    for j in 0..NQ {
+        let (lo, hi) = joint_velocity_bounds(params, j, rows.q[j]);
+        p.lb[6 + j] = lo;
+        p.ub[6 + j] = hi;
+    }
+
+    // COM x, y (balance).
+    let mut com_row = [0.0; NV];
+    for k in 0..2 {
+        for (i, c) in com_row.iter_mut().enumerate() {
+            *c = data.j_com[(k, i)];
+        }
+        push_eq(p, &com_row, reference.com_velocity_xy[k]);
+    }
+
+    // Body orientation: base angular velocity rows are the identity.
+    let base_rot = data.world_from_base.rotation.matrix();
+    let body_err = rotation_vector(&(rz(reference.body_yaw) * base_rot.transpose()));
+    let body_ref = Vector3::new(0.0, 0.0, reference.body_yaw_rate) + body_err * params.k_body;
+
+    match mode {
+        Mode::Imitation => {
+            let mut jb = SMatrix::<f64, 3, NV>::zeros();
+            for k in 0..3 {
+                jb[(k, 3 + k)] = 1.0;
+            }
+            add_cost_rows(
+                p,
+                params.w_body,
+                &jb,
+                &[body_ref[0], body_ref[1], body_ref[2]],
+            );
+            // Knee tracking.
+            for side in Side::BOTH {
+                let leg = &ROBOT.legs[side.index()];
+                let k = leg.knee;
+                let mut s = SMatrix::<f64, 1, NV>::zeros();
+                s[(0, 6 + k)] = 1.0;
+                let [qk, qdk] = reference.knee[side.index()];
+                let target = qdk + params.k_knee * (qk - rows.q[k]);
+                add_cost_rows(p, params.w_knee, &s, &[target]);
+            }
+            // COM height acceleration (eq. 13).
+            let c_z = (data.com.z - ground_height(reference)).max(0.1);
+            let (zmin, zmax) =
+                com_height_acceleration_limits(params, c_z, reference.com_acceleration_xy);
+            if p.mi < MI {
+                let mut row = [0.0; NV];
+                for (i, c) in row.iter_mut().enumerate() {
+                    *c = data.j_com[(2, i)];
+                }
+                p.a[p.mi] = row;
+                p.l[p.mi] = rows.com_z_velocity_prev + zmin * params.dt;
+                p.u[p.mi] = rows.com_z_velocity_prev + zmax * params.dt;
+                p.mi += 1;
+            }
+        }
+        Mode::Conventional => {
+            for k in 0..3 {
+                let mut row = [0.0; NV];
+                row[3 + k] = 1.0;
+                push_eq(p, &row, body_ref[k]);
+            }
+            let mut row = [0.0; NV];
+            for (i, c) in row.iter_mut().enumerate() {
+                *c = data.j_com[(2, i)];
+            }
+            push_eq(
+                p,
+                &row,
+                params.k_com_z * (reference.com_height - data.com.z),
+            );
+        }
+    }
+
+    // Feet.
+    for side in Side::BOTH {
+        let t = &reference.feet[side.index()];
+        let fr = foot_rows(params, rows, side, t);
+        // y and orientation: always equalities.
+        for r in [1, 3, 4, 5] {
+            push_eq(p, &row_of(&fr.jac, r), fr.vel[r]);
+        }
+        let xz = [0, 2];
+        match mode {
+            Mode::Conventional => {
+                for r in xz {
+                    push_eq(p, &row_of(&fr.jac, r), fr.vel[r]);
+                }
+            }
+            Mode::Imitation => {
+                // soft x/z tracking (w₃) for a foot whose target is not fully on
+                if t.h < 1.0 {
+                    let mut jxz = SMatrix::<f64, 2, NV>::zeros();
+                    jxz.set_row(0, &fr.jac.row(0));
+                    jxz.set_row(1, &fr.jac.row(2));
+                    add_cost_rows(p, params.w_foot, &jxz, &[fr.vel[0], fr.vel[2]]);
+                }
+                if t.h >= 1.0 {
+                    for r in xz {
+                        push_eq(p, &row_of(&fr.jac, r), fr.vel[r]);
+                    }
+                } else if let Dynamic::Blended(v_static) = dynamic
+                    && t.h > 0.0
+                {
+                    for r in xz {
+                        let row = row_of(&fr.jac, r);
+                        let js: f64 = row.iter().zip(v_static.iter()).map(|(a, b)| a * b).sum();
+                        push_eq(p, &row, t.h * fr.vel[r] + (1.0 - t.h) * js);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Ground height under the robot: the lower of the two foot targets.
+fn ground_height(reference: &TaskReference) -> f64 {
+    reference.feet[0].position[2].min(reference.feet[1].position[2])
+}
+
+/// Whether `assemble` needs the cascade this tick (some foot strictly
+/// between off and on).
+pub fn needs_cascade(mode: Mode, reference: &TaskReference) -> bool {
+    mode == Mode::Imitation && reference.feet.iter().any(|f| f.h > 0.0 && f.h < 1.0)
+}

@@ -1,0 +1,734 @@
+//! The walking-imitation controller (\[P\] IV): balance (eq. 15), the
+//! state-dependent foot control with its activation buffer (eq. 14) and the
+//! cascaded QP (eq. 4–13), tied together in [`Tracker::step`].
+//!
+//! The tick, once the walking pattern ([`PatternFrame`], 1.6 s behind the
+//! human) is known:
+//! 1. kinematics at the reference state (the integrated command);
+//! 2. per foot, the phase (contact, swing, landing) and its targets, the
+//!    activation `h` of its x/z equality;
+//! 3. the measured COM (encoders, base placed by the support foot) and ZMP
+//!    (foot sensors), and the balance command `u` (\[P\] eq. 15);
+//! 4. the QP (\[P\] eq. 4), or during a switch of `h` first the QP with the
+//!    static constraints and then the blended one (\[P\] eq. 14);
+//! 5. integration of `v` into the commanded joint positions and the
+//!    reference base placement.
+//!
+//! When a QP does not end optimal the tick holds a safe command: the joint
+//! velocities of the previous tick reduced toward zero within
+//! [`TrackerParams::fallback_deceleration`], integrated within the
+//! position limits, and the failure is reported.
+pub mod balance;
+pub mod foot;
+pub mod imitation;
+pub mod pose;
+
+use crate::kinematics::{
+    Data, KinematicsError, Pose, com_jacobian, forward_kinematics, frame_placement,
+};
+use crate::model::Side;
+use crate::qp::{Settings, Solution, Status, Workspace};
+use crate::robot::{MODEL, NQ, NV, ROBOT};
+use balance::{BalanceGains, FootWrench, balance_command, zmp_from_wrenches};
+use foot::{Activation, MonotoneCubic, cosine_blend};
+use imitation::{
+    Dynamic, FootTarget, ME, MI, Mode, Qp, QpParams, Rows, TaskReference, assemble, needs_cascade,
+    rotation_vector,
+};
+use nalgebra::{Matrix3, Rotation3, SVector, Translation3, Vector3};
+
+/// Support state of the walking pattern, per \[P\] Fig. 4.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Support {
+    /// Both feet on the ground.
+    Double,
+    /// Only this foot on the ground.
+    Single(Side),
+}
+
+impl Support {
+    /// Whether `side`'s foot is on the ground.
+    pub fn in_contact(self, side: Side) -> bool {
+        match self {
+            Support::Double => true,
+            Support::Single(s) => s == side,
+        }
+    }
+}
+
+/// A footprint: where a sole is placed (world), its heading.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Footprint {
+    /// Sole centre x, y (m).
+    pub position: [f64; 2],
+    /// Heading (rad).
+    pub yaw: f64,
+}
+
+/// The walking pattern at the (delayed) time of this tick: what the
+/// controller needs from \[P\] III.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PatternFrame {
+    /// Support state.
+    pub support: Support,
+    /// Time since the support state began (s).
+    pub phase_elapsed: f64,
+    /// Duration of the current support state (s; known because the
+    /// pattern runs behind the human).
+    pub phase_duration: f64,
+    /// Per foot: the footprint it stands on, or in single support the
+    /// swing foot's *target* footprint.
+    pub footprints: [Footprint; 2],
+    /// Per foot: the marionette foot trajectory (sole origin position and
+    /// velocity, world) — the swing reference.
+    pub swing: [[[f64; 3]; 2]; 2],
+    /// Reference ZMP (x, y).
+    pub zmp: [f64; 2],
+    /// Reference COM position, velocity, acceleration (x, y).
+    pub com: [[f64; 2]; 3],
+    /// Adapted human knee angle and velocity per side (robot joint
+    /// coordinates), the knee-tracking reference.
+    pub knee: [[f64; 2]; 2],
+}
+
+/// Phase of one foot's state-dependent control (\[P\] IV-E).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FootPhase {
+    /// On the ground, held at its footprint (x/z targets on).
+    Contact,
+    /// First half of single support: x/z targets off, the knee leads.
+    Swing,
+    /// Second half: landing trajectory to the footprint, x/z targets on.
+    Landing,
+}
+
+/// One foot's controller state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FootState {
+    /// Phase.
+    pub phase: FootPhase,
+    /// Activation `h` of the x/z equality.
+    pub activation: Activation,
+    /// Hold target in contact: position (z = ground) and yaw.
+    pub hold: [f64; 4],
+    /// Heading at lift-off (for the yaw blend of the swing).
+    pub liftoff_yaw: f64,
+    /// Landing trajectories in the target footprint's axes (x, y, z).
+    pub landing: [MonotoneCubic; 3],
+    /// Time since the landing phase began (s).
+    pub landing_elapsed: f64,
+    /// Contact start placement (for the slip metric).
+    pub contact_start: [f64; 3],
+}
+
+/// Parameters of the tracker (the QP's are in [`QpParams`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackerParams {
+    /// QP parameters.
+    pub qp: QpParams,
+    /// Balance gains (\[P\] eq. 15).
+    pub balance: BalanceGains,
+    /// Duration of an activation switch of `h` (s, default 0.08; shortened
+    /// to half of the half-phase it starts in when that is shorter).
+    pub switch_duration: f64,
+    /// Deceleration of the safe fallback command (rad/s², default 10).
+    pub fallback_deceleration: f64,
+    /// Pendulum height for the balance stability check (m).
+    pub com_height: f64,
+    /// QP solver settings.
+    pub solver: Settings,
+}
+
+impl TrackerParams {
+    /// Defaults for a pendulum of `com_height`.
+    pub fn new(com_height: f64) -> Self {
+        TrackerParams {
+            qp: QpParams::default(),
+            balance: BalanceGains::default(),
+            switch_duration: 0.08,
+            fallback_deceleration: 10.0,
+            com_height,
+            solver: Settings::DEFAULT,
+        }
+    }
+}
+
+/// Why a tracker could not be built or a tick was refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControlError {
+    /// A QP parameter is out of range.
+    Qp(imitation::QpParamError),
+    /// The balance gains violate the stability condition.
+    Balance(balance::BalanceError),
+    /// The solver settings are invalid.
+    Solver(crate::qp::SettingsError),
+    /// Another parameter out of range.
+    Parameter {
+        /// Its name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The measured joint positions are not finite (joint index, value).
+    MeasuredJoint {
+        /// Joint index.
+        joint: usize,
+        /// Value.
+        value: f64,
+    },
+    /// The pattern frame contains a non-finite number.
+    PatternNotFinite,
+    /// Kinematics failed.
+    Kinematics(KinematicsError),
+}
+
+impl core::fmt::Display for ControlError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ControlError::Qp(e) => write!(f, "{e}"),
+            ControlError::Balance(e) => write!(f, "{e}"),
+            ControlError::Solver(e) => write!(f, "QP solver settings: {e}"),
+            ControlError::Parameter { name, value } => {
+                write!(f, "controller parameter {name} = {value} is out of range")
+            }
+            ControlError::MeasuredJoint { joint, value } => {
+                write!(
+                    f,
+                    "measured position of joint {joint} is not finite: {value}"
+                )
+            }
+            ControlError::PatternNotFinite => write!(f, "the walking pattern is not finite"),
+            ControlError::Kinematics(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl From<KinematicsError> for ControlError {
+    fn from(e: KinematicsError) -> Self {
+        ControlError::Kinematics(e)
+    }
+}
+
+/// What the robot measured this tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    /// Joint positions (encoders), controller order.
+    pub q: [f64; NQ],
+    /// The ZMP source.
+    pub zmp: ZmpSource,
+}
+
+/// Where the measured ZMP comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ZmpSource {
+    /// Foot force/torque sensors, reduced to the sole origins, world axes.
+    Wrenches([FootWrench; 2]),
+    /// A ZMP computed elsewhere (e.g. the kinematic plant's multibody ZMP).
+    Point([f64; 2]),
+    /// None this tick (balance then uses the reference ZMP: `e_p = 0`).
+    None,
+}
+
+/// Per-tick diagnostics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickReport {
+    /// Status of the QP whose solution was used (the blended one in a
+    /// cascade).
+    pub status: Status,
+    /// Iterations of both QPs together.
+    pub iterations: u32,
+    /// Whether the cascade ran (two QPs).
+    pub cascaded: bool,
+    /// Whether the safe fallback command was used.
+    pub fallback: bool,
+    /// Activation `h` per foot.
+    pub h: [f64; 2],
+    /// Phase per foot.
+    pub phases: [FootPhase; 2],
+    /// Measured ZMP used by the balance controller (or the reference).
+    pub zmp_measured: [f64; 2],
+    /// Measured COM (x, y, z).
+    pub com_measured: [f64; 3],
+    /// Reference-state COM (x, y, z).
+    pub com: [f64; 3],
+    /// Balance command `u`.
+    pub u: [f64; 2],
+    /// Reference-state sole positions (world) per foot.
+    pub soles: [[f64; 3]; 2],
+    /// Reference-state sole yaw per foot.
+    pub sole_yaw: [f64; 2],
+    /// Body orientation error (rad) against upright at the body yaw.
+    pub body_error: f64,
+    /// Body roll, pitch, yaw (rad).
+    pub body_rpy: [f64; 3],
+}
+
+/// The QP-based whole-body tracker of \[P\] IV (or the conventional
+/// baseline): references in, joint commands out. All storage is inside.
+pub struct Tracker {
+    mode: Mode,
+    params: TrackerParams,
+    /// Reference (commanded) state.
+    q: [f64; NQ],
+    base: Pose,
+    v_prev: [f64; NV],
+    com_z_velocity_prev: f64,
+    data: Data<NQ, NV>,
+    measured: Data<NQ, NV>,
+    feet: [FootState; 2],
+    last_support: Option<Support>,
+    qp: Qp,
+    ws_static: Workspace<NV, ME, MI>,
+    ws_blend: Workspace<NV, ME, MI>,
+    v_static: [f64; NV],
+}
+
+fn yaw_of(r: &Matrix3<f64>) -> f64 {
+    libm::atan2(r[(1, 0)], r[(0, 0)])
+}
+
+fn rpy_of(r: &Matrix3<f64>) -> [f64; 3] {
+    let pitch = libm::asin((-r[(2, 0)]).clamp(-1.0, 1.0));
+    let roll = libm::atan2(r[(2, 1)], r[(2, 2)]);
+    [roll, pitch, yaw_of(r)]
+}
+
+fn wrap(a: f64) -> f64 {
+    let two_pi = 2.0 * core::f64::consts::PI;
+    let mut x = libm::fmod(a + core::f64::consts::PI, two_pi);
+    if x < 0.0 {
+        x += two_pi;
+    }
+    x - core::f64::consts::PI
+}
+
+impl Tracker {
+    /// A tracker standing in the configuration `(base, q)` (which must have
+    /// both soles flat on the ground), in `mode`.
+    pub fn new(
+        mode: Mode,
+        params: TrackerParams,
+        base: Pose,
+        q: [f64; NQ],
+    ) -> Result<Self, ControlError> {
+        params.qp.validate().map_err(ControlError::Qp)?;
+        params
+            .balance
+            .validate(params.com_height)
+            .map_err(ControlError::Balance)?;
+        params.solver.validate().map_err(ControlError::Solver)?;
+        for (name, value) in [
+            ("switch_duration", params.switch_duration),
+            ("fallback_deceleration", params.fallback_deceleration),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ControlError::Parameter { name, value });
+            }
+        }
+        let mut data = Data::new(&MODEL);
+        forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q))?;
+        com_jacobian(&MODEL, &mut data);
+        let mut feet = [FootState {
+            phase: FootPhase::Contact,
+            activation: Activation::constant(1.0),
+            hold: [0.0; 4],
+            liftoff_yaw: 0.0,
+            landing: [MonotoneCubic::new(0.0, 0.0, 0.0, 1.0); 3],
+            landing_elapsed: 0.0,
+            contact_start: [0.0; 3],
+        }; 2];
+        for side in Side::BOTH {
+            let pose = frame_placement(&MODEL, &data, ROBOT.legs[side.index()].sole_frame)?;
+            let p = pose.translation.vector;
+            let f = &mut feet[side.index()];
+            f.hold = [p.x, p.y, p.z, yaw_of(pose.rotation.matrix())];
+            f.contact_start = [p.x, p.y, p.z];
+        }
+        Ok(Tracker {
+            mode,
+            params,
+            q,
+            base,
+            v_prev: [0.0; NV],
+            com_z_velocity_prev: 0.0,
+            measured: data.clone(),
+            data,
+            feet,
+            last_support: None,
+            qp: Qp::new(),
+            ws_static: Workspace::new(),
+            ws_blend: Workspace::new(),
+            v_static: [0.0; NV],
+        })
+    }
+
+    /// The commanded joint positions.
+    pub fn q(&self) -> &[f64; NQ] {
+        &self.q
+    }
+
+    /// The reference base placement.
+    pub fn base(&self) -> &Pose {
+        &self.base
+    }
+
+    /// The last commanded generalised velocity.
+    pub fn v(&self) -> &[f64; NV] {
+        &self.v_prev
+    }
+
+    /// Kinematics of the reference state (after a tick).
+    pub fn data(&self) -> &Data<NQ, NV> {
+        &self.data
+    }
+
+    /// The foot states.
+    pub fn feet(&self) -> &[FootState; 2] {
+        &self.feet
+    }
+
+    /// Parameters.
+    pub fn params(&self) -> &TrackerParams {
+        &self.params
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    fn update_feet(&mut self, frame: &PatternFrame) -> Result<[FootTarget; 2], ControlError> {
+        let dt = self.params.qp.dt;
+        let support_changed = self.last_support != Some(frame.support);
+        self.last_support = Some(frame.support);
+        let mut targets = [FootTarget {
+            position: [0.0; 3],
+            velocity: [0.0; 3],
+            yaw: 0.0,
+            yaw_rate: 0.0,
+            task_yaw: 0.0,
+            h: 1.0,
+        }; 2];
+        for side in Side::BOTH {
+            let i = side.index();
+            let leg = &ROBOT.legs[i];
+            let pose = frame_placement(&MODEL, &self.data, leg.sole_frame)?;
+            let p = pose.translation.vector;
+            let yaw_now = yaw_of(pose.rotation.matrix());
+            let fp = frame.footprints[i];
+            let contact = frame.support.in_contact(side);
+            let half = (frame.phase_duration / 2.0).max(dt);
+            let switch = self.params.switch_duration.min(half / 2.0);
+            let vel = self.data_sole_velocity(side);
+            let foot = &mut self.feet[i];
+            let new_phase = if contact {
+                FootPhase::Contact
+            } else if frame.phase_elapsed < half {
+                FootPhase::Swing
+            } else {
+                FootPhase::Landing
+            };
+            if new_phase != foot.phase
+                || (support_changed
+                    && new_phase == FootPhase::Swing
+                    && foot.phase == FootPhase::Swing)
+            {
+                match new_phase {
+                    FootPhase::Contact => {
+                        // touchdown: hold where the foot is (on the ground)
+                        foot.hold = [p.x, p.y, fp_ground(), yaw_now];
+                        foot.contact_start = [p.x, p.y, p.z];
+                        foot.activation.switch_to(1.0, 0.0);
+                    }
+                    FootPhase::Swing => {
+                        foot.liftoff_yaw = yaw_now;
+                        foot.activation.switch_to(0.0, switch);
+                    }
+                    FootPhase::Landing => {
+                        // landing trajectory from the current position and
+                        // velocity to the footprint, in the footprint's axes
+                        let (s, c) = (libm::sin(fp.yaw), libm::cos(fp.yaw));
+                        let to_task =
+                            |v: [f64; 3]| [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]];
+                        let cur = to_task([p.x, p.y, p.z]);
+                        let v = to_task(vel);
+                        let goal = to_task([fp.position[0], fp.position[1], fp_ground()]);
+                        let remaining = (frame.phase_duration - frame.phase_elapsed).max(dt);
+                        for k in 0..3 {
+                            foot.landing[k] = MonotoneCubic::new(cur[k], v[k], goal[k], remaining);
+                        }
+                        foot.landing_elapsed = 0.0;
+                        foot.activation.switch_to(1.0, switch);
+                    }
+                }
+                foot.phase = new_phase;
+            }
+            let t = &mut targets[i];
+            match foot.phase {
+                FootPhase::Contact => {
+                    t.position = [foot.hold[0], foot.hold[1], foot.hold[2]];
+                    t.yaw = foot.hold[3];
+                    t.task_yaw = foot.hold[3];
+                }
+                FootPhase::Swing | FootPhase::Landing => {
+                    // yaw: cosine blend from lift-off to the target over the single support
+                    let sphase =
+                        (frame.phase_elapsed / frame.phase_duration.max(dt)).clamp(0.0, 1.0);
+                    let (b, db) = cosine_blend(sphase);
+                    let dyaw = wrap(fp.yaw - foot.liftoff_yaw);
+                    t.yaw = foot.liftoff_yaw + b * dyaw;
+                    t.yaw_rate = db * dyaw / frame.phase_duration.max(dt);
+                    t.task_yaw = fp.yaw;
+                    if foot.phase == FootPhase::Swing {
+                        t.position = frame.swing[i][0];
+                        t.velocity = frame.swing[i][1];
+                    } else {
+                        let (s, c) = (libm::sin(fp.yaw), libm::cos(fp.yaw));
+                        let mut pt = [0.0; 3];
+                        let mut vt = [0.0; 3];
+                        for k in 0..3 {
+                            let (a, b) = foot.landing[k].eval(foot.landing_elapsed);
+                            pt[k] = a;
+                            vt[k] = b;
+                        }
+                        t.position = [c * pt[0] - s * pt[1], s * pt[0] + c * pt[1], pt[2]];
+                        t.velocity = [c * vt[0] - s * vt[1], s * vt[0] + c * vt[1], vt[2]];
+                        foot.landing_elapsed += dt;
+                    }
+                }
+            }
+            t.h = foot.activation.value();
+            foot.activation.advance(dt);
+        }
+        Ok(targets)
+    }
+
+    fn data_sole_velocity(&self, side: Side) -> [f64; 3] {
+        let mut j = nalgebra::SMatrix::<f64, 6, NV>::zeros();
+        let _ = crate::kinematics::frame_jacobian(
+            &MODEL,
+            &self.data,
+            ROBOT.legs[side.index()].sole_frame,
+            &mut j,
+        );
+        let v = SVector::<f64, NV>::from(self.v_prev);
+        let lin = j.fixed_rows::<3>(0) * v;
+        [lin[0], lin[1], lin[2]]
+    }
+
+    /// One control tick: references from `frame`, measurement `m`; returns
+    /// the commanded joint positions and the diagnostics.
+    pub fn step(
+        &mut self,
+        frame: &PatternFrame,
+        m: &Measurement,
+    ) -> Result<([f64; NQ], TickReport), ControlError> {
+        if let Some((joint, &value)) = m.q.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(ControlError::MeasuredJoint { joint, value });
+        }
+        if !pattern_is_finite(frame) {
+            return Err(ControlError::PatternNotFinite);
+        }
+        let dt = self.params.qp.dt;
+        forward_kinematics(&MODEL, &mut self.data, &self.base, &SVector::from(self.q))?;
+        com_jacobian(&MODEL, &mut self.data);
+        let feet = self.update_feet(frame)?;
+
+        // measured COM: encoders, base placed so the support foot sits at
+        // its reference placement (rigid contact)
+        let support_side = match frame.support {
+            Support::Single(s) => s,
+            Support::Double => Side::Right,
+        };
+        let sole = ROBOT.legs[support_side.index()].sole_frame;
+        forward_kinematics(
+            &MODEL,
+            &mut self.measured,
+            &Pose::identity(),
+            &SVector::from(m.q),
+        )?;
+        let base_from_sole = frame_placement(&MODEL, &self.measured, sole)?;
+        let world_from_sole = frame_placement(&MODEL, &self.data, sole)?;
+        let base_meas = world_from_sole * base_from_sole.inverse();
+        forward_kinematics(&MODEL, &mut self.measured, &base_meas, &SVector::from(m.q))?;
+        crate::kinematics::center_of_mass(&MODEL, &mut self.measured);
+        let c_r = self.measured.com;
+        let p_r = match m.zmp {
+            ZmpSource::Point(p) => p,
+            ZmpSource::Wrenches(w) => {
+                let mut soles = [[0.0; 3]; 2];
+                for side in Side::BOTH {
+                    let s = frame_placement(
+                        &MODEL,
+                        &self.measured,
+                        ROBOT.legs[side.index()].sole_frame,
+                    )?;
+                    soles[side.index()] = [
+                        s.translation.vector.x,
+                        s.translation.vector.y,
+                        s.translation.vector.z,
+                    ];
+                }
+                zmp_from_wrenches(soles, w, fp_ground()).unwrap_or(frame.zmp)
+            }
+            ZmpSource::None => frame.zmp,
+        };
+        let u = balance_command(
+            &self.params.balance,
+            frame.com[1],
+            frame.zmp,
+            p_r,
+            frame.com[0],
+            [c_r.x, c_r.y],
+        );
+
+        let body_yaw = {
+            let y0 = feet[0].yaw;
+            y0 + wrap(feet[1].yaw - y0) / 2.0
+        };
+        let reference = TaskReference {
+            feet,
+            com_velocity_xy: u,
+            com_acceleration_xy: frame.com[2],
+            com_height: self.params.com_height,
+            body_yaw,
+            body_yaw_rate: (feet[0].yaw_rate + feet[1].yaw_rate) / 2.0,
+            knee: frame.knee,
+        };
+        let rows = Rows {
+            data: &self.data,
+            q: &self.q,
+            com_z_velocity_prev: self.com_z_velocity_prev,
+        };
+        let cascaded = needs_cascade(self.mode, &reference);
+        let mut iterations = 0;
+        let solution: Solution;
+        let mut ok;
+        if cascaded {
+            assemble(
+                self.mode,
+                &self.params.qp,
+                &rows,
+                &reference,
+                Dynamic::StaticOnly,
+                &mut self.qp,
+            );
+            let s = self.ws_static.solve(&self.qp, &self.params.solver);
+            iterations += s.iterations;
+            ok = s.status == Status::Optimal;
+            if ok {
+                self.v_static.copy_from_slice(&self.ws_static.x()[..NV]);
+            }
+            assemble(
+                self.mode,
+                &self.params.qp,
+                &rows,
+                &reference,
+                Dynamic::Blended(&self.v_static),
+                &mut self.qp,
+            );
+        } else {
+            ok = true;
+            assemble(
+                self.mode,
+                &self.params.qp,
+                &rows,
+                &reference,
+                Dynamic::StaticOnly,
+                &mut self.qp,
+            );
+        }
+        solution = self.ws_blend.solve(&self.qp, &self.params.solver);
+        iterations += solution.iterations;
+        ok &= solution.status == Status::Optimal;
+
+        let mut v = [0.0; NV];
+        let fallback = !ok || self.ws_blend.x().len() < NV;
+        if fallback {
+            // safe command: decelerate the previous velocities
+            let dv = self.params.fallback_deceleration * dt;
+            for (vi, pi) in v.iter_mut().zip(self.v_prev.iter()) {
+                *vi = pi - pi.clamp(-dv, dv);
+            }
+        } else {
+            v.copy_from_slice(&self.ws_blend.x()[..NV]);
+        }
+        // integrate within the position limits
+        for j in 0..NQ {
+            let lim = &MODEL.joints[j].limits;
+            let q_new = (self.q[j] + v[6 + j] * dt).clamp(lim.lower, lim.upper);
+            v[6 + j] = (q_new - self.q[j]) / dt;
+            self.q[j] = q_new;
+        }
+        let lin = Vector3::new(v[0], v[1], v[2]);
+        let ang = Vector3::new(v[3], v[4], v[5]);
+        let rot = Rotation3::new(ang * dt) * self.base.rotation;
+        // re-orthonormalise against drift
+        let rot = Rotation3::from_matrix_eps(rot.matrix(), 1e-12, 4, rot);
+        self.base = Pose::from_parts(
+            Translation3::from(self.base.translation.vector + lin * dt),
+            rot,
+        );
+        let mut com_z_rate = 0.0;
+        for (i, vi) in v.iter().enumerate() {
+            com_z_rate += self.data.j_com[(2, i)] * vi;
+        }
+        self.com_z_velocity_prev = com_z_rate;
+        self.v_prev = v;
+
+        let base_r = self.data.world_from_base.rotation.matrix();
+        let body_err = rotation_vector(
+            &(Rotation3::from_axis_angle(&Vector3::z_axis(), body_yaw).matrix()
+                * base_r.transpose()),
+        )
+        .norm();
+        let mut soles = [[0.0; 3]; 2];
+        let mut sole_yaw = [0.0; 2];
+        for side in Side::BOTH {
+            let s = frame_placement(&MODEL, &self.data, ROBOT.legs[side.index()].sole_frame)?;
+            soles[side.index()] = [
+                s.translation.vector.x,
+                s.translation.vector.y,
+                s.translation.vector.z,
+            ];
+            sole_yaw[side.index()] = yaw_of(s.rotation.matrix());
+        }
+        let report = TickReport {
+            status: solution.status,
+            iterations,
+            cascaded,
+            fallback,
+            h: [reference.feet[0].h, reference.feet[1].h],
+            phases: [self.feet[0].phase, self.feet[1].phase],
+            zmp_measured: p_r,
+            com_measured: [c_r.x, c_r.y, c_r.z],
+            com: [self.data.com.x, self.data.com.y, self.data.com.z],
+            u,
+            soles,
+            sole_yaw,
+            body_error: body_err,
+            body_rpy: rpy_of(base_r),
+        };
+        Ok((self.q, report))
+    }
+}
+
+/// Height of the ground plane (world z).
+fn fp_ground() -> f64 {
+    0.0
+}
+
+fn pattern_is_finite(f: &PatternFrame) -> bool {
+    let mut ok =
+        f.phase_elapsed.is_finite() && f.phase_duration.is_finite() && f.phase_duration > 0.0;
+    for fp in &f.footprints {
+        ok &= fp.position.iter().all(|x| x.is_finite()) && fp.yaw.is_finite();
+    }
+    for s in &f.swing {
+        ok &= s.iter().flatten().all(|x| x.is_finite());
+    }
+    ok &= f.zmp.iter().all(|x| x.is_finite());
+    ok &= f.com.iter().flatten().all(|x| x.is_finite());
+    ok &= f.knee.iter().flatten().all(|x| x.is_finite());
+    ok
+}

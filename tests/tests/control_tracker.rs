@@ -1,0 +1,260 @@
+//! The QP tracker on synthetic walking patterns (no human, no pattern
+//! generator): standing still, and one step with a smooth COM shift.
+use walkmimic_core::control::imitation::Mode;
+use walkmimic_core::control::pose::standing_pose;
+use walkmimic_core::control::{
+    FootPhase, Footprint, Measurement, PatternFrame, Support, Tracker, TrackerParams, ZmpSource,
+};
+use walkmimic_core::model::Side;
+use walkmimic_core::robot::{MODEL, NQ, ROBOT};
+
+fn standing_frame(t: &Tracker) -> PatternFrame {
+    let d = t.data();
+    let mut fps = [Footprint {
+        position: [0.0; 2],
+        yaw: 0.0,
+    }; 2];
+    for side in Side::BOTH {
+        let s = walkmimic_core::kinematics::frame_placement(
+            &MODEL,
+            d,
+            ROBOT.legs[side.index()].sole_frame,
+        )
+        .unwrap();
+        fps[side.index()] = Footprint {
+            position: [s.translation.vector.x, s.translation.vector.y],
+            yaw: 0.0,
+        };
+    }
+    let q = t.q();
+    PatternFrame {
+        support: Support::Double,
+        phase_elapsed: 0.0,
+        phase_duration: 10.0,
+        footprints: fps,
+        swing: [
+            [[fps[0].position[0], fps[0].position[1], 0.0], [0.0; 3]],
+            [[fps[1].position[0], fps[1].position[1], 0.0], [0.0; 3]],
+        ],
+        zmp: [d.com.x, d.com.y],
+        com: [[d.com.x, d.com.y], [0.0; 2], [0.0; 2]],
+        knee: [[q[ROBOT.legs[0].knee], 0.0], [q[ROBOT.legs[1].knee], 0.0]],
+    }
+}
+
+fn tracker(mode: Mode, com_height: f64) -> Tracker {
+    let (base, q) = standing_pose(com_height).expect("standing pose");
+    let mut t = Tracker::new(mode, TrackerParams::new(com_height), base, q).expect("tracker");
+    // one tick to fill the kinematics
+    let f = {
+        let mut probe = Tracker::new(mode, TrackerParams::new(com_height), base, q).unwrap();
+        let m = Measurement {
+            q,
+            zmp: ZmpSource::None,
+        };
+        let frame0 = PatternFrame {
+            support: Support::Double,
+            phase_elapsed: 0.0,
+            phase_duration: 1.0,
+            footprints: [Footprint {
+                position: [0.0; 2],
+                yaw: 0.0,
+            }; 2],
+            swing: [[[0.0; 3]; 2]; 2],
+            zmp: [0.0; 2],
+            com: [[0.0; 2]; 3],
+            knee: [[q[ROBOT.legs[0].knee], 0.0], [q[ROBOT.legs[1].knee], 0.0]],
+        };
+        let _ = probe.step(&frame0, &m);
+        standing_frame(&probe)
+    };
+    let m = Measurement {
+        q,
+        zmp: ZmpSource::None,
+    };
+    let (_, r) = t.step(&f, &m).expect("tick");
+    assert!(!r.fallback, "{r:?}");
+    t
+}
+
+#[test]
+fn standing_pose_is_flat_and_balanced() {
+    let (base, q) = standing_pose(0.95).unwrap();
+    let mut d = walkmimic_core::kinematics::Data::<NQ, { NQ + 6 }>::new(&MODEL);
+    walkmimic_core::kinematics::forward_kinematics(&MODEL, &mut d, &base, &q.into()).unwrap();
+    walkmimic_core::kinematics::center_of_mass(&MODEL, &mut d);
+    assert!((d.com.z - 0.95).abs() < 1e-8, "COM z {}", d.com.z);
+    for leg in &ROBOT.legs {
+        let s = walkmimic_core::kinematics::frame_placement(&MODEL, &d, leg.sole_frame).unwrap();
+        assert!(s.translation.vector.z.abs() < 1e-9);
+        assert!(
+            (s.rotation.matrix() - nalgebra::Matrix3::identity()).norm() < 1e-9,
+            "flat sole"
+        );
+    }
+    assert!(
+        d.com.x.abs() < 1e-8,
+        "COM above the soles' midpoint: {}",
+        d.com.x
+    );
+}
+
+#[test]
+fn standing_still_stays_still() {
+    for mode in [Mode::Imitation, Mode::Conventional] {
+        let mut t = tracker(mode, 0.95);
+        let q0 = *t.q();
+        let frame = standing_frame(&t);
+        for _ in 0..2000 {
+            let m = Measurement {
+                q: *t.q(),
+                zmp: ZmpSource::None,
+            };
+            let (_, r) = t.step(&frame, &m).expect("tick");
+            assert!(!r.fallback, "{mode:?}: {:?}", r.status);
+        }
+        let drift = t
+            .q()
+            .iter()
+            .zip(&q0)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(drift < 1e-6, "{mode:?}: joints drifted by {drift}");
+    }
+}
+
+/// A step of the left foot: COM shift to the right foot, single support
+/// with a lifted swing trajectory, landing, double support.
+#[test]
+fn one_step_lands_on_the_footprint() {
+    for mode in [Mode::Imitation, Mode::Conventional] {
+        let mut t = tracker(mode, 0.95);
+        let start = standing_frame(&t);
+        let fr = start.footprints[0];
+        let fl = start.footprints[1];
+        let target = Footprint {
+            position: [fl.position[0] + 0.15, fl.position[1]],
+            yaw: 0.0,
+        };
+        let dt = 0.001;
+        let shift = 1.0; // s
+        let single = 0.8;
+        let settle = 1.0;
+        let knee0 = start.knee[0][0];
+        let mut max_slip: f64 = 0.0;
+        let mut max_lift: f64 = 0.0;
+        let mut min_h: f64 = 1.0;
+        let mut cascades = 0;
+        let total = ((shift + single + settle) / dt) as usize;
+        for k in 0..total {
+            let time = k as f64 * dt;
+            let mut f = start;
+            // COM: to the right foot during the shift, stays there, then to the middle of the new double support
+            let smooth = |s: f64| {
+                let s = s.clamp(0.0, 1.0);
+                (3.0 * s * s - 2.0 * s * s * s, (6.0 * s - 6.0 * s * s))
+            };
+            let mid_end = [
+                (fr.position[0] + target.position[0]) / 2.0,
+                (fr.position[1] + target.position[1]) / 2.0,
+            ];
+            let (c, dc) = if time < shift {
+                let (b, db) = smooth(time / shift);
+                (
+                    [
+                        start.com[0][0] + b * (fr.position[0] - start.com[0][0]),
+                        start.com[0][1] + b * (fr.position[1] - start.com[0][1]),
+                    ],
+                    [
+                        db / shift * (fr.position[0] - start.com[0][0]),
+                        db / shift * (fr.position[1] - start.com[0][1]),
+                    ],
+                )
+            } else if time < shift + single {
+                (fr.position, [0.0, 0.0])
+            } else {
+                let (b, db) = smooth((time - shift - single) / 0.6);
+                (
+                    [
+                        fr.position[0] + b * (mid_end[0] - fr.position[0]),
+                        fr.position[1] + b * (mid_end[1] - fr.position[1]),
+                    ],
+                    [
+                        db / 0.6 * (mid_end[0] - fr.position[0]),
+                        db / 0.6 * (mid_end[1] - fr.position[1]),
+                    ],
+                )
+            };
+            f.com = [c, dc, [0.0; 2]];
+            f.zmp = c;
+            if time >= shift && time < shift + single {
+                let s = (time - shift) / single;
+                f.support = Support::Single(Side::Right);
+                f.phase_elapsed = time - shift;
+                f.phase_duration = single;
+                f.footprints = [fr, target];
+                let (b, db) = smooth(s);
+                let z = 0.05 * (std::f64::consts::PI * s).sin();
+                let dz = 0.05 * std::f64::consts::PI / single * (std::f64::consts::PI * s).cos();
+                f.swing[1] = [
+                    [fl.position[0] + 0.15 * b, fl.position[1], z],
+                    [0.15 * db / single, 0.0, dz],
+                ];
+                let bend = 0.6 * (std::f64::consts::PI * s).sin();
+                f.knee[1] = [
+                    knee0 + bend,
+                    0.6 * std::f64::consts::PI / single * (std::f64::consts::PI * s).cos(),
+                ];
+            } else if time >= shift + single {
+                f.support = Support::Double;
+                f.phase_elapsed = time - shift - single;
+                f.footprints = [fr, target];
+            }
+            let m = Measurement {
+                q: *t.q(),
+                zmp: ZmpSource::None,
+            };
+            let (q, r) = t.step(&f, &m).expect("tick");
+            assert!(!r.fallback, "{mode:?} t = {time:.3}: QP {:?}", r.status);
+            for (j, qj) in q.iter().enumerate() {
+                let l = &MODEL.joints[j].limits;
+                assert!(*qj >= l.lower && *qj <= l.upper, "joint {j} within limits");
+            }
+            let slip = ((r.soles[0][0] - fr.position[0]).powi(2)
+                + (r.soles[0][1] - fr.position[1]).powi(2))
+            .sqrt();
+            max_slip = max_slip.max(slip);
+            max_lift = max_lift.max(r.soles[1][2]);
+            min_h = min_h.min(r.h[1]);
+            cascades += usize::from(r.cascaded);
+            if k == total - 1 {
+                assert_eq!(r.phases, [FootPhase::Contact, FootPhase::Contact]);
+                let err = ((r.soles[1][0] - target.position[0]).powi(2)
+                    + (r.soles[1][1] - target.position[1]).powi(2))
+                .sqrt();
+                assert!(
+                    err < 2e-3,
+                    "{mode:?}: left foot landed {err} m from its footprint"
+                );
+                assert!(r.soles[1][2].abs() < 1e-3, "{mode:?}: on the ground");
+            }
+        }
+        assert!(max_slip < 1e-3, "{mode:?}: stance foot slipped {max_slip}");
+        eprintln!(
+            "{mode:?}: lift {max_lift:.4} m, min h {min_h}, {cascades} cascaded ticks, slip {max_slip:.2e}"
+        );
+        assert!(
+            max_lift > 0.03,
+            "{mode:?}: the swing foot lifted only {max_lift} m"
+        );
+        if mode == Mode::Imitation {
+            assert_eq!(min_h, 0.0, "x/z targets switched off in the swing phase");
+            assert!(
+                cascades > 100,
+                "the activation buffer ran the cascade ({cascades} ticks)"
+            );
+        } else {
+            assert_eq!(cascades, 0);
+        }
+    }
+}
