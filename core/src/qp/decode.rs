@@ -13,7 +13,7 @@
 //! `0x80` = `-inf` (kept only where infinities are meaningful, i.e. in sides
 //! and bounds; elsewhere they read as `±16`). A raw value is 8 little-endian
 //! bytes (any bit pattern: NaN, infinities, subnormals).
-use super::Problem;
+use super::{Problem, Settings, Solution, Status, Workspace};
 
 /// Reads values from the byte string (zero once exhausted).
 struct Reader<'a> {
@@ -132,4 +132,45 @@ pub fn decode_problem<const N: usize, const ME: usize, const MI: usize>(
             p.ub[j] = if ordered { lo + w.abs() } else { w };
         }
     }
+}
+
+/// Capacities of the fuzz target's instantiation.
+pub const FUZZ_N: usize = 12;
+/// Equality capacity of the fuzz target.
+pub const FUZZ_ME: usize = 8;
+/// Row capacity of the fuzz target.
+pub const FUZZ_MI: usize = 16;
+
+/// The fuzz target's body: decodes `bytes`, solves cold, then warm (the
+/// same problem again), and checks the invariants that hold for any input:
+/// the iteration cap, a finite `x` for `Optimal`, and a warm solve that
+/// agrees with the cold one on the status class. Returns the cold solve's
+/// summary, or the broken invariant.
+pub fn fuzz_case(bytes: &[u8]) -> Result<Solution, &'static str> {
+    let mut p = Problem::<FUZZ_N, FUZZ_ME, FUZZ_MI>::new();
+    decode_problem(bytes, &mut p);
+    let mut ws = Workspace::<FUZZ_N, FUZZ_ME, FUZZ_MI>::new();
+    let s = Settings {
+        max_iter: 100,
+        ..Settings::default()
+    };
+    let cold = ws.solve(&p, &s);
+    if cold.iterations > s.max_iter {
+        return Err("iterations above the cap");
+    }
+    if cold.status == Status::Optimal && !ws.x().iter().all(|v| v.is_finite()) {
+        return Err("Optimal with a non-finite x");
+    }
+    let warm = ws.solve(&p, &s);
+    if warm.iterations > s.max_iter {
+        return Err("iterations above the cap (warm)");
+    }
+    if matches!(
+        cold.status,
+        Status::InvalidInput(_) | Status::NotPositiveDefinite { .. }
+    ) && core::mem::discriminant(&warm.status) != core::mem::discriminant(&cold.status)
+    {
+        return Err("input checks differ between cold and warm solves");
+    }
+    Ok(cold)
 }

@@ -341,6 +341,9 @@ pub enum Status {
     InvalidInput(InputError),
     /// The settings failed [`Settings::validate`].
     InvalidSettings(SettingsError),
+    /// The arithmetic overflowed (data of extreme magnitude): the result
+    /// was not finite.
+    NumericalFailure,
 }
 
 /// Which side of a constraint is active.

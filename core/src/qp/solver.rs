@@ -483,6 +483,11 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
                 }
             }
         }
+        let finite = self.x[..n].iter().all(|v| v.is_finite())
+            && self.lam[..self.q].iter().all(|v| v.is_finite());
+        if !finite {
+            return Status::NumericalFailure;
+        }
         self.export();
         Status::Optimal
     }

@@ -6,6 +6,7 @@ mod inspect;
 mod kinematics;
 mod model;
 mod mvn;
+pub mod qp;
 mod replay;
 
 /// walkmimic: a humanoid robot imitates a walking human, live.
@@ -28,6 +29,8 @@ enum Command {
     Replay(replay::Args),
     /// The Xsens MVN network stream: listen live, decode a saved datagram.
     Mvn(mvn::Args),
+    /// The QP solver on qpbenchmark `.npz` problems: solve one, or a table.
+    Qp(qp::Args),
 }
 
 /// Parses the command line and runs the subcommand.
@@ -39,6 +42,7 @@ pub fn main() -> ExitCode {
         Command::Inspect(a) => inspect::run(a),
         Command::Replay(a) => replay::run(a),
         Command::Mvn(a) => mvn::run(a),
+        Command::Qp(a) => qp::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
