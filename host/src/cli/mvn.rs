@@ -85,49 +85,53 @@ pub fn run(a: Args) -> super::CliResult {
                     ),
                 }),
             };
+            let (tx, samples) = std::sync::mpsc::sync_channel(16_384);
             let cfg = ReceiverConfig {
                 bind: SocketAddr::new(bind, port),
                 sender,
                 character_id,
+                sink: Some(tx),
                 ..Default::default()
             };
-            let (rx, mut reader) = Receiver::spawn(cfg)?;
+            let (rx, _reader) = Receiver::spawn(cfg)?;
             eprintln!("listening on {}", rx.local_addr());
             let stop = Arc::new(AtomicBool::new(false));
             let s2 = stop.clone();
             ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed))?;
             let start = Instant::now();
-            let mut last_seq = 0;
             let mut printed = 0u64;
+            let out = std::io::stdout();
+            let mut out = std::io::BufWriter::new(out.lock());
+            use std::io::Write;
             while !stop.load(Ordering::Relaxed) {
-                let s = reader.read();
-                if s.seq != last_seq {
-                    last_seq = s.seq;
+                if let Ok(s) = samples.recv_timeout(Duration::from_millis(20)) {
                     printed += 1;
                     if json {
-                        println!("{}", live_json(&s));
+                        writeln!(out, "{}", live_json(&s))?;
                     } else {
                         let k = |side| {
                             s.human
                                 .angle(side, walkmimic_core::model::HumanDof::KneeFlexion)
                                 .to_degrees()
                         };
-                        println!(
+                        writeln!(
+                            out,
                             "sample {:>8}  t {:>9.3} s  knee R {:6.1}  L {:6.1} deg",
                             s.sample_counter,
                             s.time_code_ms as f64 / 1000.0,
                             k(walkmimic_core::model::Side::Right),
                             k(walkmimic_core::model::Side::Left)
-                        );
+                        )?;
                     }
+                    out.flush()?;
                 }
                 if count.is_some_and(|c| printed >= c)
                     || seconds.is_some_and(|t| start.elapsed().as_secs_f64() >= t)
                 {
                     break;
                 }
-                std::thread::sleep(Duration::from_millis(1));
             }
+            drop(out);
             let stats = rx.stop();
             if json {
                 println!("{}", serde_json::json!({ "stats": stats }));

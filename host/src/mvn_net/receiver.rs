@@ -46,6 +46,11 @@ pub struct ReceiverConfig {
     pub character_id: u8,
     /// Name of the receiver thread.
     pub thread_name: String,
+    /// Also send every published sample here (never blocking: when the
+    /// channel is full the sample is counted in `sink_dropped`). For tools
+    /// such as `walkmimic mvn listen` that want every sample; the real-time
+    /// thread reads the handoff instead.
+    pub sink: Option<std::sync::mpsc::SyncSender<LiveSample>>,
 }
 
 impl Default for ReceiverConfig {
@@ -55,6 +60,7 @@ impl Default for ReceiverConfig {
             sender: None,
             character_id: 0,
             thread_name: "mvn-rx".into(),
+            sink: None,
         }
     }
 }
@@ -97,6 +103,8 @@ pub struct ReceiverStats {
     pub other_character: u64,
     /// Complete samples that could not be converted.
     pub conversion_errors: u64,
+    /// Samples the sink channel had no room for.
+    pub sink_dropped: u64,
     /// Malformed datagrams by error kind (only kinds that occurred).
     pub malformed: Vec<(String, u64)>,
 }
@@ -120,6 +128,7 @@ struct Counters {
     foreign: AtomicU64,
     other_character: AtomicU64,
     conversion_errors: AtomicU64,
+    sink_dropped: AtomicU64,
     malformed: [AtomicU64; MvnErrorKind::COUNT],
 }
 
@@ -137,6 +146,7 @@ impl Counters {
             foreign: g(&self.foreign),
             other_character: g(&self.other_character),
             conversion_errors: g(&self.conversion_errors),
+            sink_dropped: g(&self.sink_dropped),
             malformed: MvnErrorKind::ALL
                 .iter()
                 .filter_map(|k| {
@@ -536,13 +546,19 @@ impl State {
             Ok(human) => {
                 self.seq += 1;
                 self.previous = Some(human);
-                self.writer.write(LiveSample {
+                let live = LiveSample {
                     seq: self.seq,
                     sample_counter: n,
                     time_code_ms,
                     received_at: Instant::now(),
                     human,
-                });
+                };
+                self.writer.write(live);
+                if let Some(tx) = &self.cfg.sink
+                    && tx.try_send(live).is_err()
+                {
+                    Self::add(&self.counters.sink_dropped, 1);
+                }
                 Self::add(&self.counters.published, 1);
             }
             Err(_) => Self::add(&self.counters.conversion_errors, 1),
