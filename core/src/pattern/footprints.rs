@@ -1,0 +1,299 @@
+//! # Marionette, footprints and swing via points (\[P\] III-B)
+//!
+//! The adapted human joint angles `q` drive the robot's own forward
+//! kinematics, its base turned as the human pelvis (position irrelevant):
+//! the *marionette*. Its sole frames `m_r(t)`, `m_l(t)` (world axes, robot
+//! size) are sampled every [`super::PatternParams::marionette_period`] into
+//! a short history, with the human feet's headings `ψ_r(t)`, `ψ_l(t)`
+//! (direction from the ankle to the ball of the foot over the ground).
+//!
+//! At a strike of foot `F` while `S` supports (time `t_s`), the new
+//! footprint is
+//!
+//! ```text
+//!   f_F = f_S + (m_F(t_s) − m_S(t_s))_xy,      yaw_F = ψ_F(t_s)
+//! ```
+//!
+//! (yaw unwrapped to stay continuous with the previous yaw of that foot).
+//! The first footprints (at the first sample) are the marionette's soles
+//! with its base placed at the human pelvis, so the footprints lie in the
+//! human's world frame near the human's own feet.
+//!
+//! The swing of `F` (single support of `S`, from `F`'s foot-off `t_0` to
+//! its strike `t_1`) gets [`VIA_POINTS`] via points taken time-uniformly,
+//! `t_i = t_0 + i (t_1 − t_0)/(K − 1)`, from the marionette's relative foot
+//! trajectory `r(t) = m_F(t) − m_S(t)`:
+//!
+//! ```text
+//!   xy_i = f_S + r_xy(t_i) + (1 − u_i) (f_F,prev − f_S − r_xy(t_0)),    u_i = i/(K − 1)
+//!   z_i  = r_z(t_i) − ((1 − u_i) r_z(t_0) + u_i r_z(t_1))
+//!   yaw_i = yaw_F,prev + u_i (yaw_F − yaw_F,prev)
+//! ```
+//!
+//! so that the first via point is the footprint the foot lifts from, the
+//! last the one it lands on, and the height is zero at both ends.
+use super::ring::Ring;
+use super::stance::Stance;
+use crate::model::Side;
+
+/// Number of swing via points.
+pub const VIA_POINTS: usize = 8;
+
+/// Capacity of the marionette history (2.56 s at the default 10 ms period).
+pub const HISTORY: usize = 256;
+
+/// A footprint: where a sole frame stands on the ground.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Footprint {
+    /// Which foot.
+    pub side: Side,
+    /// Sole frame origin over the ground (world x, y; m).
+    pub position: [f64; 2],
+    /// Heading (rad, about world z; unwrapped, continuous per foot).
+    pub yaw: f64,
+    /// When the foot was placed (s, source clock): its strike, or the first
+    /// sample for the initial footprints.
+    pub time: f64,
+}
+
+/// A via point of a swing trajectory.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViaPoint {
+    /// Time (s, source clock).
+    pub time: f64,
+    /// Sole frame origin: world x, y and height above the ground (m).
+    pub position: [f64; 3],
+    /// Heading (rad).
+    pub yaw: f64,
+}
+
+/// The swing of one foot during a single support.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Swing {
+    /// The swinging foot.
+    pub side: Side,
+    /// Foot-off (s).
+    pub t_start: f64,
+    /// Strike (s).
+    pub t_end: f64,
+    /// The footprint it lifts from (None: the foot was in the air at the
+    /// start of the recording).
+    pub from: Option<Footprint>,
+    /// The footprint it lands on.
+    pub to: Footprint,
+    /// Via points, time-uniform from `t_start` to `t_end`.
+    pub via: [ViaPoint; VIA_POINTS],
+    /// Whether the marionette history reached back to `t_start` (else the
+    /// first via points start at the oldest sample kept).
+    pub complete: bool,
+}
+
+/// One stance phase of the timeline.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Phase {
+    /// Sequence number (0 for the first phase).
+    pub id: u64,
+    /// The stance state.
+    pub state: Stance,
+    /// When it begins (s, source clock).
+    pub t_start: f64,
+    /// The footprints in this phase, right then left (`None`: that foot has
+    /// not touched the ground yet).
+    pub feet: [Option<Footprint>; 2],
+    /// The foot whose strike began this phase.
+    pub strike: Option<Side>,
+    /// For a single support whose end is known: the swing of the other foot.
+    pub swing: Option<Swing>,
+    /// Whether this is the initial phase (at the first sample).
+    pub initial: bool,
+}
+
+/// One marionette sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MarionetteSample {
+    /// Time (s, source clock).
+    pub time: f64,
+    /// Sole frame origins (world axes, base at the origin), right then left.
+    pub sole: [[f64; 3]; 2],
+    /// Human foot headings as unit ground vectors, right then left.
+    pub heading: [[f64; 2]; 2],
+    /// Human pelvis over the ground (x, y).
+    pub pelvis: [f64; 2],
+}
+
+impl MarionetteSample {
+    /// All zeros.
+    pub const ZERO: MarionetteSample = MarionetteSample {
+        time: 0.0,
+        sole: [[0.0; 3]; 2],
+        heading: [[1.0, 0.0]; 2],
+        pelvis: [0.0; 2],
+    };
+
+    /// Heading angle (rad, in (−π, π]) of `side`.
+    pub fn heading_angle(&self, side: Side) -> f64 {
+        let h = self.heading[side.index()];
+        libm::atan2(h[1], h[0])
+    }
+}
+
+fn lerp(a: f64, b: f64, u: f64) -> f64 {
+    a + u * (b - a)
+}
+
+/// The marionette history, interpolated in time.
+pub type History = Ring<MarionetteSample, HISTORY>;
+
+/// The marionette at time `t`, linearly interpolated (headings
+/// renormalised); clamped to the oldest/newest sample outside the history.
+pub fn marionette_at(h: &History, t: f64) -> Option<MarionetteSample> {
+    let n = h.len();
+    let first = *h.get(0)?;
+    let last = *h.last()?;
+    if t <= first.time {
+        return Some(first);
+    }
+    if t >= last.time {
+        return Some(last);
+    }
+    // Binary search for the last sample with time <= t.
+    let (mut lo, mut hi) = (0usize, n - 1);
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if h.get(mid).is_some_and(|s| s.time <= t) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let a = *h.get(lo)?;
+    let b = *h.get(hi)?;
+    let u = if b.time > a.time {
+        (t - a.time) / (b.time - a.time)
+    } else {
+        0.0
+    };
+    let mut out = a;
+    out.time = t;
+    for k in 0..2 {
+        for i in 0..3 {
+            out.sole[k][i] = lerp(a.sole[k][i], b.sole[k][i], u);
+        }
+        let hx = lerp(a.heading[k][0], b.heading[k][0], u);
+        let hy = lerp(a.heading[k][1], b.heading[k][1], u);
+        let n = libm::sqrt(hx * hx + hy * hy);
+        out.heading[k] = if n > 1e-9 {
+            [hx / n, hy / n]
+        } else {
+            a.heading[k]
+        };
+    }
+    out.pelvis = [
+        lerp(a.pelvis[0], b.pelvis[0], u),
+        lerp(a.pelvis[1], b.pelvis[1], u),
+    ];
+    Some(out)
+}
+
+/// `a` moved by a multiple of 2π to be within π of `near`.
+pub fn unwrap_near(a: f64, near: f64) -> f64 {
+    let tau = 2.0 * core::f64::consts::PI;
+    let d = a - near;
+    let k = libm::round(d / tau);
+    if k.is_finite() { a - k * tau } else { a }
+}
+
+/// The footprint of foot `f` striking at `t` while `support` stands
+/// (see the [module docs](self)); `prev_yaw` is `f`'s previous yaw, if any.
+pub fn next_footprint(
+    h: &History,
+    f: Side,
+    t: f64,
+    support: &Footprint,
+    prev_yaw: Option<f64>,
+) -> Option<Footprint> {
+    let m = marionette_at(h, t)?;
+    let (i, j) = (f.index(), support.side.index());
+    let d = [m.sole[i][0] - m.sole[j][0], m.sole[i][1] - m.sole[j][1]];
+    Some(Footprint {
+        side: f,
+        position: [support.position[0] + d[0], support.position[1] + d[1]],
+        yaw: unwrap_near(m.heading_angle(f), prev_yaw.unwrap_or(support.yaw)),
+        time: t,
+    })
+}
+
+/// The initial footprint of `f` at `t`: the marionette's sole with its base
+/// at the human pelvis.
+pub fn initial_footprint(h: &History, f: Side, t: f64) -> Option<Footprint> {
+    let m = marionette_at(h, t)?;
+    let i = f.index();
+    Some(Footprint {
+        side: f,
+        position: [m.pelvis[0] + m.sole[i][0], m.pelvis[1] + m.sole[i][1]],
+        yaw: m.heading_angle(f),
+        time: t,
+    })
+}
+
+/// The swing of `to.side` from `t0` to `to.time` over the support `support`
+/// (see the [module docs](self)).
+pub fn swing(
+    h: &History,
+    support: &Footprint,
+    from: Option<Footprint>,
+    to: Footprint,
+    t0: f64,
+) -> Option<Swing> {
+    let f = to.side;
+    let t1 = to.time;
+    let (i, j) = (f.index(), support.side.index());
+    let rel = |t: f64| -> Option<[f64; 3]> {
+        let m = marionette_at(h, t)?;
+        Some([
+            m.sole[i][0] - m.sole[j][0],
+            m.sole[i][1] - m.sole[j][1],
+            m.sole[i][2] - m.sole[j][2],
+        ])
+    };
+    let r0 = rel(t0)?;
+    let r1 = rel(t1)?;
+    let corr = match from {
+        Some(p) => [
+            p.position[0] - support.position[0] - r0[0],
+            p.position[1] - support.position[1] - r0[1],
+        ],
+        None => [0.0; 2],
+    };
+    let yaw0 = from.map_or(to.yaw, |p| p.yaw);
+    let mut via = [ViaPoint {
+        time: t0,
+        position: [0.0; 3],
+        yaw: 0.0,
+    }; VIA_POINTS];
+    let last = (VIA_POINTS - 1) as f64;
+    for (k, v) in via.iter_mut().enumerate() {
+        let u = k as f64 / last;
+        let t = t0 + u * (t1 - t0);
+        let r = rel(t)?;
+        *v = ViaPoint {
+            time: t,
+            position: [
+                support.position[0] + r[0] + (1.0 - u) * corr[0],
+                support.position[1] + r[1] + (1.0 - u) * corr[1],
+                r[2] - ((1.0 - u) * r0[2] + u * r1[2]),
+            ],
+            yaw: yaw0 + u * (to.yaw - yaw0),
+        };
+    }
+    let complete = h.get(0).is_some_and(|s| s.time <= t0 + 1e-9);
+    Some(Swing {
+        side: f,
+        t_start: t0,
+        t_end: t1,
+        from,
+        to,
+        via,
+        complete,
+    })
+}

@@ -1,0 +1,923 @@
+//! # From human motion to footprints and a balanced walking pattern (\[P\] III)
+//!
+//! Everything here runs inside the 1 kHz tick, allocation-free and with
+//! fixed-size storage. One [`Pattern`] takes, every control period `Δt`, the
+//! newest human sample and returns the walking pattern for a *delayed* time
+//! `t_d`, [`PREVIEW`] periods (1.6 s at 1 kHz) behind the front:
+//!
+//! ```text
+//!   human sample ──► upsampling ──► adaptation (eq. 1) ──► q(t)  ──────────────┐ delay line
+//!        │                                  └─► marionette FK ──► m_r, m_l     │ (N + 1 slots:
+//!        └─► stance FSM (Fig. 4) ──► stance changes ──► footprints ──► p_ref(t) ┘  q, p_ref)
+//!                                                              preview control (eq. 2)
+//!                                                     ──► q(t_d), q̇(t_d), p_ref(t_d), c(t_d), ċ, c̈
+//! ```
+//!
+//! - [`adapt`]: the joint tracking systems of \[P\] eq. 1 and Fig. 3.
+//! - [`stance`]: the support conditions and the state machine of Fig. 4.
+//! - [`footprints`]: the marionette, the footprints and the swing via points.
+//! - [`zmp`]: the reference ZMP of \[P\] III-C1.
+//! - [`preview`]: the cart-table model of \[P\] eq. 2 under Kajita's preview
+//!   control.
+//!
+//! ## Time
+//! All times are on the human source's clock ([`HumanSample::time`]).
+//! Human samples come at the source rate (30 to 240 Hz); the tick runs at
+//! `1/Δt`. **Upsampling is linear interpolation** between the last two
+//! samples on a *front clock* `τ` that advances by `Δt` per tick and is
+//! kept within `[t_{n−1}, t_n]` (the last two sample times): the front runs
+//! at most one source period behind the newest sample, and holds the newest
+//! sample when the next one is late. The stance estimator runs on the
+//! source samples themselves. The delayed time is the front time of the
+//! slot leaving the delay line, `t_d = τ(k − N)`.
+//!
+//! Since the front is 1.6 s ahead of the output, every stance change and
+//! footprint within the preview window is known when the output needs it;
+//! when a change is recognised (a little after it happened: the support
+//! conditions' minimum times), the reference ZMP already written for later
+//! slots is rewritten from the change on.
+//!
+//! ## Memory
+//! A `Pattern` for TORO is about 250 kB (the delay line holds `N + 1`
+//! joint vectors and references). Build it in place: [`Pattern::EMPTY`] is
+//! a `const` (usable in a `static` or written into `Box::new_uninit`), then
+//! [`Pattern::init`] sets it up without any large temporary.
+pub mod adapt;
+pub mod footprints;
+pub mod preview;
+pub mod ring;
+pub mod stance;
+pub mod zmp;
+
+pub use adapt::{AdaptParams, AdaptReport, Adapter};
+pub use footprints::{Footprint, Phase, Swing, VIA_POINTS, ViaPoint};
+pub use preview::{PREVIEW, PreviewParams};
+pub use stance::{Stance, StanceChange, StanceParams};
+pub use zmp::ZmpParams;
+
+use crate::human::{HumanSample, Segment, rot};
+use crate::kinematics::{self, Data, KinematicsError, Pose};
+use crate::model::{Model, RobotInfo, Side, SoleRect};
+use footprints::{History, MarionetteSample};
+use nalgebra::{Rotation3, SVector, Translation3};
+use preview::{CartTable, PreviewGains};
+use ring::Ring;
+use stance::StanceEstimator;
+use zmp::{Timeline, ZmpReference};
+
+/// Slots of the delay line: the output slot and the `N` previewed ones.
+pub const SLOTS: usize = PREVIEW + 1;
+
+/// Every parameter of the pattern.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PatternParams {
+    /// Control period `Δt` (s).
+    pub dt: f64,
+    /// Joint-angle adaptation.
+    pub adapt: AdaptParams,
+    /// Support conditions.
+    pub stance: StanceParams,
+    /// Reference ZMP.
+    pub zmp: ZmpParams,
+    /// Preview control (its `com_height` is the cart-table height).
+    pub preview: PreviewParams,
+    /// Period (s) of the marionette samples kept for footprints and swings.
+    pub marionette_period: f64,
+}
+
+impl PatternParams {
+    /// 1 kHz, every part at its defaults, marionette every 10 ms.
+    pub const DEFAULT: PatternParams = PatternParams {
+        dt: 0.001,
+        adapt: AdaptParams::DEFAULT,
+        stance: StanceParams::DEFAULT,
+        zmp: ZmpParams::DEFAULT,
+        preview: PreviewParams::DEFAULT,
+        marionette_period: 0.01,
+    };
+}
+
+impl Default for PatternParams {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// A field of a human sample the pattern reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputField {
+    /// [`HumanSample::time`].
+    Time,
+    /// A leg angle: side and index ([`crate::human::dof_index`]).
+    LegAngle {
+        /// Side.
+        side: Side,
+        /// DoF index.
+        dof: usize,
+    },
+    /// The pelvis orientation.
+    PelvisOrientation,
+    /// The pelvis position.
+    PelvisPosition,
+    /// An ankle position.
+    FootPosition(Side),
+    /// An ankle velocity.
+    FootVelocity(Side),
+    /// A ball-of-foot position.
+    ToePosition(Side),
+    /// A ball-of-foot velocity.
+    ToeVelocity(Side),
+}
+
+/// Why a human sample was rejected (the last good one is held).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InputError {
+    /// A value is NaN or infinite.
+    NonFinite {
+        /// Which.
+        field: InputField,
+        /// The value.
+        value: f64,
+    },
+    /// The pelvis quaternion has (near) zero norm.
+    DegenerateOrientation {
+        /// Its norm.
+        norm: f64,
+    },
+    /// The sample is older than the last one accepted.
+    TimeWentBack {
+        /// The sample's time.
+        time: f64,
+        /// The last accepted time.
+        last: f64,
+    },
+}
+
+/// What happened to this tick's human sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InputStatus {
+    /// A new sample was accepted.
+    New,
+    /// The same sample as before (no new sample this tick).
+    Held,
+    /// The sample was rejected; the last good one is held.
+    Rejected(InputError),
+}
+
+/// Why the pattern cannot go on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PatternError {
+    /// [`Pattern::init`] has not run (or failed).
+    NotInitialised,
+    /// A parameter is out of range.
+    BadParameter {
+        /// Parameter name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The adaptation could not be set up.
+    Adapt(adapt::AdaptError),
+    /// The preview gains could not be computed.
+    Preview(preview::PreviewError),
+    /// The stance estimator failed.
+    Stance(stance::StanceError),
+    /// The marionette's kinematics failed.
+    Kinematics(KinematicsError),
+    /// More stance phases within the delay than the timeline holds.
+    TimelineFull {
+        /// Its capacity.
+        capacity: usize,
+    },
+    /// The robot description lacks a leg sole frame.
+    NoSoleFrame {
+        /// Frame index asked for.
+        frame: usize,
+    },
+}
+
+impl core::fmt::Display for PatternError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            PatternError::NotInitialised => write!(f, "pattern not initialised"),
+            PatternError::BadParameter { name, value } => {
+                write!(f, "pattern parameter {name} = {value} is out of range")
+            }
+            PatternError::Adapt(e) => write!(f, "adaptation: {e:?}"),
+            PatternError::Preview(e) => write!(f, "preview control: {e:?}"),
+            PatternError::Stance(e) => write!(f, "stance estimation: {e:?}"),
+            PatternError::Kinematics(e) => write!(f, "marionette: {e}"),
+            PatternError::TimelineFull { capacity } => {
+                write!(f, "more than {capacity} stance phases within the delay")
+            }
+            PatternError::NoSoleFrame { frame } => write!(f, "no sole frame {frame}"),
+        }
+    }
+}
+
+impl core::error::Error for PatternError {}
+
+/// The walking pattern at the delayed time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PatternOutput<const NQ: usize> {
+    /// Delayed time `t_d` (s, source clock).
+    pub time: f64,
+    /// Adapted joint angles at `t_d` (rad, controller order).
+    pub q: [f64; NQ],
+    /// Adapted joint velocities at `t_d` (rad/s).
+    pub qd: [f64; NQ],
+    /// Stance state at `t_d`.
+    pub stance: Stance,
+    /// When the current phase began (s).
+    pub phase_start: f64,
+    /// `t_d − phase_start` (s).
+    pub time_in_phase: f64,
+    /// When the current phase ends, if known (it is unless the phase lasts
+    /// longer than the preview).
+    pub phase_end: Option<f64>,
+    /// The phase's duration: known (`phase_end − phase_start`), else the
+    /// last completed phase of the same kind (single/double), else 0.5 s
+    /// for a single and 0.1 s for a double support.
+    pub phase_duration: f64,
+    /// Where each foot is or last stood, right then left.
+    pub feet: [Option<Footprint>; 2],
+    /// The next footprint to be placed after `t_d`, if known.
+    pub next_footprint: Option<Footprint>,
+    /// In single support with known end: the swing foot's via points.
+    pub swing: Option<Swing>,
+    /// Reference ZMP at `t_d` (world x, y).
+    pub zmp_ref: [f64; 2],
+    /// ZMP of the cart-table model at `t_d`.
+    pub zmp: [f64; 2],
+    /// COM position (x, y) from preview control.
+    pub com: [f64; 2],
+    /// COM velocity.
+    pub com_velocity: [f64; 2],
+    /// COM acceleration.
+    pub com_acceleration: [f64; 2],
+    /// COM height of the cart-table model (m).
+    pub com_height: f64,
+    /// What happened to this tick's input sample.
+    pub input: InputStatus,
+}
+
+/// The parts of a human sample the pattern uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct InputSample {
+    time: f64,
+    legs: [[f64; 6]; 2],
+    pelvis_q: [f64; 4],
+    pelvis_p: [f64; 3],
+    feet: [[f64; 3]; 2],
+    toes: [[f64; 3]; 2],
+}
+
+fn check_finite(field: InputField, v: &[f64]) -> Result<(), InputError> {
+    match v.iter().find(|x| !x.is_finite()) {
+        Some(&value) => Err(InputError::NonFinite { field, value }),
+        None => Ok(()),
+    }
+}
+
+fn validate(s: &HumanSample) -> Result<InputSample, InputError> {
+    check_finite(InputField::Time, &[s.time])?;
+    for side in Side::BOTH {
+        let i = side.index();
+        for (dof, &v) in s.legs[i].iter().enumerate() {
+            if !v.is_finite() {
+                return Err(InputError::NonFinite {
+                    field: InputField::LegAngle { side, dof },
+                    value: v,
+                });
+            }
+        }
+        check_finite(InputField::FootPosition(side), &s.feet[i].position)?;
+        check_finite(InputField::FootVelocity(side), &s.feet[i].velocity)?;
+        check_finite(InputField::ToePosition(side), &s.toes[i].position)?;
+        check_finite(InputField::ToeVelocity(side), &s.toes[i].velocity)?;
+    }
+    let pelvis = s.segment(Segment::Pelvis);
+    check_finite(InputField::PelvisOrientation, &pelvis.orientation)?;
+    check_finite(InputField::PelvisPosition, &pelvis.position)?;
+    let q = pelvis.orientation;
+    let norm = libm::sqrt(q.iter().map(|v| v * v).sum::<f64>());
+    if norm < 0.5 {
+        return Err(InputError::DegenerateOrientation { norm });
+    }
+    Ok(InputSample {
+        time: s.time,
+        legs: s.legs,
+        pelvis_q: q.map(|v| v / norm),
+        pelvis_p: pelvis.position,
+        feet: [s.feet[0].position, s.feet[1].position],
+        toes: [s.toes[0].position, s.toes[1].position],
+    })
+}
+
+fn lerp3(a: [f64; 3], b: [f64; 3], u: f64) -> [f64; 3] {
+    [
+        a[0] + u * (b[0] - a[0]),
+        a[1] + u * (b[1] - a[1]),
+        a[2] + u * (b[2] - a[2]),
+    ]
+}
+
+fn interpolate(a: &InputSample, b: &InputSample, u: f64) -> InputSample {
+    let mut s = *a;
+    s.time = a.time + u * (b.time - a.time);
+    for k in 0..2 {
+        for d in 0..6 {
+            s.legs[k][d] = a.legs[k][d] + u * (b.legs[k][d] - a.legs[k][d]);
+        }
+        s.feet[k] = lerp3(a.feet[k], b.feet[k], u);
+        s.toes[k] = lerp3(a.toes[k], b.toes[k], u);
+    }
+    s.pelvis_p = lerp3(a.pelvis_p, b.pelvis_p, u);
+    let d: f64 = (0..4).map(|k| a.pelvis_q[k] * b.pelvis_q[k]).sum();
+    let sb = if d < 0.0 { -1.0 } else { 1.0 };
+    let q = [0, 1, 2, 3].map(|k| a.pelvis_q[k] + u * (sb * b.pelvis_q[k] - a.pelvis_q[k]));
+    let n = libm::sqrt(q.iter().map(|v| v * v).sum::<f64>());
+    s.pelvis_q = if n > 1e-9 {
+        q.map(|v| v / n)
+    } else {
+        a.pelvis_q
+    };
+    s
+}
+
+/// The walking pattern generator (see the [module docs](self)).
+#[derive(Clone)]
+pub struct Pattern<const NQ: usize, const NV: usize> {
+    model: Option<&'static Model<NQ>>,
+    robot: Option<&'static RobotInfo<NQ>>,
+    params: PatternParams,
+    soles: [SoleRect; 2],
+    sole_frames: [usize; 2],
+    adapter: Adapter<NQ>,
+    stance: Option<StanceEstimator>,
+    gains: PreviewGains,
+    cart: Option<CartTable>,
+    // Input and front clock.
+    prev_in: Option<InputSample>,
+    new_in: Option<InputSample>,
+    tau: f64,
+    // Marionette.
+    data: Option<Data<NQ, NV>>,
+    history: History,
+    next_history: f64,
+    // Stance changes waiting for the marionette to reach them.
+    pending: Ring<StanceChange, 16>,
+    phases: Timeline,
+    phase_count: u64,
+    // Delay line.
+    slot_tau: Ring<f64, SLOTS>,
+    slot_zmp: Ring<[f64; 2], SLOTS>,
+    slot_q: Ring<[f64; NQ], SLOTS>,
+    recompute_from: Option<f64>,
+    last_q_out: Option<[f64; NQ]>,
+    last_adapt: AdaptReport,
+    delayed_time: Option<f64>,
+}
+
+const NO_SOLE: SoleRect = SoleRect {
+    x_min: 0.0,
+    x_max: 0.0,
+    y_min: 0.0,
+    y_max: 0.0,
+};
+
+impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
+    /// A pattern that is not set up; [`Pattern::init`] must run before
+    /// [`Pattern::step`].
+    pub const EMPTY: Self = Pattern {
+        model: None,
+        robot: None,
+        params: PatternParams::DEFAULT,
+        soles: [NO_SOLE; 2],
+        sole_frames: [0; 2],
+        adapter: Adapter::EMPTY,
+        stance: None,
+        gains: PreviewGains::ZERO,
+        cart: None,
+        prev_in: None,
+        new_in: None,
+        tau: 0.0,
+        data: None,
+        history: Ring::new(MarionetteSample::ZERO),
+        next_history: 0.0,
+        pending: Ring::new(EMPTY_CHANGE),
+        phases: Ring::new(EMPTY_PHASE),
+        phase_count: 0,
+        slot_tau: Ring::new(0.0),
+        slot_zmp: Ring::new([0.0; 2]),
+        slot_q: Ring::new([0.0; NQ]),
+        recompute_from: None,
+        last_q_out: None,
+        last_adapt: AdaptReport {
+            rejected: 0,
+            first_rejected: None,
+            saturated: 0,
+        },
+        delayed_time: None,
+    };
+
+    /// Sets the pattern up in place for the robot `model`/`robot` (clears
+    /// any previous state; computes the preview gains, bounded).
+    pub fn init(
+        &mut self,
+        model: &'static Model<NQ>,
+        robot: &'static RobotInfo<NQ>,
+        params: &PatternParams,
+    ) -> Result<(), PatternError> {
+        self.model = None;
+        if !(params.dt.is_finite() && params.dt > 0.0) {
+            return Err(PatternError::BadParameter {
+                name: "dt",
+                value: params.dt,
+            });
+        }
+        if !(params.marionette_period.is_finite() && params.marionette_period >= params.dt) {
+            return Err(PatternError::BadParameter {
+                name: "marionette_period",
+                value: params.marionette_period,
+            });
+        }
+        params
+            .zmp
+            .check()
+            .map_err(|(name, value)| PatternError::BadParameter { name, value })?;
+        self.adapter
+            .init(model, robot, &params.adapt, params.dt)
+            .map_err(PatternError::Adapt)?;
+        self.stance = Some(StanceEstimator::new(&params.stance).map_err(PatternError::Stance)?);
+        self.gains
+            .compute(&params.preview, params.dt)
+            .map_err(PatternError::Preview)?;
+        for leg in &robot.legs {
+            if model.frames.get(leg.sole_frame).is_none() {
+                return Err(PatternError::NoSoleFrame {
+                    frame: leg.sole_frame,
+                });
+            }
+            let i = leg.side.index();
+            self.soles[i] = leg.sole;
+            self.sole_frames[i] = leg.sole_frame;
+        }
+        self.params = *params;
+        self.data = Some(Data::new(model));
+        self.cart = None;
+        self.prev_in = None;
+        self.new_in = None;
+        self.tau = 0.0;
+        self.history.clear();
+        self.next_history = f64::NEG_INFINITY;
+        self.pending.clear();
+        self.phases.clear();
+        self.phase_count = 0;
+        self.slot_tau.clear();
+        self.slot_zmp.clear();
+        self.slot_q.clear();
+        self.recompute_from = None;
+        self.last_q_out = None;
+        self.last_adapt = AdaptReport::default();
+        self.delayed_time = None;
+        self.model = Some(model);
+        self.robot = Some(robot);
+        Ok(())
+    }
+
+    /// [`Pattern::EMPTY`] then [`Pattern::init`], by value (large: prefer
+    /// `init` on storage you own when the stack is small).
+    pub fn new(
+        model: &'static Model<NQ>,
+        robot: &'static RobotInfo<NQ>,
+        params: &PatternParams,
+    ) -> Result<Self, PatternError> {
+        let mut p = Self::EMPTY;
+        p.init(model, robot, params)?;
+        Ok(p)
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &PatternParams {
+        &self.params
+    }
+
+    /// The effective joint bounds of the adaptation.
+    pub fn joint_bounds(&self) -> &[adapt::JointBounds; NQ] {
+        self.adapter.bounds()
+    }
+
+    /// The preview gains.
+    pub fn gains(&self) -> &PreviewGains {
+        &self.gains
+    }
+
+    /// The adaptation's report of the last tick.
+    pub fn last_adapt_report(&self) -> &AdaptReport {
+        &self.last_adapt
+    }
+
+    /// The front time `τ` (s).
+    pub fn front_time(&self) -> f64 {
+        self.tau
+    }
+
+    /// The adapted joint angles at the front.
+    pub fn front_q(&self) -> &[f64; NQ] {
+        self.adapter.q()
+    }
+
+    /// The stance phases kept (oldest first; each ends where the next
+    /// begins). Phases are dropped once they are more than two phases
+    /// behind the delayed time.
+    pub fn phases(&self) -> impl DoubleEndedIterator<Item = &Phase> + '_ {
+        self.phases.iter()
+    }
+
+    /// The phases that begin after the delayed time: the stance changes and
+    /// footprints known ahead of the output.
+    pub fn upcoming(&self) -> impl Iterator<Item = &Phase> + '_ {
+        let t = self.delayed_time.unwrap_or(f64::NEG_INFINITY);
+        self.phases.iter().filter(move |p| p.t_start > t)
+    }
+
+    /// The reference ZMP at `t` from what is known now (None before the
+    /// stance is known).
+    pub fn zmp_reference(&self, t: f64) -> Option<[f64; 2]> {
+        self.reference().at(t)
+    }
+
+    fn reference(&self) -> ZmpReference<'_> {
+        ZmpReference {
+            phases: &self.phases,
+            soles: self.soles,
+            params: self.params.zmp,
+        }
+    }
+
+    /// One control period: takes the newest human sample (the same sample
+    /// again when none is new) and returns the pattern at the delayed time,
+    /// or `None` while the delay line fills (the first `N` ticks) or the
+    /// stance is not yet known.
+    pub fn step(
+        &mut self,
+        sample: &HumanSample,
+    ) -> Result<Option<PatternOutput<NQ>>, PatternError> {
+        let (Some(model), Some(_robot)) = (self.model, self.robot) else {
+            return Err(PatternError::NotInitialised);
+        };
+        let dt = self.params.dt;
+        // 1. Input.
+        let status = match self.new_in {
+            Some(n) if sample.time == n.time => InputStatus::Held,
+            _ => match validate(sample) {
+                Err(e) => InputStatus::Rejected(e),
+                Ok(inp) => match self.new_in {
+                    Some(n) if inp.time < n.time => {
+                        InputStatus::Rejected(InputError::TimeWentBack {
+                            time: inp.time,
+                            last: n.time,
+                        })
+                    }
+                    _ => {
+                        self.accept(inp, sample)?;
+                        InputStatus::New
+                    }
+                },
+            },
+        };
+        let (Some(prev), Some(new)) = (self.prev_in, self.new_in) else {
+            return Ok(None);
+        };
+        // 2. Front clock and upsampling.
+        self.tau = (self.tau + dt).min(new.time);
+        let u = if new.time > prev.time {
+            ((self.tau - prev.time) / (new.time - prev.time)).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let front = interpolate(&prev, &new, u);
+        // 3. Adaptation.
+        self.last_adapt = self.adapter.step_human(&front.legs);
+        let q = *self.adapter.q();
+        // 4. Marionette.
+        if self.tau >= self.next_history || self.history.is_empty() {
+            self.marionette(model, &front, &q)?;
+            self.next_history = self.tau + self.params.marionette_period - 0.5 * dt;
+        }
+        // 5. Stance changes the marionette has reached.
+        self.apply_pending()?;
+        // 6. Delay line.
+        let zref = self.reference().at(self.tau).unwrap_or([f64::NAN; 2]);
+        if self.slot_tau.is_full() {
+            // Cannot happen (popped below), but never overwrite silently.
+            self.pop_slot();
+        }
+        let _ = self.slot_tau.push(self.tau);
+        let _ = self.slot_zmp.push(zref);
+        let _ = self.slot_q.push(q);
+        self.recompute();
+        // 7. Preview control on the oldest slot.
+        if !self.slot_tau.is_full() {
+            return Ok(None);
+        }
+        let out = self.output(status);
+        self.pop_slot();
+        Ok(out)
+    }
+
+    fn pop_slot(&mut self) {
+        if let Some(q) = self.slot_q.pop_front() {
+            self.last_q_out = Some(q);
+        }
+        self.slot_tau.pop_front();
+        self.slot_zmp.pop_front();
+    }
+
+    fn accept(&mut self, inp: InputSample, sample: &HumanSample) -> Result<(), PatternError> {
+        match self.new_in {
+            None => {
+                self.prev_in = Some(inp);
+                self.tau = inp.time - self.params.dt;
+            }
+            Some(n) => {
+                self.prev_in = Some(n);
+                self.tau = self.tau.max(n.time - self.params.dt);
+            }
+        }
+        self.new_in = Some(inp);
+        let pending = &mut self.pending;
+        let mut overflow = false;
+        if let Some(st) = self.stance.as_mut() {
+            st.push(sample, |c| {
+                if pending.push(c).is_err() {
+                    overflow = true;
+                }
+            })
+            .map_err(PatternError::Stance)?;
+        }
+        if overflow {
+            return Err(PatternError::TimelineFull {
+                capacity: self.pending.capacity(),
+            });
+        }
+        Ok(())
+    }
+
+    fn marionette(
+        &mut self,
+        model: &'static Model<NQ>,
+        front: &InputSample,
+        q: &[f64; NQ],
+    ) -> Result<(), PatternError> {
+        let Some(data) = self.data.as_mut() else {
+            return Err(PatternError::NotInitialised);
+        };
+        let r = rot::quat_to_mat(front.pelvis_q);
+        let m = nalgebra::Matrix3::new(
+            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+        );
+        let base = Pose::from_parts(
+            Translation3::new(0.0, 0.0, 0.0),
+            Rotation3::from_matrix_unchecked(m),
+        );
+        let qv = SVector::<f64, NQ>::from_column_slice(q);
+        kinematics::forward_kinematics(model, data, &base, &qv)
+            .map_err(PatternError::Kinematics)?;
+        let mut s = MarionetteSample {
+            time: self.tau,
+            sole: [[0.0; 3]; 2],
+            heading: [[1.0, 0.0]; 2],
+            pelvis: [front.pelvis_p[0], front.pelvis_p[1]],
+        };
+        // Fallback heading: the pelvis forward axis over the ground.
+        let pf = [r[0][0], r[1][0]];
+        for side in Side::BOTH {
+            let i = side.index();
+            let p = kinematics::frame_placement(model, data, self.sole_frames[i])
+                .map_err(PatternError::Kinematics)?;
+            let t = p.translation.vector;
+            s.sole[i] = [t[0], t[1], t[2]];
+            let d = [
+                front.toes[i][0] - front.feet[i][0],
+                front.toes[i][1] - front.feet[i][1],
+            ];
+            let n = libm::sqrt(d[0] * d[0] + d[1] * d[1]);
+            s.heading[i] = if n > 1e-6 {
+                [d[0] / n, d[1] / n]
+            } else {
+                let n = libm::sqrt(pf[0] * pf[0] + pf[1] * pf[1]).max(1e-12);
+                [pf[0] / n, pf[1] / n]
+            };
+        }
+        self.history.push_overwrite(s);
+        Ok(())
+    }
+
+    fn apply_pending(&mut self) -> Result<(), PatternError> {
+        let Some(reached) = self.history.last().map(|h| h.time) else {
+            return Ok(());
+        };
+        while let Some(c) = self.pending.get(0).copied() {
+            if c.time > reached {
+                break;
+            }
+            self.pending.pop_front();
+            self.apply_change(&c)?;
+        }
+        Ok(())
+    }
+
+    fn apply_change(&mut self, c: &StanceChange) -> Result<(), PatternError> {
+        let h = &self.history;
+        let last = self.phases.last().copied();
+        let mut feet = last.map_or([None; 2], |p| p.feet);
+        let mut prev_swing: Option<Swing> = None;
+        if c.initial || last.is_none() {
+            for side in Side::BOTH {
+                if zmp::supports(c.state, side) {
+                    feet[side.index()] = footprints::initial_footprint(h, side, c.time);
+                }
+            }
+        } else if let Some(f) = c.strike {
+            let s_side = f.other();
+            let prev_f = feet[f.index()];
+            let fp = match feet[s_side.index()] {
+                Some(support) => {
+                    let fp =
+                        footprints::next_footprint(h, f, c.time, &support, prev_f.map(|p| p.yaw));
+                    // The swing of `f` during the single support that ends here.
+                    if let (Some(fp), Some(ph)) = (fp, last)
+                        && ph.state.swing() == Some(f)
+                    {
+                        prev_swing = footprints::swing(h, &support, prev_f, fp, ph.t_start);
+                    }
+                    fp
+                }
+                None => footprints::initial_footprint(h, f, c.time),
+            };
+            feet[f.index()] = fp.or(prev_f);
+        }
+        if let Some(s) = prev_swing
+            && let Some(n) = self.phases.len().checked_sub(1)
+            && let Some(ph) = self.phases.get_mut(n)
+        {
+            ph.swing = Some(s);
+        }
+        // Drop phases no longer needed (more than two behind the output).
+        if self.phases.is_full() {
+            let td = self.delayed_time.unwrap_or(f64::NEG_INFINITY);
+            let old_enough = self.phases.get(2).is_some_and(|p| p.t_start <= td);
+            if old_enough {
+                self.phases.pop_front();
+            } else {
+                return Err(PatternError::TimelineFull {
+                    capacity: self.phases.capacity(),
+                });
+            }
+        }
+        let affected = self
+            .phases
+            .len()
+            .checked_sub(1)
+            .and_then(|i| self.reference().affected_from(i));
+        let phase = Phase {
+            id: self.phase_count,
+            state: c.state,
+            t_start: c.time,
+            feet,
+            strike: c.strike,
+            swing: None,
+            initial: c.initial,
+        };
+        if self.phases.push(phase).is_err() {
+            return Err(PatternError::TimelineFull {
+                capacity: self.phases.capacity(),
+            });
+        }
+        self.phase_count += 1;
+        let from = if self.phases.len() == 1 {
+            f64::NEG_INFINITY
+        } else {
+            affected.unwrap_or(c.time).min(c.time)
+        };
+        self.recompute_from = Some(self.recompute_from.map_or(from, |r| r.min(from)));
+        Ok(())
+    }
+
+    fn recompute(&mut self) {
+        let Some(from) = self.recompute_from.take() else {
+            return;
+        };
+        let reference = ZmpReference {
+            phases: &self.phases,
+            soles: self.soles,
+            params: self.params.zmp,
+        };
+        for i in (0..self.slot_tau.len()).rev() {
+            let Some(&t) = self.slot_tau.get(i) else {
+                break;
+            };
+            if t < from {
+                break;
+            }
+            if let Some(z) = self.slot_zmp.get_mut(i) {
+                *z = reference.at(t).unwrap_or([f64::NAN; 2]);
+            }
+        }
+    }
+
+    fn output(&mut self, input: InputStatus) -> Option<PatternOutput<NQ>> {
+        let t = *self.slot_tau.get(0)?;
+        let zref = *self.slot_zmp.get(0)?;
+        let q = *self.slot_q.get(0)?;
+        if !(zref[0].is_finite() && zref[1].is_finite()) {
+            return None;
+        }
+        self.delayed_time = Some(t);
+        if self.cart.is_none() {
+            let mut c = CartTable::on_reference_line(self.slot_zmp.slices_from(0), self.params.dt)
+                .unwrap_or(CartTable::at_rest(zref));
+            c.settle_integral(&self.gains, self.slot_zmp.slices_from(1));
+            self.cart = Some(c);
+        }
+        let g = &self.gains;
+        let cart = self.cart.get_or_insert_with(|| CartTable::at_rest(zref));
+        let state = cart.state(g);
+        let future = self.slot_zmp.slices_from(1);
+        cart.step(g, zref, future);
+        let dt = self.params.dt;
+        let bounds = self.adapter.bounds();
+        let mut qd = [0.0; NQ];
+        if let Some(prev) = self.last_q_out {
+            for (j, v) in qd.iter_mut().enumerate() {
+                let (Some(a), Some(b), Some(bd)) = (q.get(j), prev.get(j), bounds.get(j)) else {
+                    continue;
+                };
+                *v = ((a - b) / dt).clamp(-bd.velocity, bd.velocity);
+            }
+        }
+        let reference = self.reference();
+        let i = reference.phase_index(t)?;
+        let ph = *self.phases.get(i)?;
+        let next = self.phases.get(i + 1).copied();
+        let phase_end = next.map(|n| n.t_start);
+        let phase_duration = match phase_end {
+            Some(e) => e - ph.t_start,
+            None => {
+                let same_kind = (0..i).rev().find_map(|k| {
+                    let a = self.phases.get(k)?;
+                    let b = self.phases.get(k + 1)?;
+                    (a.state.is_double() == ph.state.is_double()).then_some(b.t_start - a.t_start)
+                });
+                same_kind.unwrap_or(if ph.state.is_double() { 0.1 } else { 0.5 })
+            }
+        };
+        let next_footprint = (i + 1..self.phases.len()).find_map(|k| {
+            let p = self.phases.get(k)?;
+            let f = p.strike?;
+            p.feet[f.index()]
+        });
+        Some(PatternOutput {
+            time: t,
+            q,
+            qd,
+            stance: ph.state,
+            phase_start: ph.t_start,
+            time_in_phase: t - ph.t_start,
+            phase_end,
+            phase_duration,
+            feet: ph.feet,
+            next_footprint,
+            swing: ph.swing,
+            zmp_ref: zref,
+            zmp: state.zmp,
+            com: state.com,
+            com_velocity: state.com_velocity,
+            com_acceleration: state.com_acceleration,
+            com_height: self.params.preview.com_height,
+            input,
+        })
+    }
+}
+
+const EMPTY_CHANGE: StanceChange = StanceChange {
+    state: Stance::Dsr,
+    time: 0.0,
+    strike: None,
+    initial: false,
+};
+
+const EMPTY_PHASE: Phase = Phase {
+    id: 0,
+    state: Stance::Dsr,
+    t_start: 0.0,
+    feet: [None; 2],
+    strike: None,
+    swing: None,
+    initial: false,
+};
+
+/// The pattern for the robot selected at build time.
+pub type RobotPattern = Pattern<{ crate::robot::NQ }, { crate::robot::NV }>;

@@ -1,0 +1,256 @@
+//! # Reference ZMP from the footprints (\[P\] III-C1)
+//!
+//! In the sole frame of a footprint (origin `f`, heading `yaw`) let
+//! `m = (x_m, y_m)` be the middle of the sole rectangle and `x_f = x_max −`
+//! [`ZmpParams::front_margin`] the furthest forward point allowed. The
+//! nominal reference of a phase, in world coordinates
+//! `p = f + R(yaw) (x, y)`, is
+//!
+//! ```text
+//!   single support on S, begun at t_s:   (x, y) = (min(x_m + v (t − t_s), x_f), y_m)  on S
+//!   double support:                      (x, y) = m  on its target foot
+//! ```
+//!
+//! with the forward speed `v` = [`ZmpParams::speed`] along the foot's main
+//! axis and no sideways motion (\[P\]). The target foot of a double support
+//! is the support foot of the single support that follows it (known here,
+//! since the pattern runs behind the human; until then the foot that just
+//! struck).
+//!
+//! \[P\] lets the ZMP *jump* to the new support foot at the start of the
+//! double support. A jump cannot be followed by the cart-table model (its
+//! ZMP is continuous) and leaves an error of about half the jump for tens
+//! of milliseconds, so by default the move takes a short, smooth transition
+//! instead: from the reference at the end of the previous phase to the
+//! nominal, with weight `s(τ) = (1 − cos(π τ / T))/2`, `T = min(`
+//! [`ZmpParams::shift_time`]`, phase duration)`, starting with the double
+//! support. `shift_time = 0` gives \[P\]'s jump. The initial double support
+//! (standing at the start) keeps the ZMP between both feet and shifts onto
+//! the foot that stays during its last `T`. A single support that follows a
+//! double support with another target (a step that was not taken) shifts
+//! the same way at its start. Since `T` never exceeds the phase, the
+//! reference is continuous and the ZMP is on the target foot when the other
+//! foot lifts.
+use super::footprints::{Footprint, Phase};
+use super::ring::Ring;
+use super::stance::Stance;
+use crate::model::{Side, SoleRect};
+
+/// Parameters of the reference ZMP.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ZmpParams {
+    /// Forward speed `v` of the ZMP in single support (m/s).
+    pub speed: f64,
+    /// Distance of the furthest ZMP from the sole's front edge (m).
+    pub front_margin: f64,
+    /// Duration of the shift to a new support foot (s); 0: a jump.
+    pub shift_time: f64,
+}
+
+impl ZmpParams {
+    /// `v` = 0.15 m/s, 2 cm margin, 0.1 s shifts.
+    pub const DEFAULT: ZmpParams = ZmpParams {
+        speed: 0.15,
+        front_margin: 0.02,
+        shift_time: 0.1,
+    };
+
+    /// Checks the ranges.
+    pub fn check(&self) -> Result<(), (&'static str, f64)> {
+        for (name, v) in [
+            ("zmp speed", self.speed),
+            ("zmp front_margin", self.front_margin),
+            ("zmp shift_time", self.shift_time),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err((name, v));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for ZmpParams {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Capacity of the phase timeline.
+pub const PHASES: usize = 64;
+
+/// The phase timeline: oldest first, each phase ending where the next one
+/// begins.
+pub type Timeline = Ring<Phase, PHASES>;
+
+fn world(fp: &Footprint, x: f64, y: f64) -> [f64; 2] {
+    let (s, c) = (libm::sin(fp.yaw), libm::cos(fp.yaw));
+    [
+        fp.position[0] + c * x - s * y,
+        fp.position[1] + s * x + c * y,
+    ]
+}
+
+fn middle(sole: &SoleRect) -> (f64, f64) {
+    (
+        0.5 * (sole.x_min + sole.x_max),
+        0.5 * (sole.y_min + sole.y_max),
+    )
+}
+
+/// The reference ZMP over a timeline for the robot's soles (right, left).
+#[derive(Clone, Copy, Debug)]
+pub struct ZmpReference<'a> {
+    /// The timeline.
+    pub phases: &'a Timeline,
+    /// Sole rectangles, right then left.
+    pub soles: [SoleRect; 2],
+    /// Parameters.
+    pub params: ZmpParams,
+}
+
+impl ZmpReference<'_> {
+    fn foot(&self, ph: &Phase, side: Side) -> Option<Footprint> {
+        ph.feet.get(side.index()).copied().flatten()
+    }
+
+    fn sole(&self, side: Side) -> &SoleRect {
+        &self.soles[side.index()]
+    }
+
+    fn middle_of(&self, ph: &Phase, side: Side) -> Option<[f64; 2]> {
+        let fp = self.foot(ph, side)?;
+        let (x, y) = middle(self.sole(side));
+        Some(world(&fp, x, y))
+    }
+
+    /// Target foot of phase `i`.
+    fn target(&self, i: usize) -> Option<Side> {
+        let ph = self.phases.get(i)?;
+        if ph.state.is_double() {
+            match self.phases.get(i + 1) {
+                Some(n) if !n.state.is_double() => Some(n.state.support()),
+                _ => Some(ph.state.support()),
+            }
+        } else {
+            Some(ph.state.support())
+        }
+    }
+
+    /// Nominal reference of phase `i` at `t` (no transition).
+    fn nominal(&self, i: usize, t: f64) -> Option<[f64; 2]> {
+        let ph = self.phases.get(i)?;
+        let side = self.target(i)?;
+        if ph.state.is_double() {
+            return self.middle_of(ph, side);
+        }
+        let fp = self.foot(ph, side)?;
+        let sole = self.sole(side);
+        let (xm, ym) = middle(sole);
+        let xf = sole.x_max - self.params.front_margin;
+        let x = (xm + self.params.speed * (t - ph.t_start).max(0.0)).min(xf.max(xm));
+        Some(world(&fp, x, ym))
+    }
+
+    /// Index of the phase containing `t` (the first phase for earlier times).
+    pub fn phase_index(&self, t: f64) -> Option<usize> {
+        let n = self.phases.len();
+        if n == 0 {
+            return None;
+        }
+        for i in (0..n).rev() {
+            if self.phases.get(i).is_some_and(|p| p.t_start <= t) {
+                return Some(i);
+            }
+        }
+        Some(0)
+    }
+
+    /// The reference ZMP at `t` (None before any phase is known, or when a
+    /// footprint it needs is missing).
+    pub fn at(&self, t: f64) -> Option<[f64; 2]> {
+        let i = self.phase_index(t)?;
+        let ph = self.phases.get(i)?;
+        let t = t.max(ph.t_start);
+        let n = self.nominal(i, t)?;
+        let end = self.phases.get(i + 1).map(|p| p.t_start);
+        let dur = end.map_or(f64::INFINITY, |e| e - ph.t_start);
+        let big_t = self.params.shift_time.min(dur);
+        let s = |tau: f64| {
+            if big_t <= 0.0 {
+                1.0
+            } else {
+                let u = (tau / big_t).clamp(0.0, 1.0);
+                0.5 - 0.5 * libm::cos(core::f64::consts::PI * u)
+            }
+        };
+        if ph.initial && ph.state.is_double() {
+            // Between both feet, shifting onto the target at the end.
+            let (Some(r), Some(l)) = (
+                self.middle_of(ph, Side::Right),
+                self.middle_of(ph, Side::Left),
+            ) else {
+                return Some(n);
+            };
+            let mid = [0.5 * (r[0] + l[0]), 0.5 * (r[1] + l[1])];
+            let Some(e) =
+                end.filter(|_| self.phases.get(i + 1).is_some_and(|p| !p.state.is_double()))
+            else {
+                return Some(mid);
+            };
+            let w = s(t - (e - big_t));
+            return Some([mid[0] + w * (n[0] - mid[0]), mid[1] + w * (n[1] - mid[1])]);
+        }
+        let Some(prev_i) = i.checked_sub(1) else {
+            return Some(n);
+        };
+        let shifts = if ph.state.is_double() {
+            true
+        } else {
+            // A single support after a double support with another target.
+            self.target(prev_i) != Some(ph.state.support())
+        };
+        if !shifts {
+            return Some(n);
+        }
+        let Some(p0) = self.at_end_of(prev_i, ph.t_start) else {
+            return Some(n);
+        };
+        let w = s(t - ph.t_start);
+        Some([p0[0] + w * (n[0] - p0[0]), p0[1] + w * (n[1] - p0[1])])
+    }
+
+    /// The reference at the end (`t_end`) of phase `i`: its nominal, or the
+    /// initial double support's final point.
+    fn at_end_of(&self, i: usize, t_end: f64) -> Option<[f64; 2]> {
+        let ph = self.phases.get(i)?;
+        if ph.initial && ph.state.is_double() {
+            // Its shift ends on the nominal when the next phase is single;
+            // otherwise it stayed between the feet.
+            let next_single = self.phases.get(i + 1).is_some_and(|p| !p.state.is_double());
+            if !next_single {
+                let r = self.middle_of(ph, Side::Right)?;
+                let l = self.middle_of(ph, Side::Left)?;
+                return Some([0.5 * (r[0] + l[0]), 0.5 * (r[1] + l[1])]);
+            }
+        }
+        self.nominal(i, t_end)
+    }
+
+    /// Whether the ZMP can change at `t` when a phase is appended after
+    /// phase `i`: returns the earliest time whose reference depends on the
+    /// end of phase `i`.
+    pub fn affected_from(&self, i: usize) -> Option<f64> {
+        let ph = self.phases.get(i)?;
+        Some(if ph.state.is_double() || ph.initial {
+            ph.t_start
+        } else {
+            self.phases.get(i + 1).map_or(ph.t_start, |p| p.t_start)
+        })
+    }
+}
+
+/// Whether `state` has `side` on the ground.
+pub fn supports(state: Stance, side: Side) -> bool {
+    state.is_double() || state.support() == side
+}
