@@ -43,11 +43,20 @@ pub struct BalanceGains {
     pub k_p: f64,
     /// COM error gain `K_c` (1/s).
     pub k_c: f64,
+    /// Each error is clamped to `±error_limit` (m) before the gains act, so
+    /// a sensor spike or a large transient cannot command a violent COM
+    /// velocity (default 0.05 m: half a sole width). The stability analysis
+    /// holds inside the limit.
+    pub error_limit: f64,
 }
 
 impl Default for BalanceGains {
     fn default() -> Self {
-        BalanceGains { k_p: 1.0, k_c: 6.0 }
+        BalanceGains {
+            k_p: 1.0,
+            k_c: 6.0,
+            error_limit: 0.05,
+        }
     }
 }
 
@@ -70,6 +79,8 @@ pub enum BalanceError {
     },
     /// The COM height must be positive and finite.
     ComHeight(f64),
+    /// The error limit must be positive and finite.
+    ErrorLimit(f64),
 }
 
 impl core::fmt::Display for BalanceError {
@@ -88,6 +99,7 @@ impl core::fmt::Display for BalanceError {
                 )
             }
             BalanceError::ComHeight(z) => write!(f, "COM height {z} must be positive"),
+            BalanceError::ErrorLimit(l) => write!(f, "balance error limit {l} must be positive"),
         }
     }
 }
@@ -132,7 +144,8 @@ impl BalanceGains {
     }
 }
 
-/// \[P\] eq. 15 on both horizontal axes: the commanded COM velocity `u`.
+/// \[P\] eq. 15 on both horizontal axes: the commanded COM velocity `u`
+/// (errors clamped to [`BalanceGains::error_limit`]).
 pub fn balance_command(
     gains: &BalanceGains,
     c_d_dot: [f64; 2],
@@ -143,8 +156,9 @@ pub fn balance_command(
 ) -> [f64; 2] {
     let mut u = [0.0; 2];
     for k in 0..2 {
-        let e_p = p_d[k] - p_r[k];
-        let e_c = c_d[k] - c_r[k];
+        let lim = gains.error_limit;
+        let e_p = (p_d[k] - p_r[k]).clamp(-lim, lim);
+        let e_c = (c_d[k] - c_r[k]).clamp(-lim, lim);
         u[k] = c_d_dot[k] - gains.k_p * e_p + gains.k_c * e_c;
     }
     u

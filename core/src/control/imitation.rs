@@ -531,6 +531,24 @@ pub fn assemble(
     }
 }
 
+/// Turns every equality row of `p` into the cost `w ‖a v − b‖²` (the
+/// fallback when the hard QP is infeasible).
+pub fn relax_equalities(p: &mut Qp, w: f64) {
+    for r in 0..p.me.min(ME) {
+        let (a, b) = (p.a_eq[r], p.b_eq[r]);
+        for i in 0..NV {
+            if a[i] == 0.0 {
+                continue;
+            }
+            p.f[i] -= w * a[i] * b;
+            for k in 0..=i {
+                p.h[i][k] += w * a[i] * a[k];
+            }
+        }
+    }
+    p.me = 0;
+}
+
 /// Ground height under the robot: the lower of the two foot targets.
 fn ground_height(reference: &TaskReference) -> f64 {
     reference.feet[0].position[2].min(reference.feet[1].position[2])

@@ -19,6 +19,7 @@
 //! [`TrackerParams::fallback_deceleration`], integrated within the
 //! position limits, and the failure is reported.
 pub mod balance;
+pub mod controller;
 pub mod foot;
 pub mod imitation;
 pub mod pose;
@@ -27,7 +28,7 @@ use crate::kinematics::{
     Data, KinematicsError, Pose, com_jacobian, forward_kinematics, frame_placement,
 };
 use crate::model::Side;
-use crate::qp::{Settings, Solution, Status, Workspace};
+use crate::qp::{Settings, Status, Workspace};
 use crate::robot::{MODEL, NQ, NV, ROBOT};
 use balance::{BalanceGains, FootWrench, balance_command, zmp_from_wrenches};
 use foot::{Activation, MonotoneCubic, cosine_blend};
@@ -137,6 +138,9 @@ pub struct TrackerParams {
     pub com_height: f64,
     /// QP solver settings.
     pub solver: Settings,
+    /// Weight of an equality row turned into a cost when the hard QP is
+    /// infeasible (default 1e4).
+    pub relaxation_weight: f64,
 }
 
 impl TrackerParams {
@@ -149,6 +153,7 @@ impl TrackerParams {
             fallback_deceleration: 10.0,
             com_height,
             solver: Settings::DEFAULT,
+            relaxation_weight: 1e4,
         }
     }
 }
@@ -241,6 +246,9 @@ pub struct TickReport {
     pub cascaded: bool,
     /// Whether the safe fallback command was used.
     pub fallback: bool,
+    /// Whether the equalities had to be relaxed into weighted costs (the
+    /// hard QP was infeasible).
+    pub relaxed: bool,
     /// Activation `h` per foot.
     pub h: [f64; 2],
     /// Phase per foot.
@@ -293,7 +301,7 @@ fn rpy_of(r: &Matrix3<f64>) -> [f64; 3] {
     [roll, pitch, yaw_of(r)]
 }
 
-fn wrap(a: f64) -> f64 {
+pub(crate) fn wrap(a: f64) -> f64 {
     let two_pi = 2.0 * core::f64::consts::PI;
     let mut x = libm::fmod(a + core::f64::consts::PI, two_pi);
     if x < 0.0 {
@@ -320,6 +328,7 @@ impl Tracker {
         for (name, value) in [
             ("switch_duration", params.switch_duration),
             ("fallback_deceleration", params.fallback_deceleration),
+            ("relaxation_weight", params.relaxation_weight),
         ] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(ControlError::Parameter { name, value });
@@ -602,7 +611,6 @@ impl Tracker {
         };
         let cascaded = needs_cascade(self.mode, &reference);
         let mut iterations = 0;
-        let solution: Solution;
         let mut ok;
         if cascaded {
             assemble(
@@ -638,12 +646,33 @@ impl Tracker {
                 &mut self.qp,
             );
         }
-        solution = self.ws_blend.solve(&self.qp, &self.params.solver);
+        let mut solution = self.ws_blend.solve(&self.qp, &self.params.solver);
         iterations += solution.iterations;
         ok &= solution.status == Status::Optimal;
+        let mut relaxed = false;
+        let mut use_static_ws = false;
+        if !ok {
+            // The equalities conflict with the limits (a reference jumped):
+            // keep them as heavily weighted costs instead, which is always
+            // feasible, and report it.
+            imitation::relax_equalities(&mut self.qp, self.params.relaxation_weight);
+            let s = self.ws_static.solve(&self.qp, &self.params.solver);
+            iterations += s.iterations;
+            if s.status == Status::Optimal {
+                ok = true;
+                relaxed = true;
+                use_static_ws = true;
+                solution = s;
+            }
+        }
 
         let mut v = [0.0; NV];
-        let fallback = !ok || self.ws_blend.x().len() < NV;
+        let x = if use_static_ws {
+            self.ws_static.x()
+        } else {
+            self.ws_blend.x()
+        };
+        let fallback = !ok || x.len() < NV;
         if fallback {
             // safe command: decelerate the previous velocities
             let dv = self.params.fallback_deceleration * dt;
@@ -651,7 +680,7 @@ impl Tracker {
                 *vi = pi - pi.clamp(-dv, dv);
             }
         } else {
-            v.copy_from_slice(&self.ws_blend.x()[..NV]);
+            v.copy_from_slice(&x[..NV]);
         }
         // integrate within the position limits
         for j in 0..NQ {
@@ -698,6 +727,7 @@ impl Tracker {
             iterations,
             cascaded,
             fallback,
+            relaxed,
             h: [reference.feet[0].h, reference.feet[1].h],
             phases: [self.feet[0].phase, self.feet[1].phase],
             zmp_measured: p_r,

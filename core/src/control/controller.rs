@@ -1,0 +1,479 @@
+//! [`Controller::step`]: the whole 1 kHz tick in one allocation-free call —
+//! the walking pattern of \[P\] III (adaptation, stance, footprints, ZMP
+//! reference, preview control; 1.6 s behind the human) feeding the QP
+//! tracker of \[P\] IV.
+//!
+//! Until the pattern has filled its delay line the robot holds its initial
+//! standing pose. The pattern's world (the human's, mapped through the
+//! marionette) is aligned once with the robot's: the planar rigid motion
+//! that takes the midpoint and heading of the first footprints onto the
+//! midpoint of the robot's soles, heading zero.
+use super::imitation::Mode;
+use super::pose::{PoseError, standing_pose};
+use super::{
+    ControlError, Footprint, Measurement, PatternFrame, Support, TickReport, Tracker, TrackerParams,
+};
+use crate::human::HumanSample;
+use crate::kinematics::{Pose, frame_placement};
+use crate::model::Side;
+use crate::pattern::{Pattern, PatternError, PatternOutput, PatternParams, Stance, Swing};
+use crate::robot::{MODEL, NQ, NV, ROBOT};
+
+/// Everything that configures a [`Controller`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerParams {
+    /// Imitation (\[P\] IV) or the conventional baseline (\[P\] V-A).
+    pub mode: Mode,
+    /// Standing COM height at the start, which is also the cart-table
+    /// height of the preview control (m). The conventional controller
+    /// keeps it fixed.
+    pub com_height: f64,
+    /// The pattern generator's parameters (its `dt` and cart-table height
+    /// are set from the tracker's and `com_height`).
+    pub pattern: PatternParams,
+    /// The tracker's parameters.
+    pub tracker: TrackerParams,
+}
+
+impl ControllerParams {
+    /// Defaults for `mode`: the imitation stands with its COM at
+    /// [`IMITATION_COM_HEIGHT`], the conventional controller at
+    /// [`CONVENTIONAL_COM_HEIGHT`] (\[P\] V-A: 0.92 m for TORO).
+    pub fn new(mode: Mode) -> Self {
+        let com_height = match mode {
+            Mode::Imitation => IMITATION_COM_HEIGHT,
+            Mode::Conventional => CONVENTIONAL_COM_HEIGHT,
+        };
+        ControllerParams {
+            mode,
+            com_height,
+            pattern: PatternParams::DEFAULT,
+            tracker: TrackerParams::new(com_height),
+        }
+    }
+}
+
+/// Standing COM height of the imitation controller (m): knees bent about
+/// 15° on TORO, near the stretched-knee height the human's gait leads to.
+pub const IMITATION_COM_HEIGHT: f64 = 1.0;
+/// COM height of the conventional controller (m), \[P\] V-A.
+pub const CONVENTIONAL_COM_HEIGHT: f64 = 0.92;
+
+/// Why a controller could not be built or a tick failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControllerError {
+    /// The tracker.
+    Control(ControlError),
+    /// The pattern generator.
+    Pattern(PatternError),
+    /// No standing pose at the requested height.
+    Pose(PoseError),
+}
+
+impl core::fmt::Display for ControllerError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ControllerError::Control(e) => write!(f, "{e}"),
+            ControllerError::Pattern(e) => write!(f, "walking pattern: {e}"),
+            ControllerError::Pose(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl From<ControlError> for ControllerError {
+    fn from(e: ControlError) -> Self {
+        ControllerError::Control(e)
+    }
+}
+
+impl From<PatternError> for ControllerError {
+    fn from(e: PatternError) -> Self {
+        ControllerError::Pattern(e)
+    }
+}
+
+/// What the controller is doing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControllerState {
+    /// Holding the initial pose while the pattern's delay line fills.
+    Waiting,
+    /// Tracking the walking pattern.
+    Walking,
+}
+
+/// The result of one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Output {
+    /// Joint position commands (within the position limits).
+    pub q_cmd: [f64; NQ],
+    /// The commanded joint velocities.
+    pub qd_cmd: [f64; NQ],
+    /// State.
+    pub state: ControllerState,
+    /// The tracker's report (when walking).
+    pub report: Option<TickReport>,
+    /// The pattern at the delayed time (when walking), aligned to the
+    /// robot's world.
+    pub pattern: Option<PatternOutput<NQ>>,
+    /// The frame the tracker was given (when walking).
+    pub frame: Option<PatternFrame>,
+}
+
+/// Planar rigid motion pattern world → robot world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Align {
+    from: [f64; 2],
+    to: [f64; 2],
+    yaw: f64,
+    cos: f64,
+    sin: f64,
+}
+
+impl Align {
+    fn point(&self, p: [f64; 2]) -> [f64; 2] {
+        let (x, y) = (p[0] - self.from[0], p[1] - self.from[1]);
+        [
+            self.to[0] + self.cos * x - self.sin * y,
+            self.to[1] + self.sin * x + self.cos * y,
+        ]
+    }
+    fn vector(&self, v: [f64; 2]) -> [f64; 2] {
+        [
+            self.cos * v[0] - self.sin * v[1],
+            self.sin * v[0] + self.cos * v[1],
+        ]
+    }
+    fn footprint(&self, f: &crate::pattern::Footprint) -> crate::pattern::Footprint {
+        crate::pattern::Footprint {
+            position: self.point(f.position),
+            yaw: f.yaw + self.yaw,
+            ..*f
+        }
+    }
+}
+
+/// The walking-imitation controller: human samples and measurements in,
+/// joint commands out. Large (the pattern's 1.6 s delay line): build it
+/// in place with [`Controller::init`] on storage you own (a `static`, or a
+/// thread with a big stack).
+pub struct Controller {
+    pattern: Pattern<NQ, NV>,
+    tracker: Option<Tracker>,
+    params: ControllerParams,
+    initial: (Pose, [f64; NQ]),
+    align: Option<Align>,
+    ticks: u64,
+}
+
+/// Monotone piecewise-cubic interpolation of the via points at time `t`:
+/// position and velocity per axis (Fritsch–Carlson tangents).
+fn swing_at(s: &Swing, t: f64) -> [[f64; 3]; 2] {
+    let via = &s.via;
+    let n = via.len();
+    if n == 0 {
+        return [[0.0; 3]; 2];
+    }
+    if t <= via[0].time {
+        return [via[0].position, [0.0; 3]];
+    }
+    if t >= via[n - 1].time {
+        return [via[n - 1].position, [0.0; 3]];
+    }
+    let mut k = 0;
+    while k + 2 < n && via[k + 1].time <= t {
+        k += 1;
+    }
+    let (t0, t1) = (via[k].time, via[k + 1].time);
+    let h = (t1 - t0).max(1e-9);
+    let mut pos = [0.0; 3];
+    let mut vel = [0.0; 3];
+    for a in 0..3 {
+        let slope = |i: usize| {
+            let dt = (via[i + 1].time - via[i].time).max(1e-9);
+            (via[i + 1].position[a] - via[i].position[a]) / dt
+        };
+        let tangent = |i: usize| -> f64 {
+            if i == 0 || i + 1 >= n {
+                return 0.0; // the foot starts and ends at rest
+            }
+            let (l, r) = (slope(i - 1), slope(i));
+            if l * r <= 0.0 {
+                0.0
+            } else {
+                2.0 / (1.0 / l + 1.0 / r)
+            }
+        };
+        let (m0, m1) = (tangent(k), tangent(k + 1));
+        let u = ((t - t0) / h).clamp(0.0, 1.0);
+        let (u2, u3) = (u * u, u * u * u);
+        let (p0, p1) = (via[k].position[a], via[k + 1].position[a]);
+        pos[a] = (2.0 * u3 - 3.0 * u2 + 1.0) * p0
+            + (u3 - 2.0 * u2 + u) * h * m0
+            + (-2.0 * u3 + 3.0 * u2) * p1
+            + (u3 - u2) * h * m1;
+        vel[a] = ((6.0 * u2 - 6.0 * u) * p0 + (-6.0 * u2 + 6.0 * u) * p1) / h
+            + (3.0 * u2 - 4.0 * u + 1.0) * m0
+            + (3.0 * u2 - 2.0 * u) * m1;
+    }
+    [pos, vel]
+}
+
+impl Controller {
+    /// A controller that is not set up (a `const`, for in-place
+    /// construction); call [`Controller::init`].
+    pub const EMPTY: Self = Controller {
+        pattern: Pattern::EMPTY,
+        tracker: None,
+        params: ControllerParams {
+            mode: Mode::Imitation,
+            com_height: IMITATION_COM_HEIGHT,
+            pattern: PatternParams::DEFAULT,
+            tracker: TrackerParams {
+                qp: super::imitation::QpParams {
+                    w_body: 0.0,
+                    w_knee: 0.0,
+                    w_foot: 0.0,
+                    regularisation: 0.0,
+                    k_foot: 0.0,
+                    k_body: 0.0,
+                    k_knee: 0.0,
+                    k_com_z: 0.0,
+                    knee_min: 0.0,
+                    knee_acc_max: 0.0,
+                    e_pxm: 0.0,
+                    e_pym: 0.0,
+                    velocity_limit_scale: 0.0,
+                    dt: 0.0,
+                },
+                balance: super::balance::BalanceGains {
+                    k_p: 0.0,
+                    k_c: 0.0,
+                    error_limit: 0.0,
+                },
+                switch_duration: 0.0,
+                fallback_deceleration: 0.0,
+                com_height: 0.0,
+                solver: crate::qp::Settings::DEFAULT,
+                relaxation_weight: 0.0,
+            },
+        },
+        initial: (
+            Pose::from_parts(
+                nalgebra::Translation3::new(0.0, 0.0, 0.0),
+                nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(
+                    1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0,
+                )),
+            ),
+            [0.0; NQ],
+        ),
+        align: None,
+        ticks: 0,
+    };
+
+    /// Sets the controller up in place: the standing pose at
+    /// `params.com_height`, the pattern and the tracker.
+    pub fn init(&mut self, params: &ControllerParams) -> Result<(), ControllerError> {
+        self.tracker = None;
+        let (base, q) = standing_pose(params.com_height).map_err(ControllerError::Pose)?;
+        let mut pp = params.pattern;
+        pp.dt = params.tracker.qp.dt;
+        pp.preview.com_height = params.com_height;
+        self.pattern.init(&MODEL, &ROBOT, &pp)?;
+        let mut tp = params.tracker;
+        tp.com_height = params.com_height;
+        self.tracker = Some(Tracker::new(params.mode, tp, base, q)?);
+        self.params = *params;
+        self.params.pattern = pp;
+        self.params.tracker = tp;
+        self.initial = (base, q);
+        self.align = None;
+        self.ticks = 0;
+        Ok(())
+    }
+
+    /// The initial standing pose `(world_from_base, q)`.
+    pub fn initial_pose(&self) -> &(Pose, [f64; NQ]) {
+        &self.initial
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+
+    /// The tracker (after [`Controller::init`]).
+    pub fn tracker(&self) -> Option<&Tracker> {
+        self.tracker.as_ref()
+    }
+
+    /// The pattern generator.
+    pub fn pattern(&self) -> &Pattern<NQ, NV> {
+        &self.pattern
+    }
+
+    /// One 1 kHz tick: `human` is the newest human sample (the same again
+    /// when none is new), `m` what the robot measured.
+    pub fn step(
+        &mut self,
+        human: &HumanSample,
+        m: &Measurement,
+    ) -> Result<Output, ControllerError> {
+        let Some(tracker) = self.tracker.as_mut() else {
+            return Err(ControllerError::Pattern(PatternError::NotInitialised));
+        };
+        self.ticks += 1;
+        let out = self.pattern.step(human)?;
+        let Some(mut po) = out else {
+            return Ok(Output {
+                q_cmd: *tracker.q(),
+                qd_cmd: [0.0; NQ],
+                state: ControllerState::Waiting,
+                report: None,
+                pattern: None,
+                frame: None,
+            });
+        };
+        // align the pattern's world with the robot's, once
+        let align = match self.align {
+            Some(a) => a,
+            None => {
+                let a = make_align(&po, tracker)?;
+                self.align = Some(a);
+                a
+            }
+        };
+        for f in po.feet.iter_mut().flatten() {
+            *f = align.footprint(f);
+        }
+        if let Some(f) = po.next_footprint.as_mut() {
+            *f = align.footprint(f);
+        }
+        if let Some(s) = po.swing.as_mut() {
+            if let Some(fr) = s.from.as_mut() {
+                *fr = align.footprint(fr);
+            }
+            s.to = align.footprint(&s.to);
+            for v in s.via.iter_mut() {
+                let p = align.point([v.position[0], v.position[1]]);
+                v.position[0] = p[0];
+                v.position[1] = p[1];
+                v.yaw += align.yaw;
+            }
+        }
+        po.zmp_ref = align.point(po.zmp_ref);
+        po.zmp = align.point(po.zmp);
+        po.com = align.point(po.com);
+        po.com_velocity = align.vector(po.com_velocity);
+        po.com_acceleration = align.vector(po.com_acceleration);
+
+        let frame = frame_from_pattern(&po, tracker)?;
+        let q_prev = *tracker.q();
+        let (q_cmd, report) = tracker.step(&frame, m)?;
+        let dt = tracker.params().qp.dt;
+        let mut qd_cmd = [0.0; NQ];
+        for j in 0..NQ {
+            qd_cmd[j] = (q_cmd[j] - q_prev[j]) / dt;
+        }
+        Ok(Output {
+            q_cmd,
+            qd_cmd,
+            state: ControllerState::Walking,
+            report: Some(report),
+            pattern: Some(po),
+            frame: Some(frame),
+        })
+    }
+}
+
+fn make_align(po: &PatternOutput<NQ>, tracker: &Tracker) -> Result<Align, ControlError> {
+    let (Some(r), Some(l)) = (po.feet[0], po.feet[1]) else {
+        // one foot unknown: align on the known one's heading, midpoint of COM
+        return Ok(Align {
+            from: po.com,
+            to: [tracker.data().com.x, tracker.data().com.y],
+            yaw: 0.0,
+            cos: 1.0,
+            sin: 0.0,
+        });
+    };
+    let from = [
+        (r.position[0] + l.position[0]) / 2.0,
+        (r.position[1] + l.position[1]) / 2.0,
+    ];
+    let heading = r.yaw + super::wrap(l.yaw - r.yaw) / 2.0;
+    let mut to = [0.0; 2];
+    for leg in &ROBOT.legs {
+        let s = frame_placement(&MODEL, tracker.data(), leg.sole_frame)?;
+        to[0] += s.translation.vector.x / 2.0;
+        to[1] += s.translation.vector.y / 2.0;
+    }
+    let yaw = -heading;
+    Ok(Align {
+        from,
+        to,
+        yaw,
+        cos: libm::cos(yaw),
+        sin: libm::sin(yaw),
+    })
+}
+
+fn to_footprint(f: &crate::pattern::Footprint) -> Footprint {
+    Footprint {
+        position: f.position,
+        yaw: f.yaw,
+    }
+}
+
+/// The tracker's view of the pattern.
+fn frame_from_pattern(
+    po: &PatternOutput<NQ>,
+    tracker: &Tracker,
+) -> Result<PatternFrame, ControlError> {
+    let support = match po.stance {
+        Stance::Ls => Support::Single(Side::Left),
+        Stance::Rs => Support::Single(Side::Right),
+        Stance::Dsl | Stance::Dsr => Support::Double,
+    };
+    let mut footprints = [Footprint {
+        position: [0.0; 2],
+        yaw: 0.0,
+    }; 2];
+    let mut swing = [[[0.0; 3]; 2]; 2];
+    for side in Side::BOTH {
+        let i = side.index();
+        // where the robot's sole is now (for a foot the pattern has no footprint of yet)
+        let s = frame_placement(&MODEL, tracker.data(), ROBOT.legs[i].sole_frame)?;
+        let here = Footprint {
+            position: [s.translation.vector.x, s.translation.vector.y],
+            yaw: libm::atan2(s.rotation.matrix()[(1, 0)], s.rotation.matrix()[(0, 0)]),
+        };
+        footprints[i] = po.feet[i].as_ref().map(to_footprint).unwrap_or(here);
+        swing[i] = [
+            [footprints[i].position[0], footprints[i].position[1], 0.0],
+            [0.0; 3],
+        ];
+    }
+    if let Support::Single(stance) = support {
+        let sw = stance.other().index();
+        if let Some(s) = &po.swing {
+            footprints[sw] = to_footprint(&s.to);
+            swing[sw] = swing_at(s, po.time);
+        } else if let Some(n) = &po.next_footprint {
+            footprints[sw] = to_footprint(n);
+        }
+    }
+    let knee = [
+        [po.q[ROBOT.legs[0].knee], po.qd[ROBOT.legs[0].knee]],
+        [po.q[ROBOT.legs[1].knee], po.qd[ROBOT.legs[1].knee]],
+    ];
+    Ok(PatternFrame {
+        support,
+        phase_elapsed: po.time_in_phase.max(0.0),
+        phase_duration: po.phase_duration.max(tracker.params().qp.dt),
+        footprints,
+        swing,
+        zmp: po.zmp,
+        com: [po.com, po.com_velocity, po.com_acceleration],
+        knee,
+    })
+}

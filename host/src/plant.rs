@@ -1,0 +1,219 @@
+//! The kinematic plant: the simulation's built-in robot.
+//!
+//! Joint commands are integrated exactly (the joints are where they are
+//! commanded). The floating base follows from the support foot staying
+//! put: the base hangs from an *anchor* sole fixed in the world; when the
+//! other foot would sink below the anchor's height, that foot becomes the
+//! anchor (the robot rolls onto the lower foot). The "measured" ZMP is that
+//! of the multibody motion: from the rate of the centroidal momentum
+//! `h = A_G v` (linear `l`, angular `k` about the COM `c`) with the ground
+//! reaction `f = l̇ + M g e_z`,
+//! ```text
+//! p_x = c_x − (c_z f_x + k̇_y) / f_z,     p_y = c_y − (c_z f_y − k̇_x) / f_z
+//! ```
+//! (ground at `z = 0`), optionally with Gaussian sensor noise and a delay
+//! of whole ticks.
+use crate::joint::{JointError, JointInterface, JointState, check_command};
+use nalgebra::{SVector, Vector3};
+use walkmimic_core::control::balance::GRAVITY;
+use walkmimic_core::control::imitation::rotation_vector;
+use walkmimic_core::kinematics::{Data, Pose, centroidal_map, forward_kinematics, frame_placement};
+use walkmimic_core::robot::{MODEL, NQ, NV, ROBOT};
+
+/// Sensor imperfections of the plant's ZMP.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantNoise {
+    /// Standard deviation of white noise added to each ZMP axis (m).
+    pub zmp_std: f64,
+    /// Delay of the ZMP measurement (ticks, at most [`MAX_DELAY`]).
+    pub zmp_delay_ticks: usize,
+    /// Seed of the noise generator.
+    pub seed: u64,
+}
+
+impl Default for PlantNoise {
+    fn default() -> Self {
+        PlantNoise {
+            zmp_std: 0.0,
+            zmp_delay_ticks: 0,
+            seed: 1,
+        }
+    }
+}
+
+/// Longest ZMP delay (ticks).
+pub const MAX_DELAY: usize = 64;
+
+/// The kinematic plant (see the module docs).
+pub struct KinematicPlant {
+    dt: f64,
+    q: [f64; NQ],
+    qd: [f64; NQ],
+    base: Pose,
+    anchor: usize,
+    world_from_anchor: Pose,
+    data: Data<NQ, NV>,
+    h_prev: Option<SVector<f64, 6>>,
+    zmp_true: [f64; 2],
+    delay: [[f64; 2]; MAX_DELAY + 1],
+    delay_head: usize,
+    noise: PlantNoise,
+    rng: u64,
+    ticks: u64,
+}
+
+impl KinematicPlant {
+    /// A plant standing at `(base, q)`, ticking every `dt` seconds.
+    pub fn new(base: Pose, q: [f64; NQ], dt: f64, noise: PlantNoise) -> Result<Self, JointError> {
+        check_command(&q)?;
+        if noise.zmp_delay_ticks > MAX_DELAY || !(noise.zmp_std >= 0.0) || !(dt > 0.0) {
+            return Err(JointError::Backend(format!(
+                "plant settings out of range: delay {} ticks (max {MAX_DELAY}), noise {} m, dt {dt}",
+                noise.zmp_delay_ticks, noise.zmp_std
+            )));
+        }
+        let mut data = Data::new(&MODEL);
+        forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q))
+            .map_err(|e| JointError::Backend(e.to_string()))?;
+        centroidal_map(&MODEL, &mut data);
+        let anchor = 0;
+        let world_from_anchor = frame_placement(&MODEL, &data, ROBOT.legs[anchor].sole_frame)
+            .map_err(|e| JointError::Backend(e.to_string()))?;
+        let zmp = [data.com.x, data.com.y];
+        Ok(KinematicPlant {
+            dt,
+            q,
+            qd: [0.0; NQ],
+            base,
+            anchor,
+            world_from_anchor,
+            data,
+            h_prev: None,
+            zmp_true: zmp,
+            delay: [zmp; MAX_DELAY + 1],
+            delay_head: 0,
+            noise,
+            rng: noise.seed.max(1),
+            ticks: 0,
+        })
+    }
+
+    /// Base placement.
+    pub fn base(&self) -> &Pose {
+        &self.base
+    }
+
+    /// Kinematics of the plant's current state.
+    pub fn data(&self) -> &Data<NQ, NV> {
+        &self.data
+    }
+
+    /// The noiseless multibody ZMP of the last tick.
+    pub fn zmp_true(&self) -> [f64; 2] {
+        self.zmp_true
+    }
+
+    /// The foot the base hangs from (0 right, 1 left).
+    pub fn anchor(&self) -> usize {
+        self.anchor
+    }
+
+    fn gaussian(&mut self) -> f64 {
+        // xorshift64* and Box–Muller
+        let mut next = || {
+            self.rng ^= self.rng >> 12;
+            self.rng ^= self.rng << 25;
+            self.rng ^= self.rng >> 27;
+            ((self.rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5)
+                / (1u64 << 53) as f64
+        };
+        let (u1, u2) = (next(), next());
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+
+    fn hang_from(&mut self, anchor: usize, q: &[f64; NQ]) -> Result<Pose, JointError> {
+        let e = |e: walkmimic_core::kinematics::KinematicsError| JointError::Backend(e.to_string());
+        forward_kinematics(
+            &MODEL,
+            &mut self.data,
+            &Pose::identity(),
+            &SVector::from(*q),
+        )
+        .map_err(e)?;
+        let base_from_sole =
+            frame_placement(&MODEL, &self.data, ROBOT.legs[anchor].sole_frame).map_err(e)?;
+        Ok(self.world_from_anchor * base_from_sole.inverse())
+    }
+}
+
+impl JointInterface for KinematicPlant {
+    fn read(&mut self) -> Result<JointState, JointError> {
+        let idx = (self.delay_head + MAX_DELAY + 1 - self.noise.zmp_delay_ticks) % (MAX_DELAY + 1);
+        let mut zmp = self.delay[idx];
+        if self.noise.zmp_std > 0.0 {
+            zmp[0] += self.noise.zmp_std * self.gaussian();
+            zmp[1] += self.noise.zmp_std * self.gaussian();
+        }
+        Ok(JointState {
+            q: self.q,
+            qd: self.qd,
+            wrenches: None,
+            zmp: Some(zmp),
+        })
+    }
+
+    fn write(&mut self, q_cmd: &[f64; NQ]) -> Result<(), JointError> {
+        check_command(q_cmd)?;
+        let e = |e: walkmimic_core::kinematics::KinematicsError| JointError::Backend(e.to_string());
+        let mut base = self.hang_from(self.anchor, q_cmd)?;
+        // does the other foot sink below the anchor? then it carries the robot
+        let other = 1 - self.anchor;
+        forward_kinematics(&MODEL, &mut self.data, &base, &SVector::from(*q_cmd)).map_err(e)?;
+        let other_pose =
+            frame_placement(&MODEL, &self.data, ROBOT.legs[other].sole_frame).map_err(e)?;
+        if other_pose.translation.vector.z < self.world_from_anchor.translation.vector.z - 1e-4 {
+            self.anchor = other;
+            self.world_from_anchor = other_pose;
+            base = self.hang_from(other, q_cmd)?;
+        }
+        // generalised velocity by differences
+        let mut v = SVector::<f64, NV>::zeros();
+        let dp = (base.translation.vector - self.base.translation.vector) / self.dt;
+        let dr = base.rotation * self.base.rotation.inverse();
+        let w: Vector3<f64> = rotation_vector(dr.matrix()) / self.dt;
+        for k in 0..3 {
+            v[k] = dp[k];
+            v[3 + k] = w[k];
+        }
+        for j in 0..NQ {
+            self.qd[j] = (q_cmd[j] - self.q[j]) / self.dt;
+            v[6 + j] = self.qd[j];
+        }
+        self.q = *q_cmd;
+        self.base = base;
+        forward_kinematics(&MODEL, &mut self.data, &base, &SVector::from(self.q)).map_err(e)?;
+        centroidal_map(&MODEL, &mut self.data);
+        let h = self.data.a_g * v;
+        if let Some(h_prev) = self.h_prev {
+            let hd = (h - h_prev) / self.dt;
+            let m = self.data.mass;
+            let c = self.data.com;
+            let f = Vector3::new(hd[0], hd[1], hd[2] + m * GRAVITY);
+            if f.z > 1e-6 {
+                self.zmp_true = [
+                    c.x - (c.z * f.x + hd[4]) / f.z,
+                    c.y - (c.z * f.y - hd[3]) / f.z,
+                ];
+            }
+        }
+        self.h_prev = Some(h);
+        self.delay_head = (self.delay_head + 1) % (MAX_DELAY + 1);
+        self.delay[self.delay_head] = self.zmp_true;
+        self.ticks += 1;
+        Ok(())
+    }
+
+    fn name(&self) -> &str {
+        "kinematic"
+    }
+}
