@@ -28,9 +28,7 @@
 //! (standing at the start) keeps the ZMP between both feet and shifts onto
 //! the foot that stays during its last `T`. A single support that follows a
 //! double support with another target (a step that was not taken) shifts
-//! the same way at its start. Since `T` never exceeds the phase, the
-//! reference is continuous and the ZMP is on the target foot when the other
-//! foot lifts.
+//! the same way at its start. The reference is continuous.
 use super::footprints::{Footprint, Phase};
 use super::ring::Ring;
 use super::stance::Stance;
@@ -45,14 +43,18 @@ pub struct ZmpParams {
     pub front_margin: f64,
     /// Duration of the shift to a new support foot (s); 0: a jump.
     pub shift_time: f64,
+    /// Shortest shift (s) when the phase is shorter than `shift_time`: the
+    /// shift then runs on into the next phase (see the module docs).
+    pub min_shift_time: f64,
 }
 
 impl ZmpParams {
-    /// `v` = 0.15 m/s, 2 cm margin, 0.1 s shifts.
+    /// `v` = 0.15 m/s, 2 cm margin, 0.1 s shifts, at least 0.05 s.
     pub const DEFAULT: ZmpParams = ZmpParams {
         speed: 0.15,
         front_margin: 0.02,
         shift_time: 0.1,
+        min_shift_time: 0.05,
     };
 
     /// Checks the ranges.
@@ -61,6 +63,7 @@ impl ZmpParams {
             ("zmp speed", self.speed),
             ("zmp front_margin", self.front_margin),
             ("zmp shift_time", self.shift_time),
+            ("zmp min_shift_time", self.min_shift_time),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err((name, v));
@@ -170,20 +173,48 @@ impl ZmpReference<'_> {
     /// footprint it needs is missing).
     pub fn at(&self, t: f64) -> Option<[f64; 2]> {
         let i = self.phase_index(t)?;
+        self.eval(i, t, 3)
+    }
+
+    /// Weight of a shift of length `big_t` after `tau`.
+    fn weight(big_t: f64, tau: f64) -> f64 {
+        if big_t <= 0.0 {
+            1.0
+        } else {
+            let u = (tau / big_t).clamp(0.0, 1.0);
+            0.5 - 0.5 * libm::cos(core::f64::consts::PI * u)
+        }
+    }
+
+    /// The shift begun by phase `j`: `(begin, T)`, if it shifts.
+    fn shift_of(&self, j: usize) -> Option<(f64, f64)> {
+        let ph = self.phases.get(j)?;
+        if ph.initial {
+            return None;
+        }
+        let prev = j.checked_sub(1)?;
+        let shifts = ph.state.is_double() || self.target(prev) != Some(ph.state.support());
+        if !shifts {
+            return None;
+        }
+        let dur = self
+            .phases
+            .get(j + 1)
+            .map_or(f64::INFINITY, |p| p.t_start - ph.t_start);
+        let big_t = self
+            .params
+            .shift_time
+            .min(dur.max(self.params.min_shift_time));
+        Some((ph.t_start, big_t))
+    }
+
+    /// The reference in phase `i` at `t`, looking back at most `depth`
+    /// phases for where a shift starts.
+    fn eval(&self, i: usize, t: f64, depth: u32) -> Option<[f64; 2]> {
         let ph = self.phases.get(i)?;
         let t = t.max(ph.t_start);
         let n = self.nominal(i, t)?;
         let end = self.phases.get(i + 1).map(|p| p.t_start);
-        let dur = end.map_or(f64::INFINITY, |e| e - ph.t_start);
-        let big_t = self.params.shift_time.min(dur);
-        let s = |tau: f64| {
-            if big_t <= 0.0 {
-                1.0
-            } else {
-                let u = (tau / big_t).clamp(0.0, 1.0);
-                0.5 - 0.5 * libm::cos(core::f64::consts::PI * u)
-            }
-        };
         if ph.initial && ph.state.is_double() {
             // Between both feet, shifting onto the target at the end.
             let (Some(r), Some(l)) = (
@@ -193,48 +224,36 @@ impl ZmpReference<'_> {
                 return Some(n);
             };
             let mid = [0.5 * (r[0] + l[0]), 0.5 * (r[1] + l[1])];
-            let Some(e) =
-                end.filter(|_| self.phases.get(i + 1).is_some_and(|p| !p.state.is_double()))
-            else {
+            let next_single = self.phases.get(i + 1).is_some_and(|p| !p.state.is_double());
+            let Some(e) = end.filter(|_| next_single) else {
                 return Some(mid);
             };
-            let w = s(t - (e - big_t));
+            let big_t = self.params.shift_time.min(e - ph.t_start);
+            let w = Self::weight(big_t, t - (e - big_t));
             return Some([mid[0] + w * (n[0] - mid[0]), mid[1] + w * (n[1] - mid[1])]);
         }
-        let Some(prev_i) = i.checked_sub(1) else {
-            return Some(n);
-        };
-        let shifts = if ph.state.is_double() {
-            true
-        } else {
-            // A single support after a double support with another target.
-            self.target(prev_i) != Some(ph.state.support())
-        };
-        if !shifts {
+        if depth == 0 {
             return Some(n);
         }
-        let Some(p0) = self.at_end_of(prev_i, ph.t_start) else {
+        // The shift begun by this phase, or one begun by the previous phase
+        // that runs on into this one.
+        let own = self.shift_of(i).map(|s| (i, s));
+        let carried = || {
+            let j = i.checked_sub(1)?;
+            let (b, big_t) = self.shift_of(j)?;
+            (t < b + big_t).then_some((j, (b, big_t)))
+        };
+        let Some((j, (begin, big_t))) = own.or_else(carried) else {
             return Some(n);
         };
-        let w = s(t - ph.t_start);
+        let Some(p0) = j
+            .checked_sub(1)
+            .and_then(|k| self.eval(k, begin, depth - 1))
+        else {
+            return Some(n);
+        };
+        let w = Self::weight(big_t, t - begin);
         Some([p0[0] + w * (n[0] - p0[0]), p0[1] + w * (n[1] - p0[1])])
-    }
-
-    /// The reference at the end (`t_end`) of phase `i`: its nominal, or the
-    /// initial double support's final point.
-    fn at_end_of(&self, i: usize, t_end: f64) -> Option<[f64; 2]> {
-        let ph = self.phases.get(i)?;
-        if ph.initial && ph.state.is_double() {
-            // Its shift ends on the nominal when the next phase is single;
-            // otherwise it stayed between the feet.
-            let next_single = self.phases.get(i + 1).is_some_and(|p| !p.state.is_double());
-            if !next_single {
-                let r = self.middle_of(ph, Side::Right)?;
-                let l = self.middle_of(ph, Side::Left)?;
-                return Some([0.5 * (r[0] + l[0]), 0.5 * (r[1] + l[1])]);
-            }
-        }
-        self.nominal(i, t_end)
     }
 
     /// Whether the ZMP can change at `t` when a phase is appended after

@@ -1,0 +1,142 @@
+//! Runs a recording through the core's walking pattern
+//! ([`walkmimic_core::pattern`]) as the real-time thread would: one
+//! [`Pattern::step`] per control period with the newest sample whose time
+//! has come, then 1.6 s more with the last sample held so that the delay
+//! line empties.
+use crate::recording::Recording;
+use walkmimic_core::human::HumanSample;
+use walkmimic_core::pattern::{
+    Footprint, PREVIEW, Pattern, PatternError, PatternOutput, PatternParams, Phase, RobotPattern,
+};
+use walkmimic_core::robot::{MODEL, NQ, ROBOT};
+
+/// A strike: the start of one foot's support.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Strike {
+    /// Which foot.
+    pub side: walkmimic_core::model::Side,
+    /// When (s, recording clock).
+    pub time: f64,
+}
+
+/// Everything a run produced.
+#[derive(Clone, Debug)]
+pub struct PatternRun {
+    /// Every stance phase, in order (the first is the initial state).
+    pub phases: Vec<Phase>,
+    /// Every output of the delayed pattern, one per tick once running.
+    pub outputs: Vec<PatternOutput<NQ>>,
+    /// Ticks whose input sample was rejected.
+    pub rejected_ticks: usize,
+}
+
+impl PatternRun {
+    /// The strikes (phases begun by a foot landing).
+    pub fn strikes(&self) -> Vec<Strike> {
+        self.phases
+            .iter()
+            .filter_map(|p| {
+                p.strike.map(|side| Strike {
+                    side,
+                    time: p.t_start,
+                })
+            })
+            .collect()
+    }
+
+    /// The footprints in the order they were placed: the initial ones, then
+    /// one per strike.
+    pub fn footprints(&self) -> Vec<Footprint> {
+        let mut out = Vec::new();
+        for p in &self.phases {
+            if p.initial {
+                out.extend(p.feet.iter().flatten().copied());
+            } else if let Some(s) = p.strike
+                && let Some(f) = p.feet[s.index()]
+            {
+                out.push(f);
+            }
+        }
+        out
+    }
+
+    /// The stance intervals `(state, t_start, t_end)`; the last ends at
+    /// `t_last`.
+    pub fn stance_intervals(
+        &self,
+        t_last: f64,
+    ) -> Vec<(walkmimic_core::pattern::Stance, f64, f64)> {
+        self.phases
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let end = self
+                    .phases
+                    .get(i + 1)
+                    .map_or(t_last.max(p.t_start), |n| n.t_start);
+                (p.state, p.t_start, end)
+            })
+            .collect()
+    }
+}
+
+/// A pattern for the built-in robot on the heap, set up in place.
+pub fn boxed_pattern(params: &PatternParams) -> Result<Box<RobotPattern>, PatternError> {
+    let mut b: Box<RobotPattern> = Box::new(Pattern::EMPTY);
+    b.init(&MODEL, &ROBOT, params)?;
+    Ok(b)
+}
+
+/// Runs `samples` (times increasing) through a fresh pattern.
+pub fn run_samples(
+    samples: &[HumanSample],
+    params: &PatternParams,
+) -> Result<PatternRun, PatternError> {
+    let mut pattern = boxed_pattern(params)?;
+    let mut outputs = Vec::new();
+    let mut phases: Vec<Phase> = Vec::new();
+    let mut rejected_ticks = 0;
+    let Some(first) = samples.first() else {
+        return Ok(PatternRun {
+            phases,
+            outputs,
+            rejected_ticks,
+        });
+    };
+    let t0 = first.time;
+    let t_end = samples.last().map_or(t0, |s| s.time);
+    let ticks = ((t_end - t0) / params.dt).ceil() as usize + PREVIEW + 400;
+    let mut j = 0;
+    let mut next_id = 0;
+    for k in 0..ticks {
+        let t = t0 + k as f64 * params.dt;
+        while j + 1 < samples.len() && samples[j + 1].time <= t + 1e-9 {
+            j += 1;
+        }
+        if let Some(out) = pattern.step(&samples[j])? {
+            if matches!(out.input, walkmimic_core::pattern::InputStatus::Rejected(_)) {
+                rejected_ticks += 1;
+            }
+            outputs.push(out);
+        }
+        for p in pattern.phases() {
+            if p.id >= next_id {
+                phases.push(*p);
+                next_id = p.id + 1;
+            } else if let Some(q) = phases.iter_mut().rev().find(|q| q.id == p.id) {
+                // Later knowledge (the swing of a finished single support).
+                *q = *p;
+            }
+        }
+    }
+    Ok(PatternRun {
+        phases,
+        outputs,
+        rejected_ticks,
+    })
+}
+
+/// Runs a recording through a fresh pattern.
+pub fn run(rec: &Recording, params: &PatternParams) -> Result<PatternRun, PatternError> {
+    run_samples(&rec.samples, params)
+}
