@@ -5,5 +5,6 @@
 //! joint interfaces and reports. The host only moves data in and out of the
 //! core; it owns every thread and all I/O.
 pub mod cli;
+pub mod patterns;
 pub mod mvn_net;
 pub mod recording;
