@@ -407,6 +407,10 @@ impl MetaData {
 }
 
 /// The payload of one datagram.
+///
+/// Every variant is stored inline at its fixed capacity (no heap in
+/// `core`), so the enum is as large as its largest variant (type 13).
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Payload {
     /// Type 01.

@@ -186,15 +186,15 @@ pub fn parse(bytes: &[u8]) -> Result<Datagram, MvnError> {
     }
     let mt = header.message_type;
     let items = header.item_count as usize;
-    if let Some(item_size) = mt.item_size() {
-        if items * item_size != payload_bytes.len() {
-            return Err(MvnError::ItemCountMismatch {
-                message_type: mt.number(),
-                items,
-                item_size,
-                payload: payload_bytes.len(),
-            });
-        }
+    if let Some(item_size) = mt.item_size()
+        && items * item_size != payload_bytes.len()
+    {
+        return Err(MvnError::ItemCountMismatch {
+            message_type: mt.number(),
+            items,
+            item_size,
+            payload: payload_bytes.len(),
+        });
     }
     let is_pose = matches!(
         mt,

@@ -285,14 +285,11 @@ impl Bvh {
         let mut joints = Vec::new();
         let name = t.next()?.to_string();
         parse_joint(&mut t, &mut joints, name, None)?;
-        loop {
-            let tok = t.next()?;
-            if tok.eq_ignore_ascii_case("MOTION") {
-                break;
-            }
-            if tok.eq_ignore_ascii_case("ROOT") {
-                return Err(t.err("several ROOT joints are not supported".into()));
-            }
+        let tok = t.next()?;
+        if tok.eq_ignore_ascii_case("ROOT") {
+            return Err(t.err("several ROOT joints are not supported".into()));
+        }
+        if !tok.eq_ignore_ascii_case("MOTION") {
             return Err(t.err(format!("expected MOTION, found {tok:?}")));
         }
         t.expect("Frames:")?;

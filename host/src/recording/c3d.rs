@@ -438,10 +438,9 @@ pub fn from_c3d_bytes(bytes: &[u8], opts: &C3dOptions) -> Result<Recording, Reco
         }
         if pts.len() == 4 {
             let mut frames = Vec::with_capacity(n);
-            for f in 0..n {
-                let o = pts[0][f];
-                let z = rot::unit(rot::sub(pts[3][f], o));
-                let l = rot::sub(pts[2][f], o);
+            for (f, ((&o, &l), &p)) in pts[0].iter().zip(&pts[2]).zip(&pts[3]).enumerate() {
+                let z = rot::unit(rot::sub(p, o));
+                let l = rot::sub(l, o);
                 let m = z.and_then(|z| {
                     let y = rot::unit(rot::sub(l, z.map(|v| v * rot::dot(l, z))))?;
                     Some(rot::from_columns(rot::cross(y, z), y, z))
