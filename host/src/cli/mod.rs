@@ -2,10 +2,12 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod footprints;
 mod inspect;
 mod kinematics;
 mod model;
 mod mvn;
+mod pattern;
 pub mod qp;
 mod replay;
 
@@ -31,6 +33,10 @@ enum Command {
     Mvn(mvn::Args),
     /// The QP solver on qpbenchmark `.npz` problems: solve one, or a table.
     Qp(qp::Args),
+    /// Stance phases, strikes and robot footprints of a recording.
+    Footprints(footprints::Args),
+    /// The walking pattern of a recording (footprints, ZMP, COM); `--plot` draws it.
+    Pattern(pattern::Args),
 }
 
 /// Parses the command line and runs the subcommand.
@@ -43,6 +49,8 @@ pub fn main() -> ExitCode {
         Command::Replay(a) => replay::run(a),
         Command::Mvn(a) => mvn::run(a),
         Command::Qp(a) => qp::run(a),
+        Command::Footprints(a) => footprints::run_cli(a),
+        Command::Pattern(a) => pattern::run_cli(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
