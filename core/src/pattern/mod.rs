@@ -523,7 +523,8 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         self.tau
     }
 
-    /// The adapted joint angles at the front.
+    /// The adapted joint angles at the front (zeros before the first good
+    /// sample).
     pub fn front_q(&self) -> &[f64; NQ] {
         self.adapter.q()
     }
