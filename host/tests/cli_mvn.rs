@@ -203,7 +203,7 @@ fn replay_into_listen_prints_json_samples_and_statistics() {
     assert!(ok, "{err}");
     let r: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(r["samples"], 102);
-    assert_eq!(r["datagrams"], 204);
+    assert_eq!(r["datagrams"], 306, "02, 20 and 24 per sample");
     let out = listen.wait_with_output().unwrap();
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
@@ -212,7 +212,7 @@ fn replay_into_listen_prints_json_samples_and_statistics() {
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
     let stats = &lines.last().unwrap()["stats"];
-    assert_eq!(stats["received"], 204);
+    assert_eq!(stats["received"], 306);
     assert_eq!(stats["published"], 102);
     assert_eq!(stats["lost"], 0);
     let samples = &lines[..lines.len() - 1];
@@ -220,6 +220,7 @@ fn replay_into_listen_prints_json_samples_and_statistics() {
     let last = &samples[samples.len() - 1];
     assert_eq!(last["sample_counter"], 101);
     assert!(last["angles_deg"]["left"]["knee_flexion"].is_number());
+    assert_eq!(last["com"]["position"].as_array().unwrap().len(), 3);
     assert_eq!(
         last["feet"]["right"]["position"].as_array().unwrap().len(),
         3

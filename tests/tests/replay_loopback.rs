@@ -84,6 +84,11 @@ fn run_one(name: String, speed: f64) -> Run {
         },
     )
     .unwrap();
+    // Let a receiver that lags (two cores, many threads) drain its socket.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while rx.stats().received < report.datagrams && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(10));
+    }
     done.store(true, Ordering::Relaxed);
     let seen = poller.join().unwrap();
     let stats = rx.stop();
@@ -300,7 +305,9 @@ fn lossy_relay_statistics_report_what_was_injected() {
     let rec = recording::load(walkmimic_tests::mocap_dir().join("dataset-2_walk_normal_002.bvh"))
         .unwrap();
     let n = rec.samples.len() as u64;
-    let per_sample = 2; // 02 + 20 (the BVH clip has no centre of mass)
+    // 02 + 20 + 24 (the BVH clip's centre of mass is estimated).
+    assert!(rec.samples.iter().all(|s| s.com.is_some()));
+    let per_sample = 3;
     let relay_in = UdpSocket::bind("127.0.0.1:0").unwrap();
     let relay_addr = relay_in.local_addr().unwrap();
     let (rx, reader) = loopback_receiver(None);
@@ -344,7 +351,11 @@ fn lossy_relay_statistics_report_what_was_injected() {
     .unwrap();
     assert_eq!(report.datagrams, per_sample * n);
     let inj = relay.join().unwrap();
-    std::thread::sleep(Duration::from_millis(300));
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while rx.stats().received < inj.forwarded + inj.duplicated && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(100));
     done.store(true, Ordering::Relaxed);
     let (reads, changes, last) = poller.join().unwrap();
     let st = rx.stop();
@@ -378,7 +389,7 @@ fn lossy_relay_statistics_report_what_was_injected() {
     }
     let newest_complete = types
         .iter()
-        .filter(|(_, t)| t.len() == 2)
+        .filter(|(_, t)| t.len() == per_sample as usize)
         .map(|(s, _)| *s)
         .max()
         .unwrap();
@@ -395,12 +406,17 @@ fn lossy_relay_statistics_report_what_was_injected() {
     for s in &changes {
         assert_eq!(
             types[s].len(),
-            2,
+            per_sample as usize,
             "sample {s} published without all its types"
         );
     }
     assert!(changes.len() as u64 <= st.published);
-    assert!(st.published > n / 2);
+    // All three types of a sample arrive with probability 0.8^3 = 0.51.
+    assert!(
+        st.published > n / 3,
+        "{} of {n} samples published",
+        st.published
+    );
     // The reading side never waited: it read many times per published sample.
     assert!(
         reads > 10 * st.published,

@@ -10,8 +10,8 @@
 //! has arrived for that sample counter. Which types the stream carries
 //! (02 always; 20, 21, 24 if sent) is learned from the first sample: nothing
 //! is published until a datagram of a second sample arrives. Only samples
-//! newer than the published one are published; a sample that completes
-//! after a newer one was published is counted `stale` and dropped.
+//! newer than the published one are published; datagrams of a sample at or
+//! before the published one can no longer be used and are counted `stale`.
 //!
 //! Statistics (per datagram, over the message types used for samples):
 //! `received`; `lost` = sample counters skipped in a type's sequence, minus
@@ -93,7 +93,7 @@ pub struct ReceiverStats {
     pub duplicated: u64,
     /// Datagrams older than the newest of their type.
     pub reordered: u64,
-    /// Samples completed after a newer one was published.
+    /// Datagrams for a sample at or before the published one (too late).
     pub stale: u64,
     /// Samples evicted before they completed.
     pub incomplete: u64,
@@ -433,13 +433,16 @@ impl State {
             Some(first) if dist(n, first) > 0 => {
                 self.learning = None;
                 self.learned = true;
+                // The first sample, if complete, goes out before this one.
+                self.try_publish();
             }
             _ => {}
         }
-        // Too old to matter?
+        // Too late to be used: a sample at or before the published one.
         if let Some(p) = self.published
             && dist(n, p) <= 0
         {
+            Self::add(&self.counters.stale, 1);
             return;
         }
         let s = match slot {

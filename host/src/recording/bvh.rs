@@ -14,7 +14,7 @@
 //! frames (see [`super::skeleton`]); knee flexion is the angle between thigh
 //! and shank from forward kinematics, since BVH bone axes need not coincide
 //! with anatomical axes (the Bandai skeleton's zero pose is not a T-pose).
-use super::skeleton::{RawFrame, build_samples};
+use super::skeleton::{RawFrame, build_samples, estimate_com};
 use super::{Format, Recording, RecordingError, Z_FROM_Y, read_file};
 use std::path::Path;
 use walkmimic_core::human::Segment;
@@ -616,7 +616,13 @@ pub fn from_bvh(bvh: &Bvh, opts: &BvhOptions) -> Result<Recording, RecordingErro
             raw.origin[s.index()] = Some([pw[0][0] * scale, pw[1][0] * scale, pw[2][0] * scale]);
             raw.source_rot[s.index()] = Some(rot::mat_mul(&axes, &w));
         }
+        raw.com = estimate_com(&raw.origin);
         frames.push(raw);
+    }
+    if frames.iter().all(|f| f.com.is_some()) {
+        notes.push(
+            "centre of mass estimated from segment positions (de Leva 1996 mass fractions)".into(),
+        );
     }
     let samples = build_samples(&frames, rate_hz)?;
     Ok(Recording {

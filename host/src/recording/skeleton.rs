@@ -260,6 +260,62 @@ pub(crate) fn build_samples(
     Ok(out)
 }
 
+/// Whole-body centre of mass estimated from segment origins with the
+/// segment mass fractions and centre-of-mass positions of de Leva (1996,
+/// male adults): trunk 43.46 % at 44.86 % from the neck base (MVN `Neck`
+/// origin) to the pelvis origin; head 6.94 % at the `Head` origin continued
+/// by half the neck-to-head distance; upper arm 2.71 % at 57.72 % from
+/// shoulder to elbow; forearm 1.62 % at 45.74 % from elbow to wrist; hand
+/// 0.61 % at the wrist; thigh 14.16 % at 40.95 % from hip to knee; shank
+/// 4.33 % at 44.59 % from knee to ankle; foot 1.37 % midway between ankle
+/// and ball. `None` unless every one of those segments is present. An
+/// estimate (a few cm), not a measurement.
+pub(crate) fn estimate_com(origin: &[Option<[f64; 3]>; SEGMENTS]) -> Option<[f64; 3]> {
+    let o = |s: Segment| origin[s.index()];
+    let along = |a: Segment, b: Segment, f: f64| -> Option<[f64; 3]> {
+        let (a, b) = (o(a)?, o(b)?);
+        Some([0, 1, 2].map(|k| a[k] + f * (b[k] - a[k])))
+    };
+    let mut parts: Vec<(f64, [f64; 3])> = vec![
+        (0.4346, along(Segment::Neck, Segment::Pelvis, 0.4486)?),
+        (0.0694, along(Segment::Neck, Segment::Head, 1.5)?),
+    ];
+    for side in Side::BOTH {
+        let (ua, fa, ha) = match side {
+            Side::Right => (
+                Segment::RightUpperArm,
+                Segment::RightForeArm,
+                Segment::RightHand,
+            ),
+            Side::Left => (
+                Segment::LeftUpperArm,
+                Segment::LeftForeArm,
+                Segment::LeftHand,
+            ),
+        };
+        parts.push((0.0271, along(ua, fa, 0.5772)?));
+        parts.push((0.0162, along(fa, ha, 0.4574)?));
+        parts.push((0.0061, o(ha)?));
+        parts.push((
+            0.1416,
+            along(Segment::upper_leg(side), Segment::lower_leg(side), 0.4095)?,
+        ));
+        parts.push((
+            0.0433,
+            along(Segment::lower_leg(side), Segment::foot(side), 0.4459)?,
+        ));
+        parts.push((0.0137, along(Segment::foot(side), Segment::toe(side), 0.5)?));
+    }
+    let m: f64 = parts.iter().map(|(m, _)| m).sum();
+    let mut c = [0.0; 3];
+    for (w, p) in &parts {
+        for k in 0..3 {
+            c[k] += w * p[k] / m;
+        }
+    }
+    Some(c)
+}
+
 /// Centred moving average of `x` with half-width `h` (shrinking at the ends).
 fn smooth(x: &[[f64; 3]], h: usize) -> Vec<[f64; 3]> {
     (0..x.len())
