@@ -258,3 +258,48 @@ fn one_step_lands_on_the_footprint() {
         }
     }
 }
+
+/// A knee reference far from the current knee (the tracking saturates at
+/// the velocity limit) must not make the commands chatter.
+#[test]
+fn saturated_knee_tracking_is_smooth() {
+    let mut t = tracker(Mode::Imitation, 0.98);
+    let mut f = standing_frame(&t);
+    f.knee = [[0.10, 0.0], [0.10, 0.0]];
+    let mut prev: Option<[f64; NQ]> = None;
+    let mut prev_v: Option<[f64; NQ]> = None;
+    let mut worst: f64 = 0.0;
+    for k in 0..600 {
+        let m = Measurement {
+            q: *t.q(),
+            zmp: ZmpSource::None,
+        };
+        let (q, r) = t.step(&f, &m).expect("tick");
+        assert!(!r.fallback);
+        if let Some(p) = prev {
+            let v: Vec<f64> = q
+                .iter()
+                .zip(p.iter())
+                .map(|(a, b)| (a - b) / 0.001)
+                .collect();
+            let v: [f64; NQ] = v.try_into().unwrap();
+            if let Some(pv) = prev_v {
+                let jump = v
+                    .iter()
+                    .zip(pv.iter())
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                if k < 20 || jump > 0.5 {
+                    eprintln!("tick {k}: knee v {:.3} jump {jump:.3}", v[3]);
+                }
+                worst = worst.max(jump);
+            }
+            prev_v = Some(v);
+        }
+        prev = Some(q);
+    }
+    assert!(
+        worst < 0.5,
+        "largest tick-to-tick joint velocity change {worst} rad/s"
+    );
+}

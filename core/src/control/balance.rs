@@ -29,8 +29,24 @@
 //! defaults satisfy both with margin. [`BalanceGains::validate`] checks
 //! the derived condition and, because the real loop has sensor lag and the
 //! ZMP can only move inside the sole, the stricter `0 < K_p < ω < K_c`.
-//! The closed-loop poles for the defaults (`K_p = 1`, `K_c = 6`) at
-//! `c_z = 0.92 m` are `−5.3 ± 5.0 i` (damping 0.73).
+//!
+//! # The ZMP error filter
+//! The ZMP responds to the COM *acceleration* at once (`p = c − c̈/ω²`),
+//! and a real measurement arrives one control period `Δt` late. With the
+//! raw error the discrete loop is `Δu_k ≈ −(K_p/ω²)(Δu_{k−1} − Δu_{k−2})/Δt`,
+//! unstable as soon as `K_p/(ω² Δt) > 1` (about `K_p > 0.01` at 1 kHz).
+//! So the ZMP error passes a first-order low-pass filter
+//! `T_f ė_p,f = e_p − e_p,f` before `K_p` acts. In continuous time the loop
+//! with the filter is
+//! ```text
+//! (T_f + K_p/ω²) ë_c + (1 + K_c T_f) ė_c + (K_c − K_p) e_c = 0,
+//! ```
+//! stable under the same condition `K_c > K_p > 0` for every `T_f ≥ 0`;
+//! the one-tick delay needs in addition `T_f > K_p / ω²` (the filter must
+//! be slower than the ZMP's response to a velocity change), which
+//! [`BalanceGains::validate`] checks. Defaults: `K_p = 0.3`, `K_c = 6`,
+//! `T_f = 0.05 s`; at `c_z = 0.92 m` (`ω = 3.27/s`) the poles are
+//! `−4.9 ± 6.4 i`.
 use crate::model::SoleRect;
 
 /// Gravity (m/s²).
@@ -48,14 +64,17 @@ pub struct BalanceGains {
     /// velocity (default 0.05 m: half a sole width). The stability analysis
     /// holds inside the limit.
     pub error_limit: f64,
+    /// Time constant `T_f` of the ZMP error filter (s, default 0.05).
+    pub zmp_filter: f64,
 }
 
 impl Default for BalanceGains {
     fn default() -> Self {
         BalanceGains {
-            k_p: 1.0,
+            k_p: 0.3,
             k_c: 6.0,
             error_limit: 0.05,
+            zmp_filter: 0.05,
         }
     }
 }
@@ -81,6 +100,13 @@ pub enum BalanceError {
     ComHeight(f64),
     /// The error limit must be positive and finite.
     ErrorLimit(f64),
+    /// The ZMP filter must be slower than `K_p / ω²`.
+    ZmpFilter {
+        /// `T_f`.
+        t_f: f64,
+        /// `K_p / ω²`.
+        minimum: f64,
+    },
 }
 
 impl core::fmt::Display for BalanceError {
@@ -100,6 +126,10 @@ impl core::fmt::Display for BalanceError {
             }
             BalanceError::ComHeight(z) => write!(f, "COM height {z} must be positive"),
             BalanceError::ErrorLimit(l) => write!(f, "balance error limit {l} must be positive"),
+            BalanceError::ZmpFilter { t_f, minimum } => write!(
+                f,
+                "ZMP filter time constant {t_f} s must exceed K_p/ω² = {minimum:.4} s"
+            ),
         }
     }
 }
@@ -126,13 +156,13 @@ impl BalanceGains {
         Ok(())
     }
 
-    /// The closed-loop error poles `(re, im)` (im ≥ 0) of the ideal LIPM
-    /// loop, for documentation and tests.
+    /// The closed-loop error poles `(re, im)` of the LIPM loop with the ZMP
+    /// filter (see the module docs), for documentation and tests.
     pub fn poles(&self, com_height: f64) -> [(f64, f64); 2] {
         let w2 = GRAVITY / com_height;
-        // s² + (ω²/K_p) s + ω² (K_c − K_p)/K_p = 0
-        let b = w2 / self.k_p;
-        let c = w2 * (self.k_c - self.k_p) / self.k_p;
+        let a = self.zmp_filter + self.k_p / w2;
+        let b = (1.0 + self.k_c * self.zmp_filter) / a;
+        let c = (self.k_c - self.k_p) / a;
         let disc = b * b - 4.0 * c;
         if disc >= 0.0 {
             let r = libm::sqrt(disc);
@@ -144,24 +174,52 @@ impl BalanceGains {
     }
 }
 
-/// \[P\] eq. 15 on both horizontal axes: the commanded COM velocity `u`
-/// (errors clamped to [`BalanceGains::error_limit`]).
-pub fn balance_command(
-    gains: &BalanceGains,
-    c_d_dot: [f64; 2],
-    p_d: [f64; 2],
-    p_r: [f64; 2],
-    c_d: [f64; 2],
-    c_r: [f64; 2],
-) -> [f64; 2] {
-    let mut u = [0.0; 2];
-    for k in 0..2 {
-        let lim = gains.error_limit;
-        let e_p = (p_d[k] - p_r[k]).clamp(-lim, lim);
-        let e_c = (c_d[k] - c_r[k]).clamp(-lim, lim);
-        u[k] = c_d_dot[k] - gains.k_p * e_p + gains.k_c * e_c;
+/// The balance controller's state: the filtered ZMP error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Balance {
+    /// Gains.
+    pub gains: BalanceGains,
+    e_p: [f64; 2],
+}
+
+impl Balance {
+    /// A balance controller with zero filtered error.
+    pub const fn new(gains: BalanceGains) -> Self {
+        Balance {
+            gains,
+            e_p: [0.0; 2],
+        }
     }
-    u
+
+    /// The filtered ZMP error.
+    pub fn zmp_error(&self) -> [f64; 2] {
+        self.e_p
+    }
+
+    /// One tick of length `dt`: \[P\] eq. 15 with the filtered, clamped
+    /// ZMP error and the clamped COM error.
+    pub fn command(
+        &mut self,
+        dt: f64,
+        c_d_dot: [f64; 2],
+        p_d: [f64; 2],
+        p_r: [f64; 2],
+        c_d: [f64; 2],
+        c_r: [f64; 2],
+    ) -> [f64; 2] {
+        let lim = self.gains.error_limit;
+        let a = (dt / self.gains.zmp_filter).clamp(0.0, 1.0);
+        let mut u = [0.0; 2];
+        for k in 0..2 {
+            let raw = (p_d[k] - p_r[k]).clamp(-lim, lim);
+            if raw.is_finite() {
+                self.e_p[k] += a * (raw - self.e_p[k]);
+            }
+            let e_c = (c_d[k] - c_r[k]).clamp(-lim, lim);
+            u[k] = c_d_dot[k] - self.gains.k_p * self.e_p[k] + self.gains.k_c * e_c;
+        }
+        u
+    }
 }
 
 /// A force/torque reading of a foot sensor, reduced to the sole frame's

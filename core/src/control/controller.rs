@@ -244,11 +244,13 @@ impl Controller {
                     e_pym: 0.0,
                     velocity_limit_scale: 0.0,
                     dt: 0.0,
+                    com_height_constraint: true,
                 },
                 balance: super::balance::BalanceGains {
                     k_p: 0.0,
                     k_c: 0.0,
                     error_limit: 0.0,
+                    zmp_filter: 0.0,
                 },
                 switch_duration: 0.0,
                 fallback_deceleration: 0.0,

@@ -93,6 +93,9 @@ pub struct QpParams {
     pub velocity_limit_scale: f64,
     /// Control period `Δt` (s, default 0.001).
     pub dt: f64,
+    /// Whether the COM-height acceleration row (\[P\] eq. 13) is in the
+    /// imitation QP (default true; off only for ablation studies).
+    pub com_height_constraint: bool,
 }
 
 impl Default for QpParams {
@@ -113,6 +116,7 @@ impl Default for QpParams {
             e_pym: ((sole.y_max - sole.y_min) / 2.0 - 0.01).max(0.005),
             velocity_limit_scale: 1.0,
             dt: 0.001,
+            com_height_constraint: true,
         }
     }
 }
@@ -461,7 +465,7 @@ pub fn assemble(
             let c_z = (data.com.z - ground_height(reference)).max(0.1);
             let (zmin, zmax) =
                 com_height_acceleration_limits(params, c_z, reference.com_acceleration_xy);
-            if p.mi < MI {
+            if p.mi < MI && params.com_height_constraint {
                 let mut row = [0.0; NV];
                 for (i, c) in row.iter_mut().enumerate() {
                     *c = data.j_com[(2, i)];

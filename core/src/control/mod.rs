@@ -30,7 +30,7 @@ use crate::kinematics::{
 use crate::model::Side;
 use crate::qp::{Settings, Status, Workspace};
 use crate::robot::{MODEL, NQ, NV, ROBOT};
-use balance::{BalanceGains, FootWrench, balance_command, zmp_from_wrenches};
+use balance::{Balance, BalanceGains, FootWrench, zmp_from_wrenches};
 use foot::{Activation, MonotoneCubic, cosine_blend};
 use imitation::{
     Dynamic, FootTarget, ME, MI, Mode, Qp, QpParams, Rows, TaskReference, assemble, needs_cascade,
@@ -289,6 +289,7 @@ pub struct Tracker {
     ws_static: Workspace<NV, ME, MI>,
     ws_blend: Workspace<NV, ME, MI>,
     v_static: [f64; NV],
+    balance: Balance,
 }
 
 fn yaw_of(r: &Matrix3<f64>) -> f64 {
@@ -368,6 +369,7 @@ impl Tracker {
             ws_static: Workspace::new(),
             ws_blend: Workspace::new(),
             v_static: [0.0; NV],
+            balance: Balance::new(params.balance),
         })
     }
 
@@ -582,8 +584,8 @@ impl Tracker {
             }
             ZmpSource::None => frame.zmp,
         };
-        let u = balance_command(
-            &self.params.balance,
+        let u = self.balance.command(
+            dt,
             frame.com[1],
             frame.zmp,
             p_r,
