@@ -150,13 +150,8 @@ fn knee_never_below_five_degrees_and_tracks_inside() {
         a.step_human(&legs);
     }
     let target = a.map_human(&legs);
-    for j in 0..NQ {
-        assert!(
-            (a.q()[j] - target[j]).abs() < 1e-9,
-            "joint {j}: {} vs {}",
-            a.q()[j],
-            target[j]
-        );
+    for (j, (q, t)) in a.q().iter().zip(&target).enumerate() {
+        assert!((q - t).abs() < 1e-9, "joint {j}: {q} vs {t}");
     }
     // A jump is taken at the velocity limit.
     let legs2 = [

@@ -191,7 +191,7 @@ impl PreviewGains {
                 break;
             }
         }
-        if !(residual < p.tolerance) {
+        if residual.is_nan() || residual >= p.tolerance {
             return Err(PreviewError::NotConverged {
                 iterations,
                 residual,
@@ -323,11 +323,8 @@ impl CartTable {
             pre[0] += gp * p[0];
             pre[1] += gp * p[1];
         }
-        for axis in 0..2 {
-            let Some(x) = self.x.get(axis) else {
-                continue;
-            };
-            self.error_sum[axis] = -(g.gx.dot(x) + pre[axis]) / g.gi;
+        for ((sum, x), pre) in self.error_sum.iter_mut().zip(&self.x).zip(pre) {
+            *sum = -(g.gx.dot(x) + pre) / g.gi;
         }
     }
 
@@ -358,13 +355,15 @@ impl CartTable {
         let rest: f64 = g.gp.get(j..).map_or(0.0, |r| r.iter().sum::<f64>());
         pre[0] += rest * last[0];
         pre[1] += rest * last[1];
-        for axis in 0..2 {
-            let Some(x) = self.x.get_mut(axis) else {
-                continue;
-            };
-            let e = g.c.dot(x) - p_now[axis];
-            self.error_sum[axis] += e;
-            let u = -g.gi * self.error_sum[axis] - g.gx.dot(x) - pre[axis];
+        for (((x, sum), pre), p) in self
+            .x
+            .iter_mut()
+            .zip(self.error_sum.iter_mut())
+            .zip(pre)
+            .zip(p_now)
+        {
+            *sum += g.c.dot(x) - p;
+            let u = -g.gi * *sum - g.gx.dot(x) - pre;
             *x = g.a * *x + g.b * u;
         }
     }
