@@ -3,8 +3,11 @@
 //! [`Pattern::step`] per control period with the newest sample whose time
 //! has come, then 1.6 s more with the last sample held so that the delay
 //! line empties.
-use crate::recording::Recording;
+use crate::recording::{self, Format, Recording};
+use serde_json::{Value, json};
+use std::path::Path;
 use walkmimic_core::human::HumanSample;
+use walkmimic_core::model::Side;
 use walkmimic_core::pattern::{
     Footprint, PREVIEW, Pattern, PatternError, PatternOutput, PatternParams, Phase, RobotPattern,
 };
@@ -139,4 +142,67 @@ pub fn run_samples(
 /// Runs a recording through a fresh pattern.
 pub fn run(rec: &Recording, params: &PatternParams) -> Result<PatternRun, PatternError> {
     run_samples(&rec.samples, params)
+}
+
+/// Name of a side in the JSON (`"left"`, `"right"`).
+pub fn foot_name(s: Side) -> &'static str {
+    match s {
+        Side::Left => "left",
+        Side::Right => "right",
+    }
+}
+
+/// Time of the recording's first sample on the file's own clock: for C3D
+/// the capture clock of its events (`(first_frame − 1) / rate`, as the
+/// recording loader counts it), else 0.
+pub fn clock_offset(path: &Path, rec: &Recording) -> Result<f64, Box<dyn std::error::Error>> {
+    if rec.format != Format::C3d {
+        return Ok(0.0);
+    }
+    let bytes = std::fs::read(path)?;
+    let c3d = c3dio::C3d::from_bytes(&bytes).map_err(|e| format!("C3D: {e}"))?;
+    let rate = f64::from(c3d.points.frame_rate);
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(format!("C3D: bad frame rate {rate}").into());
+    }
+    Ok((f64::from(c3d.points.first_frame) - 1.0) / rate)
+}
+
+/// The `walkmimic footprints --json` document of a run, times shifted by
+/// `offset` (the recording's own clock); the last phase ends at `t_last`.
+pub fn footprints_json(run: &PatternRun, t_last: f64, offset: f64) -> Value {
+    let stance: Vec<Value> = run
+        .stance_intervals(t_last)
+        .iter()
+        .map(|(s, a, b)| json!({"state": s.label(), "t_start": a + offset, "t_end": b + offset}))
+        .collect();
+    let strikes: Vec<Value> = run
+        .strikes()
+        .iter()
+        .map(|s| json!({"foot": foot_name(s.side), "t": s.time + offset}))
+        .collect();
+    let footprints: Vec<Value> = run
+        .footprints()
+        .iter()
+        .map(|f| {
+            json!({
+                "foot": foot_name(f.side),
+                "t": f.time + offset,
+                "position": [f.position[0], f.position[1]],
+                "yaw": f.yaw,
+            })
+        })
+        .collect();
+    json!({"stance": stance, "strikes": strikes, "footprints": footprints})
+}
+
+/// Loads a recording and runs it with the default pattern: the recording,
+/// the run and the clock offset ([`clock_offset`]).
+pub fn load_and_run(
+    path: &Path,
+) -> Result<(Recording, PatternRun, f64), Box<dyn std::error::Error>> {
+    let rec = recording::load(path)?;
+    let offset = clock_offset(path, &rec)?;
+    let run = run(&rec, &PatternParams::DEFAULT)?;
+    Ok((rec, run, offset))
 }
