@@ -32,6 +32,23 @@
 //! [`PreviewParams::max_iterations`] times, until the largest change is
 //! below [`PreviewParams::tolerance`] of the largest entry (about 7000
 //! iterations at 1 kHz with Kajita's weights `Q_e = 1`, `R = 10⁻⁶`).
+//!
+//! ## Tracking (tested in `tests/tests/pattern_preview.rs` and
+//! `pattern_recordings.rs`)
+//! On Kajita's synthetic walk (0.3 m steps, 0.8 s each) with the pattern's
+//! 0.1 s ZMP shifts the cart-table ZMP stays within 3.8 mm of the reference
+//! (rms 1.7 mm); with \[P\]'s jumps the error peaks at half a jump for a
+//! few milliseconds (rms 1.2 cm, 90 % of the time below 3.3 mm). On the
+//! recorded walks (human double supports of 30 to 90 ms, robot steps of
+//! about 0.65 m) the steady-walking error is rms 0.3 to 0.6 cm, 95th
+//! percentile 0.6 to 0.9 cm, with peaks of 3.6 to 6.3 cm at the shifts.
+//! The truncated preview is not translation invariant (see
+//! [`PreviewGains::gp_tail`]); after each shift the integral term takes
+//! about 0.5 s to remove the last centimetre. Figure (`walkmimic pattern
+//! dataset-2_walk_normal_001.bvh --plot`):
+//! [core/doc/pattern_walk.png](../../../doc/pattern_walk.png) — footprints,
+//! reference and cart-table ZMP and COM from above, the tracking error and
+//! the lateral ZMP/COM against time.
 use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 
 /// Number of preview samples `N` (1.6 s at 1 kHz).

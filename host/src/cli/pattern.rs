@@ -2,7 +2,8 @@
 //! of a recording — footprints, reference ZMP and the COM of preview
 //! control — with the tracking error of the cart-table ZMP; `--plot` draws
 //! the footprints (sole rectangles), ZMP reference, cart-table ZMP and COM
-//! from above, and x/y of ZMP and COM against time.
+//! from above, the ZMP tracking error against time, and y of ZMP and COM
+//! against time.
 use super::CliResult;
 use super::footprints::{foot_name, load_and_run};
 use crate::patterns::PatternRun;
@@ -212,7 +213,43 @@ fn plot(run: &PatternRun, out: &std::path::Path, title: &str) -> CliResult {
     // Against time.
     let t0 = run.outputs.first().map_or(0.0, |o| o.time);
     let t1 = run.outputs.last().map_or(1.0, |o| o.time).max(t0 + 1e-3);
-    for (area, axis, name) in [(&bx, 0usize, "x"), (&by, 1usize, "y")] {
+    // ZMP tracking error against time.
+    let e: Vec<(f64, f64)> = run
+        .outputs
+        .iter()
+        .step_by(step)
+        .map(|o| {
+            let d = ((o.zmp[0] - o.zmp_ref[0]).powi(2) + (o.zmp[1] - o.zmp_ref[1]).powi(2)).sqrt();
+            (o.time, 100.0 * d)
+        })
+        .collect();
+    let emax = e.iter().map(|p| p.1).fold(1.0, f64::max).min(10.0);
+    let mut ch = ChartBuilder::on(&bx)
+        .caption(
+            "|cart-table ZMP - reference ZMP| against time (cm, clipped at 10)",
+            ("sans-serif", 18),
+        )
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .build_cartesian_2d(t0..t1, 0.0..emax)
+        .map_err(|e| err(&e))?;
+    ch.configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("error (cm)")
+        .draw()
+        .map_err(|e| err(&e))?;
+    ch.draw_series(LineSeries::new(
+        e.into_iter().map(|(t, v)| (t, v.min(emax))),
+        RED.stroke_width(1),
+    ))
+    .map_err(|e| err(&e))?;
+    ch.draw_series(LineSeries::new(
+        [(t0, 1.0), (t1, 1.0)],
+        BLACK.mix(0.5).stroke_width(1),
+    ))
+    .map_err(|e| err(&e))?;
+    for (area, axis, name) in [(&by, 1usize, "y")] {
         let v: Vec<f64> = run
             .outputs
             .iter()
