@@ -37,9 +37,11 @@ pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// Cholesky factorisation `H = L L'` of the leading `n x n` block, reading
-/// only the lower triangle of `h` and writing the lower triangle of `l`
-/// (row-major, stride `N`); `inv_diag[i] = 1 / L[i][i]`.
+/// Cholesky factorisation `H = Rᵀ R` of the leading `n x n` block,
+/// reading only the lower triangle of `h`: `r` receives the upper factor `R`
+/// (row-major, stride `N`) and `l` its transpose `L = Rᵀ` (so that both
+/// triangular solves run along contiguous rows); `inv_diag[i] = 1 / R[i][i]`.
+/// Outer-product (right-looking) form: every inner loop is an `axpy`.
 ///
 /// Returns `Err(i)` with the first row whose pivot is not larger than
 /// `tol * max_j H[j][j]` (not positive definite to working precision).
@@ -47,60 +49,69 @@ pub(crate) fn cholesky<const N: usize>(
     h: &[[f64; N]; N],
     n: usize,
     tol: f64,
+    r: &mut [[f64; N]; N],
     l: &mut [[f64; N]; N],
     inv_diag: &mut [f64; N],
 ) -> Result<(), usize> {
     let n = n.min(N);
     let mut dmax = 0.0f64;
-    for (i, row) in h.iter().enumerate().take(n) {
-        if let Some(&d) = row.get(i) {
-            dmax = dmax.max(d.abs());
+    for i in 0..n {
+        dmax = dmax.max(h[i][i].abs());
+        // Upper triangle of R starts as the lower triangle of H, transposed.
+        for j in i..n {
+            r[i][j] = h[j][i];
         }
     }
     let floor = tol * dmax;
-    for i in 0..n {
-        // Row i of L: L[i][j] = (H[i][j] - L[i][..j] . L[j][..j]) / L[j][j].
-        let (done, rest) = l.split_at_mut(i);
-        let Some(li) = rest.first_mut() else {
-            return Err(i);
-        };
-        let hi = &h[i];
-        for j in 0..i {
-            let lj = &done[j];
-            let s = hi[j] - dot(&li[..j], &lj[..j]);
-            li[j] = s * inv_diag[j];
-        }
-        let s = hi[i] - dot(&li[..i], &li[..i]);
-        // `!(s > floor)` also catches NaN.
+    for k in 0..n {
+        let (done, rest) = r.split_at_mut(k + 1);
+        let rk = &mut done[k];
+        let s = rk[k];
         if s.is_nan() || s <= floor || s <= 0.0 {
-            return Err(i);
+            return Err(k);
         }
         let d = libm::sqrt(s);
-        li[i] = d;
-        inv_diag[i] = 1.0 / d;
+        let inv = 1.0 / d;
+        rk[k] = d;
+        inv_diag[k] = inv;
+        for v in &mut rk[k + 1..n] {
+            *v *= inv;
+        }
+        // Trailing update: row i (> k) loses R[k][i] * R[k][i..].
+        for (off, ri) in rest.iter_mut().take(n - k - 1).enumerate() {
+            let i = k + 1 + off;
+            axpy(-rk[i], &rk[i..n], &mut ri[i..n]);
+        }
+    }
+    for i in 0..n {
+        for j in 0..=i {
+            l[i][j] = r[j][i];
+        }
     }
     Ok(())
 }
 
-/// Solves `L y = b` in place (`y` holds `b` on entry), rows `start..n`;
-/// the entries `y[..start]` are taken as zero (and left untouched).
+/// Solves `Rᵀ y = b` (i.e. `L y = b`) in place (`y` holds `b` on entry),
+/// rows `start..n`; the entries `y[..start]` are taken as zero (and left
+/// untouched). Column-oriented over the rows of `R`: one `axpy` per row.
 #[inline]
 pub(crate) fn forward<const N: usize>(
-    l: &[[f64; N]; N],
+    r: &[[f64; N]; N],
     inv_diag: &[f64; N],
     n: usize,
     start: usize,
     y: &mut [f64; N],
 ) {
     let n = n.min(N);
-    for i in start..n {
-        let s = y[i] - dot(&l[i][start..i], &y[start..i]);
-        y[i] = s * inv_diag[i];
+    for j in start..n {
+        let yj = y[j] * inv_diag[j];
+        y[j] = yj;
+        axpy(-yj, &r[j][j + 1..n], &mut y[j + 1..n]);
     }
 }
 
-/// Solves `L' x = y` in place (`x` holds `y` on entry), column-oriented so
-/// the inner loop is an `axpy` over a row of `L`.
+/// Solves `L' x = y` (i.e. `R x = y`) in place (`x` holds `y` on entry),
+/// column-oriented so the inner loop is an `axpy` over a row of `L`.
 #[inline]
 pub(crate) fn backward<const N: usize>(
     l: &[[f64; N]; N],

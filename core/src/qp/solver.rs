@@ -13,6 +13,9 @@ use super::{Constraint, Field, InputError, Problem, Settings, Side, Size, Soluti
 /// Membership of a constraint in the working set.
 const OUT: u8 = 0;
 const IN: u8 = 1;
+/// Relative fall of the objective between full steps that is taken as the
+/// sign of rounding trouble.
+const PROGRESS: f64 = 1e-12;
 /// Below this fraction of `‖m‖²` the Gram pivot is recomputed from the
 /// projected row (the cheap formula has cancelled).
 const NEAR_DEPENDENT: f64 = 1e-6;
@@ -28,7 +31,9 @@ pub struct Workspace<const N: usize, const ME: usize, const MI: usize> {
     n: usize,
     me: usize,
     mi: usize,
-    /// Cholesky factor of H (lower, row-major) and the inverses of its diagonal.
+    /// Cholesky factor of H: `R` (upper, row-major), `L = Rᵀ` (lower,
+    /// row-major) and the inverses of the diagonal.
+    r: [[f64; N]; N],
     l: [[f64; N]; N],
     inv_diag: [f64; N],
     /// `v = L⁻¹ f`.
@@ -131,6 +136,7 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             n: 0,
             me: 0,
             mi: 0,
+            r: [[0.0; N]; N],
             l: [[0.0; N]; N],
             inv_diag: [0.0; N],
             v: [0.0; N],
@@ -293,11 +299,18 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             }
             return Status::Optimal;
         }
-        if let Err(row) = cholesky(&p.h, n, s.pd_tol, &mut self.l, &mut self.inv_diag) {
+        if let Err(row) = cholesky(
+            &p.h,
+            n,
+            s.pd_tol,
+            &mut self.r,
+            &mut self.l,
+            &mut self.inv_diag,
+        ) {
             return Status::NotPositiveDefinite { row };
         }
         self.v[..n].copy_from_slice(&p.f[..n]);
-        forward(&self.l, &self.inv_diag, n, 0, &mut self.v);
+        forward(&self.r, &self.inv_diag, n, 0, &mut self.v);
 
         // Equalities, always in the working set; dependent ones are checked
         // for consistency once the independent ones hold.
@@ -354,6 +367,7 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
         let mut stall = 0usize;
         let mut pending = false;
         let mut refined_mode = false;
+        let mut best_obj = f64::NEG_INFINITY;
         loop {
             if pending {
                 if self.try_append(s) {
@@ -459,6 +473,16 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             if refined_mode {
                 self.refine(p);
             }
+            // The objective rises strictly from full step to full step in
+            // exact arithmetic; when it falls, rounding drives the iteration:
+            // refine every primal point from then on.
+            let obj = self.objective_u();
+            if obj >= best_obj - PROGRESS * (1.0 + best_obj.abs()) {
+                best_obj = best_obj.max(obj);
+            } else if !refined_mode {
+                refined_mode = true;
+                self.refine(p);
+            }
             let Some(k) = self.most_violated(p, s) else {
                 break;
             };
@@ -543,7 +567,7 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
                 j
             }
         };
-        forward(&self.l, &self.inv_diag, n, start, &mut self.pk);
+        forward(&self.r, &self.inv_diag, n, start, &mut self.pk);
         self.pstart = start;
         self.pid = c;
         self.pdbar = d + dot(&self.pk[start..n], &self.v[start..n]);
@@ -639,6 +663,17 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             let zi = self.lam_star[i];
             axpy(-zi, &self.ld[i][..i], &mut self.lam_star[..i]);
         }
+    }
+
+    /// The objective `½‖u‖² + vᵀu` at the current `u` (equal to
+    /// `½xᵀHx + fᵀx`).
+    fn objective_u(&self) -> f64 {
+        let n = self.n;
+        let mut acc = 0.0;
+        for (ui, vi) in self.u[..n].iter().zip(&self.v[..n]) {
+            acc += ui * (0.5 * ui + vi);
+        }
+        acc
     }
 
     /// `u = -v - M_Wᵀ lam`, `x = L⁻ᵀ u`.
@@ -781,15 +816,16 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
     fn refine(&mut self, p: &Problem<N, ME, MI>) {
         let (n, q) = (self.n, self.q);
         // t = -(H x + f + N_Wᵀ lam)  (stationarity residual).
+        // t = -f - H x from the lower triangle: row i gives H[i][..i]·x[..i]
+        // to t[i] and x[i]·H[i][..i] to t[..i].
+        for (ti, fi) in self.t[..n].iter_mut().zip(&p.f[..n]) {
+            *ti = -fi;
+        }
         for i in 0..n {
             let row = &p.h[i];
             let xi = self.x[i];
-            let mut acc = dot(&row[..i], &self.x[..i]) + row[i] * xi + p.f[i];
-            // Upper part by symmetry: sum_{k>i} H[k][i] x[k].
-            for k in i + 1..n {
-                acc += p.h[k][i] * self.x[k];
-            }
-            self.t[i] = -acc;
+            self.t[i] -= dot(&row[..i], &self.x[..i]) + row[i] * xi;
+            axpy(-xi, &row[..i], &mut self.t[..i]);
         }
         for w in 0..q {
             let lam = self.lam[w];
@@ -809,7 +845,7 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
         }
         // w = L⁻¹ t (kept in t); rhs_i = m_i·w - (d_i - n_iᵀx) into g, the
         // primal residual taken from the original data.
-        forward(&self.l, &self.inv_diag, n, 0, &mut self.t);
+        forward(&self.r, &self.inv_diag, n, 0, &mut self.t);
         for w in 0..q {
             let st = self.mstart[w];
             let mw = dot(&self.m[w][st..n], &self.t[st..n]);
