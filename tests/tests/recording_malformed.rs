@@ -425,8 +425,14 @@ fn c3d_with_missing_samples_stored_as_zeros() {
             ..
         })
     ));
-    // Not a C3D file at all.
+    // Not a C3D file at all, and the real file cut short: errors, not panics.
     assert!(from_c3d_bytes(b"not a c3d file", &C3dOptions::default()).is_err());
+    for cut in [100, 512, 1024, 5000, orig.len() / 2, orig.len() - 7] {
+        assert!(
+            from_c3d_bytes(&orig[..cut], &C3dOptions::default()).is_err(),
+            "cut at {cut}"
+        );
+    }
 }
 
 #[test]

@@ -96,6 +96,40 @@ fn c3d_err(message: impl Into<String>) -> RecordingError {
     }
 }
 
+fn processor(bytes: &[u8]) -> Result<Proc, RecordingError> {
+    let start_block = *bytes.first().ok_or_else(|| c3d_err("empty file"))? as usize;
+    let at = start_block.checked_sub(1).map(|b| b * 512 + 3);
+    match at.and_then(|a| bytes.get(a)) {
+        Some(84) => Ok(Proc::Intel),
+        Some(85) => Ok(Proc::Dec),
+        Some(86) => Ok(Proc::Mips),
+        Some(p) => Err(c3d_err(format!("unknown processor type {p}"))),
+        None => Err(c3d_err("parameter section past the end of the file")),
+    }
+}
+
+/// The header's frame range and layout must fit the file: a file cut short
+/// is an error, not fewer frames.
+fn check_length(bytes: &[u8]) -> Result<(), RecordingError> {
+    let proc = processor(bytes)?;
+    let h = bytes
+        .get(..512)
+        .ok_or_else(|| c3d_err(format!("{} bytes: no 512-byte header", bytes.len())))?;
+    let w = |i: usize| proc.i16([h[2 * i], h[2 * i + 1]]) as u16 as usize;
+    let (points, analog, first, last, data_block) = (w(1), w(2), w(3), w(4), w(8));
+    let scale = proc.f32([h[12], h[13], h[14], h[15]]);
+    let word = if scale < 0.0 { 4 } else { 2 };
+    let frames = (last + 1).saturating_sub(first);
+    let need = data_block.saturating_sub(1) * 512 + frames * (4 * points + analog) * word;
+    if bytes.len() < need {
+        return Err(c3d_err(format!(
+            "truncated: {frames} frames of {points} points and {analog} analog values need {need} bytes, the file has {}",
+            bytes.len()
+        )));
+    }
+    Ok(())
+}
+
 /// Reads every parameter of the file's parameter section as
 /// `(GROUP, PARAMETER, value)`, names upper-cased.
 pub fn read_parameters(bytes: &[u8]) -> Result<Vec<(String, String, ParamValue)>, RecordingError> {
@@ -299,7 +333,14 @@ fn fill_gaps(
 
 /// Converts a C3D file in memory.
 pub fn from_c3d_bytes(bytes: &[u8], opts: &C3dOptions) -> Result<Recording, RecordingError> {
-    let c3d = c3dio::C3d::from_bytes(bytes).map_err(|e| c3d_err(e.to_string()))?;
+    // `c3dio` indexes with `unwrap` in places: a panic on malformed input is
+    // turned into an error here rather than taking the caller down.
+    let parsed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        c3dio::C3d::from_bytes(bytes)
+    }))
+    .map_err(|_| c3d_err("the C3D reader failed on malformed data"))?;
+    let c3d = parsed.map_err(|e| c3d_err(e.to_string()))?;
+    check_length(bytes)?;
     let p = &c3d.points;
     let rate_hz = f64::from(p.frame_rate);
     if !(rate_hz.is_finite() && rate_hz > 0.0) {
