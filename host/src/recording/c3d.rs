@@ -336,10 +336,10 @@ pub fn from_c3d_bytes(bytes: &[u8], opts: &C3dOptions) -> Result<Recording, Reco
     // `c3dio` indexes with `unwrap` in places: a panic on malformed input is
     // turned into an error here rather than taking the caller down.
     let parsed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        c3dio::C3d::from_bytes(bytes)
+        c3dio::C3d::from_bytes(bytes).map_err(|e| e.to_string())
     }))
     .map_err(|_| c3d_err("the C3D reader failed on malformed data"))?;
-    let c3d = parsed.map_err(|e| c3d_err(e.to_string()))?;
+    let c3d = parsed.map_err(c3d_err)?;
     check_length(bytes)?;
     let p = &c3d.points;
     let rate_hz = f64::from(p.frame_rate);
