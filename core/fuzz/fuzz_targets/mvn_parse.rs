@@ -13,7 +13,13 @@ fuzz_target!(|data: &[u8]| {
     let again = parse(&buf[..n]).expect("an encoded datagram parses");
     assert_eq!(again.payload, d.payload);
     if let Payload::PoseQuaternion(poses) = &d.payload {
-        let parts = MvnParts { time: d.header.time_code_ms as f64 / 1000.0, poses, joints: None, linear: None, com: None };
+        let parts = MvnParts {
+            time: d.header.time_code_ms as f64 / 1000.0,
+            poses,
+            joints: None,
+            linear: None,
+            com: None,
+        };
         let _ = from_mvn(&parts, None);
     }
 });
