@@ -60,6 +60,11 @@ pub struct Workspace<const N: usize, const ME: usize, const MI: usize> {
     g: [f64; N],
     t: [f64; N],
     pz: [f64; N],
+    /// Equality rows in the transformed space, column `k` = `L⁻¹ a_eq[k]`
+    /// (`n × me`), and their Gram matrix (lower triangle).
+    xt: [[f64; ME]; N],
+    ge: [[f64; ME]; ME],
+    te: [f64; ME],
     /// Primal point and `u = Lᵀ x`.
     x: [f64; N],
     u: [f64; N],
@@ -157,6 +162,9 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             g: [0.0; N],
             t: [0.0; N],
             pz: [0.0; N],
+            xt: [[0.0; ME]; N],
+            ge: [[0.0; ME]; ME],
+            te: [0.0; ME],
             x: [0.0; N],
             u: [0.0; N],
             row_in: [OUT; MI],
@@ -314,12 +322,7 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
 
         // Equalities, always in the working set; dependent ones are checked
         // for consistency once the independent ones hold.
-        let mut redundant = false;
-        for i in 0..me {
-            if !self.push(p, Constraint::Eq(i as u32), s) {
-                redundant = true;
-            }
-        }
+        let redundant = self.push_equalities(p, s);
         // Fixed rows and bounds (l == u) are equalities too.
         for i in 0..mi {
             if p.l[i] == p.u[i] {
@@ -368,6 +371,7 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
         let mut pending = false;
         let mut refined_mode = false;
         let mut best_obj = f64::NEG_INFINITY;
+        let mut no_rise = 0u32;
         loop {
             if pending {
                 if self.try_append(s) {
@@ -474,12 +478,19 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
                 self.refine(p);
             }
             // The objective rises strictly from full step to full step in
-            // exact arithmetic; when it falls, rounding drives the iteration:
-            // refine every primal point from then on.
+            // exact arithmetic; when it falls, or twice fails to rise (a
+            // violation that is rounding error of the active constraints,
+            // e.g. a duplicated row), rounding drives the iteration: refine
+            // every primal point from then on.
             let obj = self.objective_u();
-            if obj >= best_obj - PROGRESS * (1.0 + best_obj.abs()) {
-                best_obj = best_obj.max(obj);
-            } else if !refined_mode {
+            let fell = obj < best_obj - PROGRESS * (1.0 + best_obj.abs());
+            if obj > best_obj {
+                best_obj = obj;
+                no_rise = 0;
+            } else {
+                no_rise += 1;
+            }
+            if !refined_mode && (fell || no_rise >= 2) {
                 refined_mode = true;
                 self.refine(p);
             }
@@ -514,6 +525,67 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
         }
         self.export();
         Status::Optimal
+    }
+
+    /// Appends the equality rows in one batch: `X = L⁻¹ A_eqᵀ` as one
+    /// triangular solve with `me` right-hand sides, their Gram matrix
+    /// `XᵀX` and `d̄` at once, then one append per row with its Gram column
+    /// looked up. Returns whether some row was dependent (skipped).
+    fn push_equalities(&mut self, p: &Problem<N, ME, MI>, s: &Settings) -> bool {
+        let (n, me) = (self.n, p.me);
+        if me == 0 {
+            return false;
+        }
+        for i in 0..n {
+            for k in 0..me {
+                self.xt[i][k] = p.a_eq[k][i];
+            }
+        }
+        for j in 0..n {
+            let (done, rest) = self.xt.split_at_mut(j + 1);
+            let xj = &mut done[j][..me];
+            let inv = self.inv_diag[j];
+            for v in xj.iter_mut() {
+                *v *= inv;
+            }
+            let rj = &self.r[j];
+            for (off, xi) in rest.iter_mut().take(n - j - 1).enumerate() {
+                axpy(-rj[j + 1 + off], xj, &mut xi[..me]);
+            }
+        }
+        // Gram (lower triangle) and d̄ = b + Xᵀ v.
+        for k in 0..me {
+            self.ge[k][..=k].fill(0.0);
+            self.te[k] = p.b_eq[k];
+        }
+        for i in 0..n {
+            let xi = &self.xt[i][..me];
+            for (k, &xik) in xi.iter().enumerate() {
+                axpy(xik, &xi[..=k], &mut self.ge[k][..=k]);
+            }
+            axpy(self.v[i], xi, &mut self.te[..me]);
+        }
+        let mut redundant = false;
+        for k in 0..me {
+            for i in 0..n {
+                self.pk[i] = self.xt[i][k];
+            }
+            self.pstart = 0;
+            self.pid = Constraint::Eq(k as u32);
+            self.pdbar = self.te[k];
+            self.plam = 0.0;
+            for w in 0..self.q {
+                let e = match self.wid[w] {
+                    Constraint::Eq(e) => e as usize,
+                    _ => 0,
+                };
+                self.g[w] = self.ge[k][e];
+            }
+            if !self.append_with_column(s) {
+                redundant = true;
+            }
+        }
+        redundant
     }
 
     /// Loads constraint `c` into the pending slot and appends it to the
@@ -583,6 +655,13 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             let st = self.mstart[i].max(ps);
             self.g[i] = dot(&self.m[i][st..n], &self.pk[st..n]);
         }
+        self.append_with_column(s)
+    }
+
+    /// [`Self::try_append`] with the Gram column `g = M_W m_k` given.
+    fn append_with_column(&mut self, s: &Settings) -> bool {
+        let (n, q) = (self.n, self.q);
+        let ps = self.pstart;
         for i in 0..q {
             let y = self.g[i] - dot(&self.ld[i][..i], &self.g[..i]);
             self.g[i] = y;
