@@ -20,6 +20,13 @@
 //!    with the source's bone, axial rotation included, and agrees with the
 //!    targets on average. Without source rotations the targets are used as
 //!    they are (hip internal rotation is then not observable and stays near 0).
+//!    Consequence: the zero of the axial rotations (hip internal rotation)
+//!    is the recording's mean, not an anatomical zero. On the shared C3D walk
+//!    the angles follow the file's Plug-in Gait angles with a standard
+//!    deviation of 0.1-0.9 deg after constant offsets of 6 deg (hip flexion:
+//!    PiG's tilted pelvis), 12 deg (hip rotation) and under 2 deg (hip
+//!    abduction, ankle dorsiflexion); see the test
+//!    `c3d_hip_and_ankle_follow_the_files_angles_up_to_an_offset`.
 //! 3. *Angles*: hip and ankle from the frames (see
 //!    [`walkmimic_core::human::leg_angles_from_orientations`]); knee flexion
 //!    as the angle between thigh and shank from the joint centres
