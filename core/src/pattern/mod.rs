@@ -83,6 +83,24 @@ pub struct PatternParams {
     pub preview: PreviewParams,
     /// Period (s) of the marionette samples kept for footprints and swings.
     pub marionette_period: f64,
+    /// Which joint angles drive the marionette.
+    pub marionette: MarionetteAngles,
+}
+
+/// The joint angles the marionette ([`footprints`]) is driven with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MarionetteAngles {
+    /// The adapted angles (\[P\] eq. 1: position limits, knee ≥ `q_s`,
+    /// velocity saturation): the footprints are those of the motion the
+    /// robot's joints can follow, so a swing faster than the robot's
+    /// velocity limits gives a shorter step (\[P\] V: "due to the relative
+    /// low joint velocity limit of the robot, the mapped step length can
+    /// currently achieve 20 cm").
+    Adapted,
+    /// The mapped human angles clamped into the adaptation's position
+    /// limits, without the tracking system's velocity saturation: the
+    /// footprints are the human's scaled to the robot's size.
+    Limited,
 }
 
 impl PatternParams {
@@ -94,6 +112,7 @@ impl PatternParams {
         zmp: ZmpParams::DEFAULT,
         preview: PreviewParams::DEFAULT,
         marionette_period: 0.01,
+        marionette: MarionetteAngles::Adapted,
     };
 }
 
@@ -604,7 +623,17 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         let q = *self.adapter.q();
         // 4. Marionette.
         if self.tau >= self.next_history || self.history.is_empty() {
-            self.marionette(model, &front, &q)?;
+            let qm = match self.params.marionette {
+                MarionetteAngles::Adapted => q,
+                MarionetteAngles::Limited => {
+                    let mut m = self.adapter.map_human(&front.legs);
+                    for (v, b) in m.iter_mut().zip(self.adapter.bounds()) {
+                        *v = v.clamp(b.lower, b.upper);
+                    }
+                    m
+                }
+            };
+            self.marionette(model, &front, &qm)?;
             self.next_history = self.tau + self.params.marionette_period - 0.5 * dt;
         }
         // 5. Stance changes the marionette has reached.

@@ -9,10 +9,12 @@
 //!
 //! (the ankle joint centre stops first at heel strike; the ball of the foot
 //! stays put through heel-off until toe-off), from the source's velocities
-//! when it gives them, else from backward differences of the positions;
-//! never from positions alone. The speed is smoothed by a centred moving
-//! average over [`StanceParams::speed_window`] (zero lag, at the price of
-//! half a window of latency). The support condition `C` of a foot then has
+//! when it gives them, else from differences of consecutive positions
+//! (dated at the middle of their interval); never from positions alone.
+//! The speed is smoothed by a centred moving average over
+//! [`StanceParams::speed_window`], and over at least
+//! [`StanceParams::difference_window`] when it comes from differences
+//! (zero lag, at the price of half a window of latency). The support condition `C` of a foot then has
 //! hysteresis and minimum times:
 //!
 //! ```text
@@ -107,13 +109,18 @@ pub struct StanceParams {
     pub t_off: f64,
     /// Width (s) of the centred moving average of the speed (0: none).
     pub speed_window: f64,
+    /// Width (s) of the centred moving average applied at least when the
+    /// speed comes from differences of positions (no velocities in the
+    /// source, or backward differences).
+    pub difference_window: f64,
 }
 
 impl StanceParams {
     /// Defaults tuned on the recordings in `shared/mocap`: `v_on` =
     /// 0.65 m/s, `t_on` = 80 ms, `v_off` = 0.8 m/s, `t_off` = 50 ms, no
-    /// extra smoothing (the recordings' velocities are already filtered;
-    /// Xsens velocities are measured). On the C3D gait-lab walk every
+    /// extra smoothing of velocities given by the source (the recordings'
+    /// are already filtered; Xsens velocities are measured), a 0.1 s
+    /// centred average of speeds from differences. On the C3D gait-lab walk every
     /// foot-strike event is matched within 43 ms (the lab's left strikes sit
     /// at a higher foot speed than its right ones: detections are up to
     /// 42 ms late on the left and 43 ms early on the right); white noise of
@@ -130,6 +137,7 @@ impl StanceParams {
         v_off: 0.8,
         t_off: 0.05,
         speed_window: 0.0,
+        difference_window: 0.1,
     };
 
     fn check(&self) -> Result<(), (&'static str, f64)> {
@@ -152,11 +160,15 @@ impl StanceParams {
         nonneg("t_on", self.t_on)?;
         nonneg("t_off", self.t_off)?;
         nonneg("speed_window", self.speed_window)?;
+        nonneg("difference_window", self.difference_window)?;
         if self.v_off < self.v_on {
             return Err(("v_off (must be >= v_on)", self.v_off));
         }
         if self.speed_window > MAX_WINDOW_S {
             return Err(("speed_window (at most 0.2 s)", self.speed_window));
+        }
+        if self.difference_window > MAX_WINDOW_S {
+            return Err(("difference_window (at most 0.2 s)", self.difference_window));
         }
         Ok(())
     }
@@ -234,15 +246,21 @@ impl FootDetector {
 
     /// The raw speed of this foot in `s` (or from differences with the
     /// previous sample when the source gives no velocities).
-    fn raw_speed(&mut self, s: &HumanSample) -> Option<f64> {
+    fn raw_speed(&mut self, s: &HumanSample) -> Option<(f64, f64, bool)> {
         let i = self.side.index();
         let (foot, toe) = (s.feet.get(i)?, s.toes.get(i)?);
         let norm = |v: &[f64; 3]| libm::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-        let speed = match s.velocity_source {
-            VelocitySource::Measured
-            | VelocitySource::CentralDifference
-            | VelocitySource::BackwardDifference => {
-                Some(norm(&foot.velocity).min(norm(&toe.velocity)))
+        let out = match s.velocity_source {
+            VelocitySource::Measured | VelocitySource::CentralDifference => {
+                Some((s.time, norm(&foot.velocity).min(norm(&toe.velocity)), false))
+            }
+            // A backward difference belongs to the middle of its interval;
+            // it is noisy, so it is filtered.
+            VelocitySource::BackwardDifference => {
+                let t = self
+                    .prev_pos
+                    .map_or(s.time, |(t0, _, _)| 0.5 * (t0 + s.time));
+                Some((t, norm(&foot.velocity).min(norm(&toe.velocity)), true))
             }
             VelocitySource::Unknown => match self.prev_pos {
                 Some((t0, pf, pt)) if s.time > t0 => {
@@ -250,30 +268,39 @@ impl FootDetector {
                     let d = |a: &[f64; 3], b: &[f64; 3]| {
                         [(a[0] - b[0]) / dt, (a[1] - b[1]) / dt, (a[2] - b[2]) / dt]
                     };
-                    Some(norm(&d(&foot.position, &pf)).min(norm(&d(&toe.position, &pt))))
+                    Some((
+                        0.5 * (t0 + s.time),
+                        norm(&d(&foot.position, &pf)).min(norm(&d(&toe.position, &pt))),
+                        true,
+                    ))
                 }
                 _ => None,
             },
         };
         self.prev_pos = Some((s.time, foot.position, toe.position));
-        speed
+        out
     }
 
     /// Feeds one sample; returns the change it settles, if any.
     pub fn push(&mut self, s: &HumanSample, p: &StanceParams) -> Option<FootEvent> {
-        let speed = self.raw_speed(s)?;
+        let (t, speed, differenced) = self.raw_speed(s)?;
         if !speed.is_finite() {
             return None;
         }
-        let half = 0.5 * p.speed_window;
+        let window = if differenced {
+            p.speed_window.max(p.difference_window)
+        } else {
+            p.speed_window
+        };
+        let half = 0.5 * window;
         if half <= 0.0 {
-            return self.process(s.time, speed, p);
+            return self.process(t, speed, p);
         }
         if self.window.is_full() {
             self.window.pop_front();
         }
         // Cannot fail: one slot was just freed if needed.
-        let _ = self.window.push((s.time, speed));
+        let _ = self.window.push((t, speed));
         // Process the oldest unprocessed sample whose window is complete.
         let done = self.last.map(|l| l.0);
         let mut out = None;
@@ -285,7 +312,7 @@ impl FootDetector {
             if done.is_some_and(|d| tc <= d) {
                 continue;
             }
-            if s.time < tc + half {
+            if t < tc + half {
                 break;
             }
             let (mut sum, mut cnt) = (0.0, 0.0);
