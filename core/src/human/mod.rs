@@ -32,6 +32,21 @@
 //! segment), [`HumanSample::toe`] the ball of the foot (origin of the MVN toe
 //! segment), each with its world velocity; how the velocity was obtained is
 //! in [`HumanSample::velocity_source`].
+//!
+//! ```
+//! use walkmimic_core::human::{HumanSample, leg_angles_from_orientations, leg_orientations_from_angles, rot};
+//! use walkmimic_core::model::{HumanDof, Side};
+//! // A left leg with 30 deg hip flexion and 60 deg knee flexion, built as
+//! // segment orientations and read back in the convention.
+//! let pelvis = rot::rz(0.5);
+//! let angles = [30f64.to_radians(), 0.0, 0.0, 60f64.to_radians(), 0.0, 0.0];
+//! let (thigh, shank, foot) = leg_orientations_from_angles(Side::Left, &pelvis, &angles);
+//! let mut s = HumanSample::zero(0.0);
+//! s.legs[Side::Left.index()] = leg_angles_from_orientations(Side::Left, &pelvis, &thigh, &shank, &foot);
+//! assert!((s.angle(Side::Left, HumanDof::KneeFlexion) - 60f64.to_radians()).abs() < 1e-12);
+//! // Flexing the hip moves the knee forward: the thigh's -z points to +x.
+//! assert!(-(rot::mat_tmul(&pelvis, &thigh)[0][2]) > 0.25);
+//! ```
 pub mod mvn;
 
 use crate::model::{HumanDof, Side};

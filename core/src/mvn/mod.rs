@@ -16,6 +16,21 @@
 //! degrees; type 20 joint angles in degrees (ZXY as MVNX `jointAngle`).
 //! Conversion into the controller's representation lives in
 //! [`crate::human`].
+//!
+//! ```
+//! use walkmimic_core::mvn::{self, CenterOfMass, Datagram, Header, MessageType, MvnError, Payload};
+//! let dg = Datagram {
+//!     header: Header::single(MessageType::CenterOfMass, 7, 1234),
+//!     payload: Payload::CenterOfMass(CenterOfMass { position: [0.0, 0.1, 0.9], velocity_acceleration: None }),
+//! };
+//! let mut buf = [0u8; 64];
+//! let n = mvn::encode(&dg, &mut buf).unwrap();
+//! assert_eq!(&buf[..6], b"MXTP24");
+//! let back = mvn::parse(&buf[..n]).unwrap();
+//! assert_eq!(back.payload, dg.payload);
+//! assert_eq!((back.header.sample_counter, back.header.payload_size), (7, 12));
+//! assert_eq!(mvn::parse(&buf[..10]), Err(MvnError::TruncatedHeader { len: 10 }));
+//! ```
 
 mod encode;
 mod parse;
