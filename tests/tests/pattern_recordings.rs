@@ -9,7 +9,7 @@ use walkmimic_core::human::{HumanSample, Segment, rot};
 use walkmimic_core::kinematics::{Data, Pose, forward_kinematics};
 use walkmimic_core::model::Side;
 use walkmimic_core::pattern::stance::{StanceEstimator, StanceParams};
-use walkmimic_core::pattern::{PatternParams, Stance};
+use walkmimic_core::pattern::{MarionetteAngles, PatternParams, Stance};
 use walkmimic_core::robot::{MODEL, NQ, NV, ROBOT};
 
 const BVH: [&str; 5] = [
@@ -251,40 +251,55 @@ fn step_lengths_scale_with_the_leg_length() {
         let rec = load(name);
         let human = human_leg_length(&rec);
         let scale = robot / human;
-        let run = run_default(&rec);
-        let fps = run.footprints();
-        let mut ratios = Vec::new();
-        // Consecutive footprints of different feet, both placed by strikes.
-        for w in fps.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            if a.side == b.side || b.time <= a.time {
-                continue;
+        for marionette in [MarionetteAngles::Adapted, MarionetteAngles::Limited] {
+            let params = PatternParams {
+                marionette,
+                ..PatternParams::DEFAULT
+            };
+            let run = run(&rec, &params).expect("runs");
+            let fps = run.footprints();
+            let mut ratios = Vec::new();
+            // Consecutive footprints of different feet, both placed by strikes.
+            for w in fps.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                if a.side == b.side || b.time <= a.time {
+                    continue;
+                }
+                // Forward component along the mean heading of the two feet.
+                let yaw = 0.5 * (a.yaw + b.yaw);
+                let (c, s) = (yaw.cos(), yaw.sin());
+                let robot_step =
+                    (b.position[0] - a.position[0]) * c + (b.position[1] - a.position[1]) * s;
+                let h = sample_at(&rec, b.time);
+                let (fb, fa) = (h.foot(b.side).position, h.foot(a.side).position);
+                let human_step = (fb[0] - fa[0]) * c + (fb[1] - fa[1]) * s;
+                ratios.push(robot_step / (human_step * scale));
             }
-            // Forward component along the mean heading of the two feet.
-            let yaw = 0.5 * (a.yaw + b.yaw);
-            let (c, s) = (yaw.cos(), yaw.sin());
-            let robot_step =
-                (b.position[0] - a.position[0]) * c + (b.position[1] - a.position[1]) * s;
-            let h = sample_at(&rec, b.time);
-            let (fb, fa) = (h.foot(b.side).position, h.foot(a.side).position);
-            let human_step = (fb[0] - fa[0]) * c + (fb[1] - fa[1]) * s;
-            ratios.push(robot_step / (human_step * scale));
+            let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+            let (lo, hi) = ratios
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &r| {
+                    (l.min(r), h.max(r))
+                });
+            println!(
+                "{name} ({marionette:?}): leg robot {robot:.3} m / human {human:.3} m = {scale:.3}; step ratio / scale: mean {mean:.3}, min {lo:.3}, max {hi:.3} over {} steps",
+                ratios.len()
+            );
+            assert!(ratios.len() >= 4, "{name}: {} steps", ratios.len());
+            assert!(
+                (mean - 1.0).abs() <= 0.15,
+                "{name}: mean step ratio {mean:.3} of the scaled human step"
+            );
+            if marionette == MarionetteAngles::Limited {
+                // Without the velocity saturation every step is the human's,
+                // scaled. (With it, a swing faster than the robot's joints
+                // shortens the step, as in [P] V.)
+                assert!(
+                    lo >= 0.85 && hi <= 1.15,
+                    "{name}: step ratios {lo:.3} .. {hi:.3}"
+                );
+            }
         }
-        let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
-        let (lo, hi) = ratios
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &r| {
-                (l.min(r), h.max(r))
-            });
-        println!(
-            "{name}: leg robot {robot:.3} m / human {human:.3} m = {scale:.3}; step ratio / scale: mean {mean:.3}, min {lo:.3}, max {hi:.3} over {} steps",
-            ratios.len()
-        );
-        assert!(ratios.len() >= 4, "{name}: {} steps", ratios.len());
-        assert!(
-            (mean - 1.0).abs() <= 0.15,
-            "{name}: mean step ratio {mean:.3} of the scaled human step"
-        );
     }
 }
 
@@ -429,5 +444,97 @@ fn preview_control_follows_the_recorded_references() {
                 o.time
             );
         }
+    }
+}
+
+#[test]
+fn strikes_from_position_differences_match_those_from_velocities() {
+    // A source without velocities: the estimator differentiates and filters
+    // the positions itself.
+    for name in BVH.iter().copied().chain([C3D]) {
+        let rec = load(name);
+        let clean = strikes_of(&rec.samples);
+        let mut worst: f64 = 0.0;
+        for source in [
+            walkmimic_core::human::VelocitySource::Unknown,
+            walkmimic_core::human::VelocitySource::BackwardDifference,
+        ] {
+            let mut prev: Option<HumanSample> = None;
+            let stripped: Vec<HumanSample> = rec
+                .samples
+                .iter()
+                .map(|s| {
+                    let mut s = *s;
+                    for (k, p) in s.feet.iter_mut().chain(s.toes.iter_mut()).enumerate() {
+                        p.velocity = match (source, prev) {
+                            (
+                                walkmimic_core::human::VelocitySource::BackwardDifference,
+                                Some(q),
+                            ) => {
+                                let qp = if k < 2 {
+                                    q.feet[k].position
+                                } else {
+                                    q.toes[k - 2].position
+                                };
+                                let dt = s.time - q.time;
+                                [0, 1, 2].map(|i| (p.position[i] - qp[i]) / dt)
+                            }
+                            _ => [0.0; 3],
+                        };
+                    }
+                    s.velocity_source = source;
+                    prev = Some(s);
+                    s
+                })
+                .collect();
+            let got = strikes_of(&stripped);
+            assert_eq!(
+                got.len(),
+                clean.len(),
+                "{name} ({source:?}): {} strikes vs {}",
+                got.len(),
+                clean.len()
+            );
+            for (a, b) in clean.iter().zip(&got) {
+                assert_eq!(a.0, b.0);
+                worst = worst.max((a.1 - b.1).abs());
+            }
+        }
+        println!(
+            "{name}: strikes from position differences within {:.1} ms of those from velocities",
+            worst * 1e3
+        );
+        assert!(worst <= 0.030, "{name}: {worst}");
+    }
+}
+
+#[test]
+fn source_rate_does_not_change_the_strikes() {
+    // The 1 kHz pipeline on the same walk delivered at 30, 60 and 240 Hz.
+    let rec = load(C3D);
+    let base: Vec<_> = run_default(&rec).strikes();
+    for rate in [30.0, 60.0, 240.0] {
+        let r = rec.resample(rate).expect("resamples");
+        let got = run_default(&r).strikes();
+        assert_eq!(
+            got.len(),
+            base.len(),
+            "{rate} Hz: {} strikes vs {}",
+            got.len(),
+            base.len()
+        );
+        let worst = base
+            .iter()
+            .zip(&got)
+            .map(|(a, b)| {
+                assert_eq!(a.side, b.side);
+                (a.time - b.time).abs()
+            })
+            .fold(0.0, f64::max);
+        println!(
+            "C3D at {rate} Hz: strikes within {:.1} ms of 100 Hz",
+            worst * 1e3
+        );
+        assert!(worst <= 0.020, "{rate} Hz: {worst}");
     }
 }
