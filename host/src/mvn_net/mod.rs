@@ -1,5 +1,5 @@
 //! The Xsens MVN network stream on the host: the live [`receiver`] (a named
-//! thread that keeps the newest complete sample in a lock-free [`handoff`]
+//! thread that keeps the newest complete sample in a lock-free [`handoff`](mod@handoff)
 //! for the real-time thread) and the stand-in [`streamer`] that sends a
 //! recording exactly like a live suit.
 pub mod handoff;

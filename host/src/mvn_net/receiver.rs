@@ -4,7 +4,7 @@
 //! them by (message type, sample counter) for the configured character,
 //! and when a sample is complete converts it with
 //! [`walkmimic_core::human::mvn::from_mvn`] and publishes it in a
-//! [`super::handoff`] that the real-time thread reads without blocking.
+//! [`handoff`](mod@super::handoff) that the real-time thread reads without blocking.
 //!
 //! *Complete* means: every datagram of each message type the stream carries
 //! has arrived for that sample counter. Which types the stream carries

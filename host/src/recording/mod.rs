@@ -13,7 +13,7 @@
 pub mod bvh;
 pub mod c3d;
 pub mod mvnx;
-pub(crate) mod skeleton;
+pub mod skeleton;
 
 use std::path::{Path, PathBuf};
 use walkmimic_core::human::rot;
