@@ -37,8 +37,32 @@
 //! conditions' minimum times), the reference ZMP already written for later
 //! slots is rewritten from the change on.
 //!
+//! ## Use (the controller's side)
+//! ```text
+//! let mut p: Pattern<NQ, NV> = Pattern::EMPTY;      // or in a static / Box
+//! p.init(&MODEL, &ROBOT, &PatternParams::DEFAULT)?; // gains: ~5 ms, bounded
+//! every tick:  if let Some(out) = p.step(&newest_sample)? { ... }
+//! ```
+//! [`PatternOutput`] holds, for `t_d`: the adapted `q`, `q̇` (knee
+//! tracking), the stance and its timing (`phase_start`, `time_in_phase`,
+//! `phase_end` when known — it is, within the preview — and
+//! `phase_duration`), the footprints of both feet and the next one, the
+//! swing via points during a single support, the reference ZMP, the
+//! cart-table ZMP and the COM position, velocity and acceleration (x, y;
+//! the height is the parameter `com_height`). [`Pattern::upcoming`] lists
+//! the stance changes and footprints known beyond `t_d`. A rejected sample
+//! is reported in [`PatternOutput::input`] / [`Pattern::last_input`] and
+//! the last good one is held.
+//!
+//! Cost of a tick: one adaptation step, at most one stance-estimator step,
+//! a marionette forward kinematics every 10 ms, one reference evaluation,
+//! and one preview step (2 × 1600 multiply-adds); when a stance change is
+//! recognised the reference of the slots after it is re-evaluated (a
+//! double support and the recognition latency: about 200 slots; once, when
+//! the stance is first known, all `N + 1`).
+//!
 //! ## Memory
-//! A `Pattern` for TORO is about 250 kB (the delay line holds `N + 1`
+//! A `Pattern` for TORO is about 270 kB (the delay line holds `N + 1`
 //! joint vectors and references). Build it in place: [`Pattern::EMPTY`] is
 //! a `const` (usable in a `static` or written into `Box::new_uninit`), then
 //! [`Pattern::init`] sets it up without any large temporary.
@@ -395,6 +419,7 @@ pub struct Pattern<const NQ: usize, const NV: usize> {
     recompute_from: Option<f64>,
     last_q_out: Option<[f64; NQ]>,
     last_adapt: AdaptReport,
+    last_input: InputStatus,
     delayed_time: Option<f64>,
 }
 
@@ -437,6 +462,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             first_rejected: None,
             saturated: 0,
         },
+        last_input: InputStatus::Held,
         delayed_time: None,
     };
 
@@ -499,6 +525,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         self.recompute_from = None;
         self.last_q_out = None;
         self.last_adapt = AdaptReport::default();
+        self.last_input = InputStatus::Held;
         self.delayed_time = None;
         self.model = Some(model);
         self.robot = Some(robot);
@@ -537,6 +564,12 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         &self.last_adapt
     }
 
+    /// What happened to the input sample of the last tick (also while the
+    /// delay line fills and [`Pattern::step`] returns `None`).
+    pub fn last_input(&self) -> InputStatus {
+        self.last_input
+    }
+
     /// The front time `τ` (s).
     pub fn front_time(&self) -> f64 {
         self.tau
@@ -549,8 +582,8 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
     }
 
     /// The stance phases kept (oldest first; each ends where the next
-    /// begins). Phases are dropped once they are more than two phases
-    /// behind the delayed time.
+    /// begins): the last [`zmp::PHASES`] at most; when room is needed the
+    /// oldest is dropped, never one of the two before the delayed time's.
     pub fn phases(&self) -> impl DoubleEndedIterator<Item = &Phase> + '_ {
         self.phases.iter()
     }
@@ -607,6 +640,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                 },
             },
         };
+        self.last_input = status;
         let (Some(prev), Some(new)) = (self.prev_in, self.new_in) else {
             return Ok(None);
         };
