@@ -442,3 +442,87 @@ fn unknown_extension_is_an_error() {
     let e = recording::load("/nonexistent/walk.bvh").unwrap_err();
     assert!(matches!(e, RecordingError::Io { .. }));
 }
+
+#[test]
+fn builtin_maps_are_recognised_by_their_joint_names() {
+    let xsens = Bvh::parse(&small_bvh(["Hips", "Hip", "Knee", "Ankle", "Toe"])).unwrap();
+    let rec = from_bvh(&xsens, &BvhOptions::default()).unwrap();
+    assert!(
+        rec.notes.contains(&"joint map: xsens".to_string()),
+        "{:?}",
+        rec.notes
+    );
+    assert!(
+        (rec.samples[1]
+            .angle(Side::Left, HumanDof::KneeFlexion)
+            .to_degrees()
+            - 40.0)
+            .abs()
+            < 1e-6
+    );
+    let cmu = Bvh::parse(&small_bvh(CMU)).unwrap();
+    let rec = from_bvh(&cmu, &BvhOptions::default()).unwrap();
+    assert!(
+        rec.notes.contains(&"joint map: cmu".to_string()),
+        "{:?}",
+        rec.notes
+    );
+    let bandai =
+        recording::load(walkmimic_tests::mocap_dir().join("dataset-1_walk_normal_001.bvh"))
+            .unwrap();
+    assert!(
+        bandai
+            .notes
+            .contains(&"joint map: bandai-namco".to_string())
+    );
+}
+
+/// The local rotation is the product of the channel rotations in the order
+/// the channels are listed: `Yrotation Xrotation` is `Ry Rx`, not `Rx Ry`.
+#[test]
+fn rotation_channel_order_is_respected() {
+    let with_order = |order: &str| {
+        small_bvh(CMU)
+            .replacen(
+                "JOINT LeftLeg\n{\nOFFSET 0 -42 0\nCHANNELS 3 Zrotation Xrotation Yrotation",
+                &format!("JOINT LeftLeg\n{{\nOFFSET 0 -42 0\nCHANNELS 3 {order}"),
+                1,
+            )
+            // Frame 1, left knee: first channel 90, second 40.
+            .replace(
+                "0 0 0 0 40 0 0 0 0 0 0 0  0 -30",
+                "0 0 0 90 40 0 0 0 0 0 0 0  0 -30",
+            )
+    };
+    let ankle = |order: &str| {
+        let rec = from_bvh(
+            &Bvh::parse(&with_order(order)).unwrap(),
+            &BvhOptions::default(),
+        )
+        .unwrap();
+        let s = &rec.samples[1];
+        let (a, k) = (
+            s.foot(Side::Left).position,
+            s.segment(Segment::LeftLowerLeg).position,
+        );
+        (
+            [a[0] - k[0], a[1] - k[1], a[2] - k[2]],
+            s.angle(Side::Left, HumanDof::KneeFlexion).to_degrees(),
+        )
+    };
+    let (s40, c40) = (40f64.to_radians().sin(), 40f64.to_radians().cos());
+    // Y-up file (x, y, z) -> Z-up (z, x, y).
+    // Ry(90) Rx(40) (0,-1,0) = (-sin40, -cos40, 0) in the file.
+    let (d, _) = ankle("Yrotation Xrotation Zrotation");
+    for (got, want) in d.iter().zip([0.0, -0.42 * s40, -0.42 * c40]) {
+        assert!((got - want).abs() < 1e-9, "Y X Z: {d:?}");
+    }
+    // Rx(90) Ry(40): Ry(40) leaves (0,-1,0) as it is and Rx(90) maps
+    // (x, y, z) to (x, -z, y), so the shank points along (0, 0, -1) of the
+    // file: straight back, a knee at 90 deg.
+    let (d, knee) = ankle("Xrotation Yrotation Zrotation");
+    for (got, want) in d.iter().zip([-0.42, 0.0, 0.0]) {
+        assert!((got - want).abs() < 1e-9, "X Y Z: {d:?}");
+    }
+    assert!((knee - 90.0).abs() < 1e-6, "{knee}");
+}
