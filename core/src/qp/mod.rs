@@ -177,8 +177,12 @@ pub struct Settings {
     /// `H` is rejected as not positive definite when a Cholesky pivot falls
     /// below `pd_tol · max_i H_ii`. Default `1e-14`; in `(0, 1)`.
     pub pd_tol: f64,
-    /// One step of iterative refinement of the final KKT system (costs about
-    /// `2n² + 4·n·|W|` flops). Default `true`.
+    /// Always do one step of iterative refinement of the final KKT system
+    /// (about `2n² + 4·n·|W|` flops). Default `false`: the solver refines
+    /// anyway when it sees rounding trouble (an active constraint off by
+    /// more than `primal_tol / 100`, the objective failing to rise, a
+    /// dependent constraint's violation to confirm, dependent equalities to
+    /// check).
     pub refine: bool,
 }
 
@@ -196,7 +200,7 @@ impl Settings {
         dual_tol: 1e-12,
         dependence_tol: 1e-14,
         pd_tol: 1e-14,
-        refine: true,
+        refine: false,
     };
 
     /// Checks every field; the error names the first bad one.

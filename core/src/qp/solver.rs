@@ -16,6 +16,9 @@ const IN: u8 = 1;
 /// Relative fall of the objective between full steps that is taken as the
 /// sign of rounding trouble.
 const PROGRESS: f64 = 1e-12;
+/// The final point is refined when an active constraint is off by more than
+/// this fraction of the primal tolerance (relative to `1 + |d|`).
+const REFINE_BELOW: f64 = 1e-2;
 /// Below this fraction of `‖m‖²` the Gram pivot is recomputed from the
 /// projected row (the cheap formula has cancelled).
 const NEAR_DEPENDENT: f64 = 1e-6;
@@ -505,15 +508,24 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             self.plam = 0.0;
             pending = true;
         }
-        if s.refine && !refined_mode {
+        let mut refined = refined_mode;
+        if !refined && (s.refine || self.active_residual(p) > REFINE_BELOW * s.primal_tol) {
             self.refine(p);
+            refined = true;
         }
         if redundant {
             // Dependent equalities hold wherever the independent ones do,
-            // unless they are inconsistent with them.
+            // unless they are inconsistent with them (judged on a refined
+            // point: the rounding error of x is no evidence).
             for i in 0..me {
-                let r = dot(&p.a_eq[i][..n], &self.x[..n]) - p.b_eq[i];
-                if r.abs() > s.primal_tol * (1.0 + p.b_eq[i].abs()) {
+                let mut r = dot(&p.a_eq[i][..n], &self.x[..n]) - p.b_eq[i];
+                let tol = s.primal_tol * (1.0 + p.b_eq[i].abs());
+                if r.abs() > tol && !refined {
+                    self.refine(p);
+                    refined = true;
+                    r = dot(&p.a_eq[i][..n], &self.x[..n]) - p.b_eq[i];
+                }
+                if r.abs() > tol {
                     return Status::Infeasible;
                 }
             }
@@ -844,6 +856,39 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
         sg * (val - d) - s.primal_tol * (1.0 + d.abs())
     }
 
+    /// Largest residual `|nᵀx - d| / (1 + |d|)` of the working set, in the
+    /// original data.
+    fn active_residual(&self, p: &Problem<N, ME, MI>) -> f64 {
+        let n = self.n;
+        let mut worst = 0.0f64;
+        for w in 0..self.q {
+            let (val, d) = match self.wid[w] {
+                Constraint::Eq(i) => {
+                    let i = i as usize;
+                    (dot(&p.a_eq[i][..n], &self.x[..n]), p.b_eq[i])
+                }
+                Constraint::Row(i, side) => {
+                    let i = i as usize;
+                    let ax = dot(&p.a[i][..n], &self.x[..n]);
+                    match side {
+                        Side::Lower => (ax, p.l[i]),
+                        Side::Upper | Side::Both => (ax, p.u[i]),
+                    }
+                }
+                Constraint::Bound(j, side) => {
+                    let j = j as usize;
+                    match side {
+                        Side::Lower => (self.x[j], p.lb[j]),
+                        Side::Upper | Side::Both => (self.x[j], p.ub[j]),
+                    }
+                }
+            };
+            worst = worst.max((val - d).abs() / (1.0 + d.abs()));
+        }
+        // NaN compares false everywhere: report it as large.
+        if worst.is_nan() { f64::INFINITY } else { worst }
+    }
+
     /// Removes working-set entry `j`: a rank-one update of the trailing
     /// block of the Gram factor, then the storage shifts up by one.
     fn remove(&mut self, j: usize) {
@@ -1039,6 +1084,28 @@ fn check_input<const N: usize, const ME: usize, const MI: usize>(
         return Err(too(Size::Rows, p.mi, MI));
     }
     let (n, me, mi) = (p.n, p.me, p.mi);
+    // Fast path: `x - x` is 0 for finite x and NaN otherwise; a NaN side
+    // makes `nan_free` false. Only a failure pays for the search below.
+    let mut acc = 0.0;
+    for i in 0..n {
+        acc += zero_sum(&p.h[i][..=i]);
+    }
+    acc += zero_sum(&p.f[..n]);
+    for row in p.a_eq.iter().take(me) {
+        acc += zero_sum(&row[..n]);
+    }
+    acc += zero_sum(&p.b_eq[..me]);
+    for row in p.a.iter().take(mi) {
+        acc += zero_sum(&row[..n]);
+    }
+    let clean = acc == 0.0
+        && nan_free(&p.l[..mi])
+        && nan_free(&p.u[..mi])
+        && nan_free(&p.lb[..n])
+        && nan_free(&p.ub[..n]);
+    if clean {
+        return Ok(());
+    }
     let bad = |field, row, col, value| InputError::NotFinite {
         field,
         row,
@@ -1088,4 +1155,23 @@ fn check_input<const N: usize, const ME: usize, const MI: usize>(
         }
     }
     Ok(())
+}
+
+/// `Σ (x - x)` with four accumulators: 0 when every entry is finite.
+fn zero_sum(a: &[f64]) -> f64 {
+    let mut c = a.chunks_exact(4);
+    let mut s = [0.0f64; 4];
+    for x in &mut c {
+        s[0] += x[0] - x[0];
+        s[1] += x[1] - x[1];
+        s[2] += x[2] - x[2];
+        s[3] += x[3] - x[3];
+    }
+    let tail: f64 = c.remainder().iter().map(|x| x - x).sum();
+    s[0] + s[1] + s[2] + s[3] + tail
+}
+
+/// No NaN in `a`.
+fn nan_free(a: &[f64]) -> bool {
+    a.iter().fold(true, |ok, x| ok & !x.is_nan())
 }
