@@ -29,11 +29,20 @@ pub struct Args {
     /// Print the replay report as JSON.
     #[arg(long)]
     pub json: bool,
+    /// BVH: metres per file unit (default: detected from the leg length).
+    #[arg(long)]
+    pub units: Option<f64>,
+    /// BVH: joint map file (`Segment = JointName` lines).
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// BVH: the file is Z-up (default Y-up).
+    #[arg(long)]
+    pub z_up: bool,
 }
 
 /// Runs it.
 pub fn run(a: Args) -> super::CliResult {
-    let rec = super::inspect::load_with(&a.file, None, None, false)?;
+    let rec = super::inspect::load_with(&a.file, a.units, a.map.as_deref(), a.z_up)?;
     let target =
         a.to.to_socket_addrs()?
             .next()
