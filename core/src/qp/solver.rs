@@ -67,6 +67,7 @@ pub struct Workspace<const N: usize, const ME: usize, const MI: usize> {
     /// (`n × me`), and their Gram matrix (lower triangle).
     xt: [[f64; ME]; N],
     ge: [[f64; ME]; ME],
+    gu: [[f64; ME]; ME],
     te: [f64; ME],
     /// Primal point and `u = Lᵀ x`.
     x: [f64; N],
@@ -167,6 +168,7 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             pz: [0.0; N],
             xt: [[0.0; ME]; N],
             ge: [[0.0; ME]; ME],
+            gu: [[0.0; ME]; ME],
             te: [0.0; ME],
             x: [0.0; N],
             u: [0.0; N],
@@ -577,6 +579,11 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             }
             axpy(self.v[i], xi, &mut self.te[..me]);
         }
+        if me <= n && self.q == 0 && self.factor_equalities() {
+            return false;
+        }
+        // Some row is (nearly) dependent: append one by one, skipping the
+        // dependent ones.
         let mut redundant = false;
         for k in 0..me {
             for i in 0..n {
@@ -598,6 +605,47 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             }
         }
         redundant
+    }
+
+    /// Factors the equality Gram matrix at once (right-looking `L D Lᵀ` on
+    /// its upper triangle, every inner loop an `axpy`) and makes the
+    /// equalities the working set. Returns `false`, leaving the working set
+    /// empty, when a pivot shows a (nearly) dependent row.
+    fn factor_equalities(&mut self) -> bool {
+        let (n, me) = (self.n, self.me);
+        for k in 0..me {
+            for j in k..me {
+                self.gu[k][j] = self.ge[j][k];
+            }
+        }
+        for k in 0..me {
+            let dk = self.gu[k][k];
+            if dk.is_nan() || dk <= NEAR_DEPENDENT * self.ge[k][k] {
+                return false;
+            }
+            let (done, rest) = self.gu.split_at_mut(k + 1);
+            let uk = &done[k];
+            for (off, ui) in rest.iter_mut().take(me - k - 1).enumerate() {
+                let i = k + 1 + off;
+                axpy(-uk[i] / dk, &uk[i..me], &mut ui[i..me]);
+            }
+        }
+        for k in 0..me {
+            for i in 0..n {
+                self.m[k][i] = self.xt[i][k];
+            }
+            for j in 0..k {
+                self.ld[k][j] = self.gu[j][k] / self.gu[j][j];
+            }
+            self.ld[k][k] = 1.0;
+            self.dd[k] = self.gu[k][k];
+            self.mstart[k] = 0;
+            self.wid[k] = Constraint::Eq(k as u32);
+            self.dbar[k] = self.te[k];
+            self.lam[k] = 0.0;
+        }
+        self.q = me;
+        true
     }
 
     /// Loads constraint `c` into the pending slot and appends it to the
