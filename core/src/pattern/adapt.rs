@@ -11,6 +11,12 @@
 //!   q⁺    = clamp( q + Δt q̇_cmd , q_min , q_max ),     q̇ = (q⁺ − q) / Δt
 //! ```
 //!
+//! Near a limit (within `q0`) the repulsive field is stiff, and the
+//! explicit step above would overshoot its equilibrium and chatter between
+//! two values each tick; there the step is implicit (backward Euler,
+//! `q⁺ = q + Δt sat(K (q_h − q⁺) + q̇_re(q⁺))`, solved by bisection),
+//! which settles smoothly.
+//!
 //! The repulsive velocity is \[P\] eq. 1 made continuous. As printed,
 //! eq. 1 is `k1 exp(k2/(q − q_min))` for `q ≤ q_min + q0`, `0` inside and
 //! `−k1 exp(k2/(q_max − q))` for `q ≥ q_max − q0`; it jumps from `0` to
@@ -342,16 +348,45 @@ impl<const NQ: usize> Adapter<NQ> {
             ) else {
                 continue;
             };
-            let raw = self.params.gain * (t - *q) + repulsive_velocity(*q, b, &self.params);
-            let v = if raw.is_nan() {
-                0.0
-            } else {
-                raw.clamp(-b.velocity, b.velocity)
+            let p = &self.params;
+            let field = |x: f64| {
+                let raw = p.gain * (t - x) + repulsive_velocity(x, b, p);
+                if raw.is_nan() { 0.0 } else { raw }
             };
+            let raw = field(*q);
+            let v = raw.clamp(-b.velocity, b.velocity);
             if v != raw && j < 64 {
                 report.saturated |= 1 << j;
             }
-            let next = (*q + self.dt * v).clamp(b.lower, b.upper);
+            let mut next = (*q + self.dt * v).clamp(b.lower, b.upper);
+            let near = |x: f64| x - b.lower < p.q0 || b.upper - x < p.q0;
+            if near(*q) || near(next) {
+                // The field is stiff near a limit: an explicit step would
+                // jump across the equilibrium and chatter. Take the
+                // implicit (backward Euler) step instead: `x = q + Δt
+                // sat(field(x))` has one root, because the right side falls
+                // as x grows; bisect for it (bounded, 24 halvings).
+                let (mut lo, mut hi) = (
+                    (*q - self.dt * b.velocity).max(b.lower),
+                    (*q + self.dt * b.velocity).min(b.upper),
+                );
+                let g = |x: f64| x - *q - self.dt * field(x).clamp(-b.velocity, b.velocity);
+                if g(lo) >= 0.0 {
+                    next = lo;
+                } else if g(hi) <= 0.0 {
+                    next = hi;
+                } else {
+                    for _ in 0..24 {
+                        let mid = 0.5 * (lo + hi);
+                        if g(mid) > 0.0 {
+                            hi = mid;
+                        } else {
+                            lo = mid;
+                        }
+                    }
+                    next = 0.5 * (lo + hi);
+                }
+            }
             *qd = ((next - *q) / self.dt).clamp(-b.velocity, b.velocity);
             *q = next;
         }
