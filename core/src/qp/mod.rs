@@ -40,13 +40,16 @@
 //! [`Settings::DEFAULT_MAX_ITER`]); [`Settings::max_stall`] caps runs of
 //! iterations that make no progress (returns [`Status::Cycling`]). The
 //! worst-case floating-point operation count of one solve is
-//! [`worst_case_flops`]: the setup (Cholesky `n³/3`, the equality rows
-//! `me·n² + me²·n`, the warm-start rows) plus `max_iter` times the cost of the
-//! dearest iteration (a row `n²`, its Gram column and append `2n² + n²`, the
-//! multiplier solve `2n²`, the primal point `2n² + n²` and the violation
-//! check `2·n·mi + 4(n + mi)`), all counted with `n` as the working-set size
-//! bound. Nothing allocates and nothing panics, on any input: bad sizes or
-//! non-finite data return [`Status::InvalidInput`].
+//! [`worst_case_flops`]`(n, me, mi, max_iter)`: a setup of
+//! `O(n³ + me·n² + me²·n + (mi + n)·n²)` plus `max_iter` times the dearest
+//! iteration, `26n² + 2·mi·n + 24n + 6·mi` flops, all with the working set
+//! bounded by `n`. For the controller's sizes (18, 14, 10) that is about
+//! 0.14 Mflop of setup and 9.3 kflop per iteration (4.8 Mflop at the
+//! default cap of 500; a controller should set a cap that fits its tick,
+//! e.g. 50 for about 0.6 Mflop). Typical solves are far cheaper: a
+//! warm-started controller solve does the setup and no iteration. Nothing
+//! allocates and nothing panics, on any input: bad sizes or non-finite data
+//! return [`Status::InvalidInput`].
 //!
 //! ## Use
 //! The caller owns a [`Problem`] (fixed-capacity arrays filled in place each

@@ -112,30 +112,35 @@ fn sign_of(side: Side) -> f64 {
     }
 }
 
-/// Worst-case floating-point operations (multiplications and additions
-/// counted separately) of one solve with `n` variables, `me` equality rows,
-/// `mi` general rows and the iteration cap `max_iter`: the setup (Cholesky,
-/// `v`, the equality and fixed rows, a warm start of up to `n` rows) plus
-/// `max_iter` times the dearest iteration, with the working set bounded by
-/// `n`. Removals (`≈ 3q² + q·n` copies) are cheaper than the add counted here.
+/// Worst-case floating-point operations (multiplications, additions,
+/// divisions and square roots, each counted once) of one solve with `n`
+/// variables, `me` equality rows, `mi` general rows and the iteration cap
+/// `max_iter`, every working set bounded by `n` rows:
+///
+/// - setup: input check `n² + (me + mi)·n`; Cholesky `n³/3 + 2n²`;
+///   `v = L⁻¹f` `n²`; equalities in one batch `me·n² + me²·n + me³/3 +
+///   2·me·n`, plus, if one is dependent, one append each `me·(5n² + 10n)`;
+///   fixed rows/bounds and warm-start rows (at most `mi + 2n`), a row
+///   solve and an append each `6n² + 12n`;
+/// - per iteration (the dearest branch sequence: multiplier solve, full
+///   step, violation check, a row entering, a refinement, a removal):
+///   `26n² + 2·mi·n + 24n + 6·mi`;
+/// - final refinement and checks: `14n² + 2·me·n`.
+///
+/// The bound is what a tick must budget for; typical solves cost a small
+/// fraction of it (a warm-started controller solve does the setup and no
+/// iteration at all).
 pub const fn worst_case_flops(n: usize, me: usize, mi: usize, max_iter: u32) -> u64 {
-    let (n, me, mi) = (n as u64, me as u64, mi as u64);
+    let (n, me, mi, it) = (n as u64, me as u64, mi as u64, max_iter as u64);
+    let check = n * n + (me + mi) * n;
     let chol = n * n * n / 3 + 2 * n * n;
     let v = n * n;
-    // One row entering: triangular solve n², Gram column 2·q·n, its
-    // forward solve q², the pivot 3q + 2n, the d̄ dot 2n; q ≤ n.
-    let row = n * n + 2 * n * n + n * n + 5 * n;
-    // Equality/fixed rows and warm-start rows enter once each in the setup.
-    let setup_rows = me + mi + 2 * n;
-    let setup = chol + v + setup_rows * row;
-    // One iteration: a row entering (or a dual step: 2q² + 2q), the
-    // multiplier solve 2q² + q, the primal point 2qn + n² + n, the check
-    // 2n·mi + 4(n + mi), the step bookkeeping 6q.
-    let iter = row + 2 * n * n + n + 2 * n * n + n * n + n + 2 * n * mi + 4 * (n + mi) + 6 * n;
-    // Refinement: H x (2n²), Nᵀλ (2n²), a forward and a backward solve
-    // (2n²), M w and Mᵀ Δλ (4n²), an LDL solve (2n²).
-    let refine = 12 * n * n;
-    setup + (max_iter as u64) * iter + refine
+    let eq = me * n * n + me * me * n + me * me * me / 3 + 2 * me * n + me * (5 * n * n + 10 * n);
+    let rows = (mi + 2 * n) * (6 * n * n + 12 * n);
+    let setup = check + chol + v + eq + rows;
+    let iter = 26 * n * n + 2 * mi * n + 24 * n + 6 * mi;
+    let fin = 14 * n * n + 2 * me * n;
+    setup + it * iter + fin
 }
 
 impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
