@@ -8,3 +8,4 @@ pub mod cli;
 pub mod patterns;
 pub mod mvn_net;
 pub mod recording;
+pub mod rt;
