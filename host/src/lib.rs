@@ -4,6 +4,7 @@
 //! issues land) the real-time thread, the Xsens network reader, recordings,
 //! joint interfaces and reports. The host only moves data in and out of the
 //! core; it owns every thread and all I/O.
+pub mod builtin;
 pub mod cli;
 pub mod patterns;
 pub mod mvn_net;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 /// Arguments.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Recording (.mvnx, .bvh or .c3d).
+    /// Recording (.mvnx, .bvh or .c3d), or `builtin` (the built-in human).
     pub file: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -28,6 +28,11 @@ pub fn load_with(
     map: Option<&std::path::Path>,
     z_up: bool,
 ) -> Result<recording::Recording, Box<dyn std::error::Error>> {
+    if file.as_os_str() == "builtin" && !file.exists() {
+        return Ok(crate::builtin::generate(
+            &crate::builtin::GaitParams::default(),
+        )?);
+    }
     let is_bvh = file
         .extension()
         .and_then(|e| e.to_str())
