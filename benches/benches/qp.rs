@@ -16,6 +16,7 @@
 //! The summary table (printed first) gives median, p99 and max time and
 //! iterations per solver and set, and the ratio of medians to ours; then
 //! divan measures the per-solve time of each pair itself.
+#![allow(clippy::needless_range_loop)] // dense index loops read like the math
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::sync::OnceLock;

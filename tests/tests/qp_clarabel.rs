@@ -3,6 +3,7 @@
 //! equalities, two-sided rows, bounds, many active constraints,
 //! ill-conditioned H (condition up to 1e8), duplicated and redundant rows;
 //! random infeasible problems; the iteration cap; warm-started sequences.
+#![allow(clippy::needless_range_loop)] // dense index loops read like the math
 mod qp_common;
 use clarabel::solver::SolverStatus;
 use qp_common::*;

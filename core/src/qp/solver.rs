@@ -1137,7 +1137,7 @@ fn check_input<const N: usize, const ME: usize, const MI: usize>(
         return Err(too(Size::Rows, p.mi, MI));
     }
     let (n, me, mi) = (p.n, p.me, p.mi);
-    // Fast path: `x - x` is 0 for finite x and NaN otherwise; a NaN side
+    // Fast path: `0·x` is 0 for finite x and NaN otherwise; a NaN side
     // makes `nan_free` false. Only a failure pays for the search below.
     let mut acc = 0.0;
     for i in 0..n {
@@ -1210,17 +1210,18 @@ fn check_input<const N: usize, const ME: usize, const MI: usize>(
     Ok(())
 }
 
-/// `Σ (x - x)` with four accumulators: 0 when every entry is finite.
+/// `Σ 0·x` with four accumulators: 0 when every entry is finite, NaN
+/// otherwise (`0·inf` is NaN).
 fn zero_sum(a: &[f64]) -> f64 {
     let mut c = a.chunks_exact(4);
     let mut s = [0.0f64; 4];
     for x in &mut c {
-        s[0] += x[0] - x[0];
-        s[1] += x[1] - x[1];
-        s[2] += x[2] - x[2];
-        s[3] += x[3] - x[3];
+        s[0] += x[0] * 0.0;
+        s[1] += x[1] * 0.0;
+        s[2] += x[2] * 0.0;
+        s[3] += x[3] * 0.0;
     }
-    let tail: f64 = c.remainder().iter().map(|x| x - x).sum();
+    let tail: f64 = c.remainder().iter().map(|x| x * 0.0).sum();
     s[0] + s[1] + s[2] + s[3] + tail
 }
 

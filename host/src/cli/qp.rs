@@ -212,13 +212,13 @@ pub fn read_npz(path: &Path) -> Result<NpzQp, String> {
     let g = pair(g, h, "G/h")?;
     let a = pair(a, b, "A/b")?;
     for (v, what) in [(&lb, "lb"), (&ub, "ub")] {
-        if let Some(v) = v {
-            if v.data.len() != n {
-                return Err(format!(
-                    "{shown}: {what} has {} entries, n = {n}",
-                    v.data.len()
-                ));
-            }
+        if let Some(v) = v
+            && v.data.len() != n
+        {
+            return Err(format!(
+                "{shown}: {what} has {} entries, n = {n}",
+                v.data.len()
+            ));
         }
     }
     Ok(NpzQp { p, q, g, a, lb, ub })

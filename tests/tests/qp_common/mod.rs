@@ -1,6 +1,6 @@
 //! Shared helpers of the QP tests: a seeded generator of random problems,
 //! the clarabel oracle and the KKT / feasibility checks.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
