@@ -316,3 +316,12 @@ fn worst_case_cost_is_documented_and_grows_with_the_sizes() {
     let per_iter = worst_case_flops(18, 14, 10, 2) - worst_case_flops(18, 14, 10, 1);
     assert!(per_iter > 18 * 18 && per_iter < 50 * 18 * 18, "{per_iter}");
 }
+
+#[test]
+fn workspace_sizes_are_as_documented() {
+    let ctrl = std::mem::size_of::<Workspace<18, 14, 10>>();
+    let big = std::mem::size_of::<Workspace<50, 50, 100>>();
+    eprintln!("Workspace<18,14,10>: {ctrl} B, Workspace<50,50,100>: {big} B");
+    assert!(ctrl < 20_000, "{ctrl}");
+    assert!(big < 160_000, "{big}");
+}

@@ -28,8 +28,16 @@ const NEAR_DEPENDENT: f64 = 1e-6;
 /// set of the previous solve for the next one (warm start), and holds the
 /// solution (`x`, multipliers, active set) until the next solve.
 ///
-/// It is large (about `(4N² + 10N + 2ME + 2MI) · 8` bytes); build it once,
-/// e.g. in a `static` or inside the controller (`const fn new`).
+/// It is large (about `(4N² + N·ME + 2ME² + 16N + 3ME + 2MI) · 8` bytes:
+/// 18 kB for the controller's `Workspace<18, 14, 10>`, 150 kB for
+/// `Workspace<50, 50, 100>`); build it once, e.g. in a `static` or inside
+/// the controller (`const fn new`), and keep it. `new()` builds the value on
+/// the stack of the caller in unoptimised builds: box or place large
+/// instances from a thread with a big enough stack.
+///
+/// One workspace per QP sequence: the cascaded QP of \[P\] eq. 14 (a second
+/// QP with only the static constraints, solved right after the first) wants
+/// a workspace of its own, so that each keeps its own warm start.
 pub struct Workspace<const N: usize, const ME: usize, const MI: usize> {
     n: usize,
     me: usize,

@@ -303,8 +303,21 @@ pub struct FileResult {
 }
 
 /// Reads, solves (cold) once for the answer, then 100 more times for the
-/// median time.
+/// median time. The large command-line instance is built on a thread of its
+/// own with a big stack (a debug build constructs it on the stack before
+/// boxing it).
 pub fn solve_file(path: &Path, max_iter: Option<u32>) -> Result<FileResult, String> {
+    let path = path.to_path_buf();
+    std::thread::Builder::new()
+        .name("qp-solve".into())
+        .stack_size(64 << 20)
+        .spawn(move || solve_file_here(&path, max_iter))
+        .map_err(|e| format!("cannot start the solver thread: {e}"))?
+        .join()
+        .map_err(|_| "the solver thread panicked".to_string())?
+}
+
+fn solve_file_here(path: &Path, max_iter: Option<u32>) -> Result<FileResult, String> {
     let qp = read_npz(path)?;
     let mut p: Box<CliProblem> = Box::default();
     to_problem(&qp, &mut p)?;
