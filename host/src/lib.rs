@@ -6,7 +6,12 @@
 //! core; it owns every thread and all I/O.
 pub mod builtin;
 pub mod cli;
+pub mod joint;
+pub mod lifecycle;
 pub mod patterns;
 pub mod mvn_net;
+pub mod plant;
 pub mod recording;
 pub mod rt;
+pub mod safety;
+pub mod sim;

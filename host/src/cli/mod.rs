@@ -10,6 +10,8 @@ mod mvn;
 mod pattern;
 pub mod qp;
 mod replay;
+pub mod rt_check;
+pub mod run;
 
 /// walkmimic: a humanoid robot imitates a walking human, live.
 #[derive(Parser, Debug)]
@@ -37,6 +39,10 @@ enum Command {
     Footprints(footprints::Args),
     /// The walking pattern of a recording (footprints, ZMP, COM); `--plot` draws it.
     Pattern(pattern::Args),
+    /// Run the robot live: human input (udp:// or a file) -> controller -> joints, on the real-time thread.
+    Run(run::Args),
+    /// Measure this machine's wake-up latency at the control period (cyclictest-style histogram).
+    RtCheck(rt_check::Args),
 }
 
 /// Parses the command line and runs the subcommand.
@@ -51,6 +57,8 @@ pub fn main() -> ExitCode {
         Command::Qp(a) => qp::run(a),
         Command::Footprints(a) => footprints::run_cli(a),
         Command::Pattern(a) => pattern::run_cli(a),
+        Command::Run(a) => run::run(a),
+        Command::RtCheck(a) => rt_check::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

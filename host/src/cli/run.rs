@@ -1,0 +1,317 @@
+//! `walkmimic run --input udp://ADDR:PORT|FILE --robot kinematic|mujoco|ethercat:IFACE
+//! [--duration S] [--log FILE] [--json]`: the robot imitates the person
+//! live. The real-time thread ticks at the control period (1 ms): human
+//! input, `Controller::step`, the command shaper, the joint interface; the
+//! lifecycle moves the robot to its start pose, waits for the person to
+//! stand in double support, imitates, and stops safely on any fault, on a
+//! stale stream, at the end of a file, or on SIGINT/SIGTERM (see
+//! `walkmimic::lifecycle`).
+use crate::joint::JointInterface;
+use crate::lifecycle::runner::{Input, RunOptions, report_json, run as run_live};
+use crate::lifecycle::{LifecycleParams, StopReason, signals};
+use crate::mvn_net::{Receiver, ReceiverConfig};
+use crate::plant::{KinematicPlant, PlantNoise};
+use crate::rt::RtConfig;
+use crate::safety::{DEFAULT_ACCELERATION, SafetyLimits};
+use crate::sim::{SIM_STACK, run_in_thread};
+use nalgebra::SVector;
+use std::net::{SocketAddr, ToSocketAddrs};
+use std::path::PathBuf;
+use walkmimic_core::control::controller::{Controller, ControllerParams};
+use walkmimic_core::control::imitation::Mode;
+use walkmimic_core::kinematics::{Data, Pose, forward_kinematics, frame_placement};
+use walkmimic_core::robot::{MODEL, NQ, NV, ROBOT};
+
+/// Which controller runs.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControllerKind {
+    /// The walking imitation of \[P\] IV.
+    Imitation,
+    /// The conventional ZMP walking controller of \[P\] V-A.
+    Conventional,
+}
+
+/// Arguments.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// `udp://ADDR:PORT` (the live Xsens stream, e.g. udp://0.0.0.0:9763)
+    /// or a recording (.mvnx, .bvh, .c3d) played in real time.
+    #[arg(long, value_name = "udp://ADDR:PORT|FILE")]
+    pub input: String,
+    /// The joint interface: `kinematic` (the kinematic plant), `mujoco`,
+    /// or `ethercat:IFACE`.
+    #[arg(long, default_value = "kinematic")]
+    pub robot: String,
+    /// Stop after S seconds.
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Write one CSV row per tick to FILE (from a logger thread).
+    #[arg(long, value_name = "FILE")]
+    pub log: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Controller.
+    #[arg(long, value_enum, default_value_t = ControllerKind::Imitation)]
+    pub controller: ControllerKind,
+    /// Control period (ms).
+    #[arg(long, value_name = "MS", default_value_t = 1.0)]
+    pub period_ms: f64,
+    /// SCHED_FIFO priority of the control thread (1-99; 0: normal scheduler).
+    #[arg(long, default_value_t = crate::rt::thread::DEFAULT_PRIORITY)]
+    pub priority: i32,
+    /// CPU for the control thread (default: the last one).
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Do not lock memory (mlockall).
+    #[arg(long)]
+    pub no_mlock: bool,
+    /// Fail instead of running without real-time privileges.
+    #[arg(long)]
+    pub require_rt: bool,
+    /// The human stream is stale after this long without a new sample (ms).
+    #[arg(long, value_name = "MS", default_value_t = 100.0)]
+    pub stale_ms: f64,
+    /// Acceleration limit of every joint (rad/s²; URDFs have none).
+    #[arg(long, value_name = "RAD_S2", default_value_t = DEFAULT_ACCELERATION)]
+    pub max_acceleration: f64,
+    /// The person must stand in double support this long before imitation begins (s).
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    pub double_support_hold: f64,
+    /// Stop when the shaped command is more than this far from the controller's (rad).
+    #[arg(long, value_name = "RAD", default_value_t = LifecycleParams::default().max_deviation)]
+    pub max_deviation: f64,
+    /// UDP input: accept datagrams only from this sender (port 0: any port).
+    #[arg(long, value_name = "ADDR:PORT")]
+    pub sender: Option<String>,
+    /// UDP input: the character (suit) to follow.
+    #[arg(long, default_value_t = 0)]
+    pub character_id: u8,
+    /// BVH: metres per file unit (default: detected from the leg length).
+    #[arg(long)]
+    pub units: Option<f64>,
+    /// BVH: joint map file (`Segment = JointName` lines).
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// BVH: the file is Z-up (default Y-up).
+    #[arg(long)]
+    pub z_up: bool,
+    /// Kinematic robot: where it starts, as a fraction of the start pose's
+    /// joint angles (0 = all joints at zero, 1 = already at the start pose).
+    #[arg(long, value_name = "X", default_value_t = 0.5)]
+    pub plant_start: f64,
+}
+
+/// The kinematic plant standing at `fraction` of the start pose's angles,
+/// its right sole where the start pose puts it.
+pub fn plant_at_fraction(
+    controller: &Controller,
+    fraction: f64,
+    dt: f64,
+) -> Result<KinematicPlant, Box<dyn std::error::Error + Send + Sync>> {
+    let (base0, q0) = *controller.initial_pose();
+    let mut q = [0.0; NQ];
+    for j in 0..NQ {
+        q[j] = fraction * q0[j];
+        let l = &MODEL.joints[j].limits;
+        q[j] = q[j].clamp(l.lower, l.upper);
+    }
+    let mut data: Data<NQ, NV> = Data::new(&MODEL);
+    let sole = ROBOT.legs[0].sole_frame;
+    forward_kinematics(&MODEL, &mut data, &base0, &SVector::from(q0))?;
+    let world_from_sole = frame_placement(&MODEL, &data, sole)?;
+    forward_kinematics(&MODEL, &mut data, &Pose::identity(), &SVector::from(q))?;
+    let base_from_sole = frame_placement(&MODEL, &data, sole)?;
+    let base = world_from_sole * base_from_sole.inverse();
+    Ok(KinematicPlant::new(base, q, dt, PlantNoise::default())?)
+}
+
+fn parse_input(a: &Args) -> Result<(Option<SocketAddr>, Option<PathBuf>), String> {
+    if let Some(addr) = a.input.strip_prefix("udp://") {
+        let sa = addr
+            .to_socket_addrs()
+            .map_err(|e| format!("--input {}: {e}", a.input))?
+            .next()
+            .ok_or_else(|| format!("--input {}: no address", a.input))?;
+        Ok((Some(sa), None))
+    } else {
+        Ok((None, Some(PathBuf::from(&a.input))))
+    }
+}
+
+/// Runs it.
+pub fn run(a: Args) -> super::CliResult {
+    if !(a.period_ms > 0.0 && a.period_ms.is_finite()) {
+        return Err(format!("--period-ms {} is not positive", a.period_ms).into());
+    }
+    if !(a.stale_ms > 0.0 && a.stale_ms.is_finite()) {
+        return Err(format!("--stale-ms {} is not positive", a.stale_ms).into());
+    }
+    if !(0.0..=1.0).contains(&a.plant_start) {
+        return Err(format!("--plant-start {} is not in [0, 1]", a.plant_start).into());
+    }
+    if !(0..=99).contains(&a.priority) {
+        return Err(format!("--priority {} is outside 0..=99", a.priority).into());
+    }
+    if let Some(d) = a.duration
+        && !(d > 0.0 && d.is_finite())
+    {
+        return Err(format!("--duration {d} is not positive").into());
+    }
+    let backend = match a.robot.as_str() {
+        "kinematic" => "kinematic",
+        "mujoco" => {
+            return Err("--robot mujoco: the MuJoCo joint interface is not wired into `walkmimic run` yet (use --robot kinematic)".into());
+        }
+        r if r.starts_with("ethercat:") => {
+            return Err(format!(
+                "--robot {r}: this walkmimic was built without the EtherCAT backend (cargo feature `ethercat`)"
+            )
+            .into());
+        }
+        r => {
+            return Err(
+                format!("--robot {r}: expected kinematic, mujoco or ethercat:IFACE").into(),
+            );
+        }
+    };
+    let (udp, file) = parse_input(&a)?;
+    let limits = SafetyLimits::from_model(a.max_acceleration)?;
+    let dt = a.period_ms * 1e-3;
+    let mut params = ControllerParams::new(match a.controller {
+        ControllerKind::Imitation => Mode::Imitation,
+        ControllerKind::Conventional => Mode::Conventional,
+    });
+    params.tracker.qp.dt = dt;
+    let input = match (udp, &file) {
+        (Some(bind), _) => {
+            let sender = match &a.sender {
+                Some(s) => Some(
+                    s.to_socket_addrs()
+                        .map_err(|e| format!("--sender {s}: {e}"))?
+                        .next()
+                        .ok_or_else(|| format!("--sender {s}: no address"))?,
+                ),
+                None => None,
+            };
+            let (receiver, reader) = Receiver::spawn(ReceiverConfig {
+                bind,
+                sender,
+                character_id: a.character_id,
+                ..Default::default()
+            })
+            .map_err(|e| format!("--input {}: {e}", a.input))?;
+            if !a.json {
+                eprintln!(
+                    "walkmimic run: listening for Xsens MVN datagrams on {}",
+                    receiver.local_addr()
+                );
+            }
+            Input::Udp { receiver, reader }
+        }
+        (None, Some(path)) => {
+            let recording = super::inspect::load_with(path, a.units, a.map.as_deref(), a.z_up)?;
+            if recording.samples.is_empty() {
+                return Err(format!("{}: the recording has no samples", path.display()).into());
+            }
+            let tail = crate::sim::SimOptions::new(params.mode).tail;
+            Input::File { recording, tail }
+        }
+        (None, None) => unreachable!("parse_input gives one"),
+    };
+    let stop = signals::install()?;
+    let mut rt = RtConfig::new("walkmimic-rt");
+    rt.priority = (a.priority > 0).then_some(a.priority);
+    if a.cpu.is_some() {
+        rt.cpu = a.cpu;
+    }
+    rt.lock_memory = !a.no_mlock;
+    rt.require_rt = a.require_rt;
+    rt.stack_size = SIM_STACK;
+    rt.prefault_stack = 1 << 20;
+    let opts = RunOptions {
+        period: dt,
+        rt,
+        lifecycle: LifecycleParams {
+            stale_after: a.stale_ms * 1e-3,
+            double_support_hold: a.double_support_hold,
+            max_deviation: a.max_deviation,
+            ..LifecycleParams::default()
+        },
+        limits,
+        duration: a.duration,
+        log: a.log.clone(),
+        stop: Some(stop),
+        hold_after_stop: 0.2,
+        progress: true,
+    };
+    let plant_start = a.plant_start;
+    let input_name = a.input.clone();
+    let result = run_in_thread(move || -> Result<serde_json::Value, String> {
+        let mut controller = Box::new(Controller::EMPTY);
+        controller
+            .init(&params)
+            .map_err(|e| format!("controller: {e}"))?;
+        let mut plant =
+            plant_at_fraction(&controller, plant_start, dt).map_err(|e| e.to_string())?;
+        let report =
+            run_live(&mut plant, &mut controller, input, &opts).map_err(|e| e.to_string())?;
+        let mut json = report_json(&report, plant.name(), &input_name);
+        json["ok"] = serde_json::json!(!matches!(
+            report.reason,
+            Some(
+                StopReason::Controller(_)
+                    | StopReason::QpFailed(_)
+                    | StopReason::LimitWouldBeCrossed { .. }
+                    | StopReason::CommandNotFinite { .. }
+                    | StopReason::CommandNotFollowable { .. }
+                    | StopReason::JointFault
+            )
+        ));
+        Ok(json)
+    })?;
+    let _ = backend;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+    } else {
+        print_summary(&result);
+    }
+    if result["ok"] == serde_json::json!(true) {
+        Ok(())
+    } else {
+        Err(format!(
+            "stopped safely after a fault: {}",
+            result["stop_message"].as_str().unwrap_or("?")
+        )
+        .into())
+    }
+}
+
+fn print_summary(j: &serde_json::Value) {
+    let g = |p: &str| j.pointer(p).cloned().unwrap_or(serde_json::Value::Null);
+    println!(
+        "{} ticks, {} overruns ({} deadlines missed); compute p50 {} µs, p99 {} µs, max {} µs; wake-up latency p99 {} µs, max {} µs",
+        g("/ticks"),
+        g("/overruns"),
+        g("/missed_deadlines"),
+        g("/compute_us/p50"),
+        g("/compute_us/p99"),
+        g("/compute_us/max"),
+        g("/latency_us/p99"),
+        g("/latency_us/max")
+    );
+    println!(
+        "stopped: {} ; steps right {} left {} ; knee mu {} ; walking ticks {}",
+        g("/stop_message"),
+        g("/steps/right"),
+        g("/steps/left"),
+        g("/knee_mu"),
+        g("/walking_ticks")
+    );
+    if let Some(r) = j.get("receiver").filter(|r| !r.is_null()) {
+        println!("receiver: {r}");
+    }
+    for w in j["rt_warnings"].as_array().into_iter().flatten() {
+        println!("warning: {}", w.as_str().unwrap_or(""));
+    }
+}

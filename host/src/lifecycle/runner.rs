@@ -1,0 +1,708 @@
+//! The live runner: human input → [`Controller::step`] → shaper → joint
+//! interface, once per control period on the real-time thread, with the
+//! [`Supervisor`] deciding every command.
+//!
+//! Threads: the real-time thread (built by [`RtBuilder`]) runs the loop;
+//! the receiver thread of a UDP input fills a wait-free handoff
+//! ([`HandoffReader::read`] never blocks); the logger thread drains the
+//! per-tick records from a lock-free queue into a CSV file. Before the loop,
+//! everything is allocated (statistics, log queue, controller); in the loop
+//! nothing allocates, locks or does I/O but the joint interface (the one
+//! exception is a joint fault, whose message the backend formats once, after
+//! which the run is stopping).
+use super::{
+    HumanInput, LifecycleParams, Phase, PhaseTimes, StopReason, Supervisor, SupervisorCounts,
+};
+use crate::joint::{JointError, JointInterface};
+use crate::mvn_net::{HandoffReader, LiveSample, Receiver, ReceiverStats};
+use crate::recording::Recording;
+use crate::rt::{
+    CsvRecord, LogQueue, LogReport, Periodic, RtBuilder, RtConfig, RtError, TickStats, monotonic_ns,
+};
+use crate::safety::SafetyLimits;
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicI32, Ordering};
+use std::time::Instant;
+use walkmimic_core::control::balance::SupportPolygon;
+use walkmimic_core::control::controller::Controller;
+use walkmimic_core::control::{Measurement, ZmpSource};
+use walkmimic_core::human::HumanSample;
+use walkmimic_core::metrics::Metrics;
+use walkmimic_core::robot::{NQ, ROBOT};
+
+/// Where the human motion comes from.
+pub enum Input {
+    /// The live Xsens receiver.
+    Udp {
+        /// The running receiver (stopped at the end of the run).
+        receiver: Receiver,
+        /// Its handoff.
+        reader: HandoffReader<LiveSample>,
+    },
+    /// A recording, played in real time from the moment the robot reaches
+    /// its start pose; after its last sample the person stands for `tail`
+    /// seconds (the pattern's delay), then the run stops.
+    File {
+        /// The recording.
+        recording: Recording,
+        /// Seconds after the last sample.
+        tail: f64,
+    },
+}
+
+/// How a run goes.
+pub struct RunOptions {
+    /// Control period (s); the controller's `dt` must equal it.
+    pub period: f64,
+    /// The real-time thread.
+    pub rt: RtConfig,
+    /// The lifecycle.
+    pub lifecycle: LifecycleParams,
+    /// The limits the shaper enforces.
+    pub limits: SafetyLimits,
+    /// Stop after this long (s from the start of the run).
+    pub duration: Option<f64>,
+    /// Write a CSV row per tick here.
+    pub log: Option<PathBuf>,
+    /// A stop flag set by signal handlers (signal number, 0 = none).
+    pub stop: Option<&'static AtomicI32>,
+    /// How long to keep holding once stopped (s).
+    pub hold_after_stop: f64,
+    /// Print phase changes on stderr.
+    pub progress: bool,
+}
+
+/// The per-tick record of the log.
+#[derive(Clone, Copy, Debug)]
+pub struct TickLog {
+    /// Tick number.
+    pub tick: u64,
+    /// Time (s since the start of the run, on the deadline grid).
+    pub t: f64,
+    /// Phase code ([`Phase::code`]).
+    pub phase: u8,
+    /// Wake-up latency (ns).
+    pub latency_ns: i64,
+    /// Compute time of the previous tick (ns).
+    pub compute_ns: i64,
+    /// Human sample time (s; NaN before the first).
+    pub human_time: f64,
+    /// Age of the human sample (s).
+    pub human_age: f64,
+    /// Whether the controller was walking.
+    pub walking: bool,
+    /// The command sent (shaped).
+    pub q_cmd: [f64; NQ],
+    /// The controller's command (NaN when it did not run).
+    pub q_ctrl: [f64; NQ],
+    /// The measured positions.
+    pub q_meas: [f64; NQ],
+    /// The measured ZMP (NaN if none).
+    pub zmp: [f64; 2],
+    /// Shaper masks: velocity, acceleration, position, not finite.
+    pub shaped: [u32; 4],
+}
+
+impl CsvRecord for TickLog {
+    fn header() -> &'static str {
+        static HEADER: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+        HEADER.get_or_init(|| {
+            let mut h = String::from(
+                "tick,t,phase,latency_ns,compute_ns,human_time,human_age,walking",
+            );
+            let names: Vec<&str> = walkmimic_core::robot::MODEL
+                .joints
+                .iter()
+                .map(|j| j.name)
+                .collect();
+            for p in ["q_cmd", "q_ctrl", "q_meas"] {
+                for n in &names {
+                    h.push_str(&format!(",{p}_{n}"));
+                }
+            }
+            h.push_str(",zmp_x,zmp_y,shaped_velocity,shaped_acceleration,shaped_position,shaped_not_finite");
+            h
+        })
+    }
+
+    fn write_row(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        write!(
+            w,
+            "{},{:.6},{},{},{},{},{},{}",
+            self.tick,
+            self.t,
+            self.phase,
+            self.latency_ns,
+            self.compute_ns,
+            self.human_time,
+            self.human_age,
+            u8::from(self.walking)
+        )?;
+        for a in [&self.q_cmd, &self.q_ctrl, &self.q_meas] {
+            for v in a {
+                write!(w, ",{v}")?;
+            }
+        }
+        write!(
+            w,
+            ",{},{},{},{},{},{}",
+            self.zmp[0],
+            self.zmp[1],
+            self.shaped[0],
+            self.shaped[1],
+            self.shaped[2],
+            self.shaped[3]
+        )
+    }
+}
+
+/// What a run did.
+pub struct RunReport {
+    /// The real-time set-up (JSON).
+    pub rt_setup: serde_json::Value,
+    /// Warnings of the set-up (empty when real time).
+    pub rt_warnings: Vec<String>,
+    /// Tick statistics.
+    pub stats: Box<TickStats>,
+    /// Why it stopped.
+    pub reason: Option<StopReason>,
+    /// The joint interface's fault, if any.
+    pub joint_fault: Option<JointError>,
+    /// The phase at the end.
+    pub final_phase: Phase,
+    /// Counters.
+    pub counts: SupervisorCounts,
+    /// When the phases began.
+    pub times: PhaseTimes,
+    /// Duration of the move to the start pose (s).
+    pub move_duration: f64,
+    /// Knee tracking and other metrics over the walking ticks.
+    pub metrics: Metrics,
+    /// Walking ticks.
+    pub walking_ticks: u64,
+    /// Walking ticks with a measured ZMP, and those within 2 cm of the
+    /// support polygon of the feet in contact.
+    pub zmp_ticks: [u64; 2],
+    /// Smallest ZMP margin of the walking ticks (m).
+    pub zmp_margin_min: f64,
+    /// New human samples the loop saw.
+    pub human_samples: u64,
+    /// The receiver's statistics (UDP input).
+    pub receiver: Option<ReceiverStats>,
+    /// The logger's report (with `--log`).
+    pub log: Option<LogReport>,
+    /// The last command (rad).
+    pub q_final: [f64; NQ],
+    /// Largest |velocity| of the command (per joint, rad/s), and largest
+    /// |acceleration| (rad/s²), measured on the commands sent.
+    pub command_peaks: ([f64; NQ], [f64; NQ]),
+}
+
+/// Why a run could not run.
+#[derive(Debug)]
+pub enum RunError {
+    /// The real-time thread.
+    Rt(RtError),
+    /// The supervisor's set-up.
+    Setup(String),
+    /// The joint interface failed before the loop.
+    Joint(JointError),
+    /// The log file.
+    Log(std::io::Error),
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Rt(e) => write!(f, "{e}"),
+            RunError::Setup(m) => write!(f, "{m}"),
+            RunError::Joint(e) => write!(f, "{e}"),
+            RunError::Log(e) => write!(f, "log file: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// Log queue capacity (records): 8 s at 1 kHz.
+pub const LOG_QUEUE: usize = 8192;
+
+enum Source<'a> {
+    Udp {
+        reader: &'a mut HandoffReader<LiveSample>,
+        last_seq: u64,
+        current: Option<LiveSample>,
+    },
+    File {
+        rec: &'a Recording,
+        tail: f64,
+        started: Option<f64>,
+        next: usize,
+    },
+}
+
+struct Sampled<'a> {
+    sample: Option<&'a HumanSample>,
+    new: bool,
+    age: f64,
+    ended: bool,
+}
+
+impl Source<'_> {
+    /// The human input at run time `t` (phase decides when a file starts).
+    fn poll(&mut self, t: f64, playing: bool) -> Sampled<'_> {
+        match self {
+            Source::Udp {
+                reader,
+                last_seq,
+                current,
+            } => {
+                let s = reader.read();
+                let mut new = false;
+                if s.seq != 0 && s.seq != *last_seq {
+                    *last_seq = s.seq;
+                    *current = Some(s);
+                    new = true;
+                }
+                match current {
+                    Some(c) => Sampled {
+                        age: c.received_at.elapsed().as_secs_f64(),
+                        sample: Some(&c.human),
+                        new,
+                        ended: false,
+                    },
+                    None => Sampled {
+                        sample: None,
+                        new: false,
+                        age: f64::INFINITY,
+                        ended: false,
+                    },
+                }
+            }
+            Source::File {
+                rec,
+                tail,
+                started,
+                next,
+            } => {
+                if started.is_none() && playing {
+                    *started = Some(t);
+                }
+                let Some(t0) = *started else {
+                    return Sampled {
+                        sample: None,
+                        new: false,
+                        age: f64::INFINITY,
+                        ended: false,
+                    };
+                };
+                let first = rec.samples.first().map_or(0.0, |s| s.time);
+                let tr = first + (t - t0);
+                let mut new = false;
+                while *next < rec.samples.len() && rec.samples[*next].time <= tr + 1e-12 {
+                    *next += 1;
+                    new = true;
+                }
+                let last = rec.samples.last().map_or(0.0, |s| s.time);
+                Sampled {
+                    sample: next.checked_sub(1).and_then(|i| rec.samples.get(i)),
+                    new,
+                    age: 0.0,
+                    ended: tr > last + *tail,
+                }
+            }
+        }
+    }
+}
+
+/// Runs the robot live (see the [module docs](self)). `controller` must be
+/// initialised; `robot` is read for the starting pose.
+pub fn run<J: JointInterface + Send>(
+    robot: &mut J,
+    controller: &mut Controller,
+    mut input: Input,
+    opts: &RunOptions,
+) -> Result<RunReport, RunError> {
+    let dt = opts.period;
+    let ctrl_dt = controller.params().tracker.qp.dt;
+    if (ctrl_dt - dt).abs() > 1e-12 || !(dt > 0.0) {
+        return Err(RunError::Setup(format!(
+            "control period {dt} s differs from the controller's dt {ctrl_dt} s"
+        )));
+    }
+    let state = robot.read().map_err(RunError::Joint)?;
+    let start = controller.initial_pose().1;
+    let mut sup = Supervisor::new(opts.lifecycle, opts.limits, dt, &state.q, &start)
+        .map_err(|e| RunError::Setup(e.to_string()))?;
+    let move_duration = sup.plan().duration;
+    let log_file = match &opts.log {
+        Some(p) => Some(std::fs::File::create(p).map_err(|e| {
+            RunError::Log(std::io::Error::new(
+                e.kind(),
+                format!("{}: {e}", p.display()),
+            ))
+        })?),
+        None => None,
+    };
+    let mut queue: Box<LogQueue<TickLog, LOG_QUEUE>> = Box::new(LogQueue::new());
+    let mut stats = Box::new(TickStats::new((dt * 1e9).round() as i64));
+    let (mut producer, consumer) = queue.split();
+    let log_stop = consumer.stop_flag();
+    let period_ns = (dt * 1e9).round() as i64;
+    let (reader_opt, receiver) = match &mut input {
+        Input::Udp { reader, .. } => (Some(reader), true),
+        Input::File { .. } => (None, false),
+    };
+    let _ = receiver;
+    let mut source = match reader_opt {
+        Some(reader) => Source::Udp {
+            reader,
+            last_seq: 0,
+            current: None,
+        },
+        None => match &input {
+            Input::File { recording, tail } => Source::File {
+                rec: recording,
+                tail: *tail,
+                started: None,
+                next: 0,
+            },
+            Input::Udp { .. } => unreachable!("matched above"),
+        },
+    };
+    let hold_ticks = (opts.hold_after_stop / dt).ceil().max(1.0) as u64;
+    let progress = opts.progress;
+    let duration = opts.duration;
+    let stop_flag = opts.stop;
+
+    struct LoopOut {
+        reason_fault: Option<JointError>,
+        metrics: Metrics,
+        walking_ticks: u64,
+        zmp_ticks: [u64; 2],
+        zmp_margin_min: f64,
+        human_samples: u64,
+        peaks: ([f64; NQ], [f64; NQ]),
+        warnings: Vec<String>,
+        setup: serde_json::Value,
+    }
+
+    let result = std::thread::scope(|scope| -> Result<(LoopOut, Option<LogReport>), RunError> {
+        let logger = match log_file {
+            Some(f) => Some(
+                consumer
+                    .spawn_scoped(scope, "walkmimic-log", f)
+                    .map_err(RunError::Log)?,
+            ),
+            None => None,
+        };
+        let sup_ref = &mut sup;
+        let stats_ref = &mut *stats;
+        let rt = RtBuilder::new(opts.rt.clone()).spawn_scoped(scope, move |setup| {
+            let warnings = setup.warnings();
+            if progress {
+                for w in &warnings {
+                    eprintln!("walkmimic run: warning: {w}");
+                }
+            }
+            let setup_json = setup.to_json();
+            let mut fault: Option<JointError> = None;
+            let mut metrics = Metrics::new();
+            let mut walking_ticks = 0u64;
+            let mut zmp_ticks = [0u64; 2];
+            let mut zmp_margin_min = f64::INFINITY;
+            let mut human_samples = 0u64;
+            let mut peaks = ([0.0; NQ], [0.0; NQ]);
+            let mut prev_cmd = *sup_ref.shaper().q();
+            let mut prev_v = [0.0; NQ];
+            let mut last_compute = 0i64;
+            let mut stopped_ticks = 0u64;
+            let mut last_phase = sup_ref.phase();
+            let mut timer = Periodic::start(period_ns);
+            let t0 = timer.next_deadline_ns();
+            let knees = [ROBOT.legs[0].knee, ROBOT.legs[1].knee];
+            loop {
+                let wake = timer.wait();
+                let t = (wake.deadline_ns - t0) as f64 * 1e-9;
+                // measurement
+                let (q_meas, zmp) = match robot.read() {
+                    Ok(s) => (s.q, (s.wrenches, s.zmp)),
+                    Err(e) => {
+                        if fault.is_none() {
+                            fault = Some(e);
+                        }
+                        sup_ref.request_stop(t, StopReason::JointFault);
+                        (*sup_ref.shaper().q(), (None, None))
+                    }
+                };
+                let zmp_src = match zmp {
+                    (Some(w), _) => ZmpSource::Wrenches(w),
+                    (None, Some(p)) => ZmpSource::Point(p),
+                    (None, None) => ZmpSource::None,
+                };
+                let m = Measurement { q: q_meas, zmp: zmp_src };
+                // stop requests
+                if let Some(flag) = stop_flag {
+                    let sig = flag.load(Ordering::Relaxed);
+                    if sig != 0 {
+                        sup_ref.request_stop(t, StopReason::Signal(sig));
+                    }
+                }
+                if let Some(d) = duration
+                    && t >= d
+                {
+                    sup_ref.request_stop(t, StopReason::DurationElapsed);
+                }
+                let playing = !matches!(sup_ref.phase(), Phase::MovingToStart);
+                let h = source.poll(t, playing);
+                if h.new {
+                    human_samples += 1;
+                }
+                if h.ended {
+                    sup_ref.request_stop(t, StopReason::InputEnded);
+                }
+                let human_time = h.sample.map_or(f64::NAN, |s| s.time);
+                let out = sup_ref.tick(
+                    t,
+                    HumanInput {
+                        sample: h.sample,
+                        new: h.new,
+                        age: h.age,
+                    },
+                    &m,
+                    controller,
+                );
+                if let Err(e) = robot.write(&out.q_cmd) {
+                    if fault.is_none() {
+                        fault = Some(e);
+                    }
+                    sup_ref.request_stop(t, StopReason::JointFault);
+                }
+                // command peaks
+                for j in 0..NQ {
+                    let v = (out.q_cmd[j] - prev_cmd[j]) / dt;
+                    peaks.0[j] = f64::max(peaks.0[j], v.abs());
+                    peaks.1[j] = f64::max(peaks.1[j], ((v - prev_v[j]) / dt).abs());
+                    prev_v[j] = v;
+                }
+                prev_cmd = out.q_cmd;
+                // metrics of the walking ticks (as `walkmimic sim` keeps them)
+                let mut walking = false;
+                let mut q_ctrl = [f64::NAN; NQ];
+                if let Some(o) = &out.controller {
+                    q_ctrl = o.q_cmd;
+                    if let (Some(r), Some(frame)) = (&o.report, &o.frame) {
+                        walking = true;
+                        walking_ticks += 1;
+                        metrics.record_knee_errors(
+                            [
+                                out.q_cmd[knees[0]] - frame.knee[0][0],
+                                out.q_cmd[knees[1]] - frame.knee[1][0],
+                            ],
+                            dt,
+                        );
+                        metrics.record_com_height(r.com[2]);
+                        if let (None, Some(p)) = zmp {
+                            let mut soles = [(ROBOT.legs[0].sole, [0.0; 2], 0.0); 2];
+                            let mut n = 0;
+                            for (i, leg) in ROBOT.legs.iter().enumerate() {
+                                if r.phases[i] == walkmimic_core::control::FootPhase::Contact {
+                                    soles[n] = (leg.sole, [r.soles[i][0], r.soles[i][1]], r.sole_yaw[i]);
+                                    n += 1;
+                                }
+                            }
+                            let margin = SupportPolygon::from_soles(&soles[..n]).margin(p);
+                            zmp_ticks[0] += 1;
+                            if margin >= -0.02 {
+                                zmp_ticks[1] += 1;
+                            }
+                            zmp_margin_min = zmp_margin_min.min(margin);
+                        }
+                    }
+                }
+                let phase = sup_ref.phase();
+                if progress && phase != last_phase {
+                    match phase {
+                        Phase::WaitingForDoubleSupport => eprintln!(
+                            "walkmimic run: at the start pose ({t:.3} s); waiting for the person to stand in double support"
+                        ),
+                        Phase::Imitating => eprintln!("walkmimic run: imitating ({t:.3} s)"),
+                        Phase::Stopping => eprintln!(
+                            "walkmimic run: stopping ({t:.3} s): {}",
+                            sup_ref.reason().map(|r| r.to_string()).unwrap_or_default()
+                        ),
+                        Phase::Stopped => eprintln!("walkmimic run: stopped, holding ({t:.3} s)"),
+                        Phase::MovingToStart => {}
+                    }
+                    last_phase = phase;
+                }
+                producer.push(TickLog {
+                    tick: timer.ticks(),
+                    t,
+                    phase: out.phase.code(),
+                    latency_ns: wake.latency_ns,
+                    compute_ns: last_compute,
+                    human_time,
+                    human_age: h.age,
+                    walking,
+                    q_cmd: out.q_cmd,
+                    q_ctrl,
+                    q_meas,
+                    zmp: match zmp {
+                        (None, Some(p)) => p,
+                        _ => [f64::NAN; 2],
+                    },
+                    shaped: [
+                        out.shaped.velocity,
+                        out.shaped.acceleration,
+                        out.shaped.position,
+                        out.shaped.not_finite,
+                    ],
+                });
+                let end = monotonic_ns();
+                last_compute = end - wake.woke_ns;
+                stats_ref.record(&wake, end);
+                if phase == Phase::Stopped {
+                    stopped_ticks += 1;
+                    if stopped_ticks >= hold_ticks {
+                        break;
+                    }
+                }
+            }
+            LoopOut {
+                reason_fault: fault,
+                metrics,
+                walking_ticks,
+                zmp_ticks,
+                zmp_margin_min,
+                human_samples,
+                peaks,
+                warnings,
+                setup: setup_json,
+            }
+        });
+        let rt = match rt {
+            Ok(h) => h,
+            Err(e) => {
+                log_stop.store(true, Ordering::Release);
+                return Err(RunError::Rt(e));
+            }
+        };
+        let joined = rt.join();
+        log_stop.store(true, Ordering::Release);
+        let log = match logger {
+            Some(h) => Some(
+                h.join()
+                    .unwrap_or_else(|e| std::panic::resume_unwind(e))
+                    .map_err(RunError::Log)?,
+            ),
+            None => None,
+        };
+        let out = joined
+            .unwrap_or_else(|e| std::panic::resume_unwind(e))
+            .map_err(RunError::Rt)?;
+        Ok((out, log))
+    });
+    let (out, log) = result?;
+    let receiver = match input {
+        Input::Udp { receiver, .. } => Some(receiver.stop()),
+        Input::File { .. } => None,
+    };
+    Ok(RunReport {
+        rt_setup: out.setup,
+        rt_warnings: out.warnings,
+        stats,
+        reason: sup.reason(),
+        joint_fault: out.reason_fault,
+        final_phase: sup.phase(),
+        counts: *sup.counts(),
+        times: sup.times,
+        move_duration,
+        metrics: out.metrics,
+        walking_ticks: out.walking_ticks,
+        zmp_ticks: out.zmp_ticks,
+        zmp_margin_min: out.zmp_margin_min,
+        human_samples: out.human_samples,
+        receiver,
+        log,
+        q_final: *sup.shaper().q(),
+        command_peaks: out.peaks,
+    })
+}
+
+/// The report as JSON (the `walkmimic run --json` summary).
+pub fn report_json(r: &RunReport, robot: &str, input: &str) -> serde_json::Value {
+    let us = |ns: u64| ns as f64 / 1000.0;
+    let num = |v: f64| {
+        if v.is_finite() {
+            serde_json::json!(v)
+        } else {
+            serde_json::Value::Null
+        }
+    };
+    let m = &r.metrics;
+    serde_json::json!({
+        "robot": robot,
+        "input": input,
+        "ticks": r.stats.ticks,
+        "overruns": r.stats.overruns,
+        "missed_deadlines": r.stats.missed_deadlines,
+        "compute_overruns": r.stats.compute_overruns,
+        "compute_us": {
+            "p50": us(r.stats.compute.quantile_ns(0.5)),
+            "p99": us(r.stats.compute.quantile_ns(0.99)),
+            "max": us(r.stats.compute.max_ns()),
+        },
+        "latency_us": {
+            "p50": us(r.stats.latency.quantile_ns(0.5)),
+            "p99": us(r.stats.latency.quantile_ns(0.99)),
+            "max": us(r.stats.latency.max_ns()),
+        },
+        "stats": r.stats.to_json(),
+        "rt": r.rt_setup,
+        "rt_warnings": r.rt_warnings,
+        "stop_reason": r.reason.map(|s| s.name()),
+        "stop_message": r.reason.map(|s| s.to_string()),
+        "joint_fault": r.joint_fault.as_ref().map(|e| e.to_string()),
+        "final_phase": r.final_phase.name(),
+        "phase_ticks": {
+            "moving_to_start": r.counts.phase_ticks[0],
+            "waiting_for_double_support": r.counts.phase_ticks[1],
+            "imitating": r.counts.phase_ticks[2],
+            "stopping": r.counts.phase_ticks[3],
+            "stopped": r.counts.phase_ticks[4],
+        },
+        "times": r.times,
+        "move_duration_s": r.move_duration,
+        "steps": { "right": r.counts.steps[0], "left": r.counts.steps[1] },
+        "walking_ticks": r.walking_ticks,
+        "knee_mu": num(m.knee_mu()),
+        "knee_mu_right": num(m.knee_mu_of(0)),
+        "knee_mu_left": num(m.knee_mu_of(1)),
+        "zmp_ticks": r.zmp_ticks[0],
+        "zmp_within_2cm_ticks": r.zmp_ticks[1],
+        "zmp_margin_min_m": num(r.zmp_margin_min),
+        "shaper": {
+            "shaped_ticks": r.counts.shaped_ticks,
+            "velocity_clamped_ticks": r.counts.velocity_clamped_ticks,
+            "acceleration_clamped_ticks": r.counts.acceleration_clamped_ticks,
+            "position_clamped_ticks": r.counts.position_clamped_ticks,
+            "max_deviation_rad": r.counts.max_deviation,
+        },
+        "command_velocity_max": r.command_peaks.0.to_vec(),
+        "command_acceleration_max": r.command_peaks.1.to_vec(),
+        "human_samples": r.human_samples,
+        "human_rejected": r.counts.human_rejected,
+        "receiver": r.receiver,
+        "log": r.log,
+        "q_final": r.q_final.to_vec(),
+    })
+}
+
+#[allow(dead_code)]
+fn _assert_send() {
+    fn s<T: Send>() {}
+    s::<Box<Controller>>();
+    let _ = Instant::now();
+}
