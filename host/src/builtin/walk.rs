@@ -42,7 +42,7 @@ const HALF_STRIDE_AMPLITUDE: f64 = 0.75;
 /// Swing foot clearance (m) kept at mid swing.
 const CLEARANCE: f64 = 0.015;
 /// Width (m) of the smooth onset of the clearance lift.
-const CLEARANCE_SMOOTH: f64 = 0.005;
+const CLEARANCE_SMOOTH: f64 = 0.002;
 /// Lateral pelvis sway amplitude, fraction of height (0.025 m at 1.8 m).
 const SWAY: f64 = 0.014;
 /// Phase of the right leg's cycle at which the pelvis is furthest right.
@@ -570,10 +570,10 @@ impl Walk {
         };
         let solved = pitch_for(self.body.leg_length(curve(&nv::KNEE_FLEXION, phase)));
         let mut pitch = prescribed.pitch + r * (solved - prescribed.pitch);
-        // While the blend is under way the leg must still reach its foot.
-        let reach = pitch_for(self.body.leg_length(KNEE_MIN));
-        let margin = deg(0.5);
-        pitch += smooth_positive(reach + margin - pitch, margin);
+        // While the blend is under way the leg must still reach its foot
+        // (a kink, not a jump, where this acts: before the blend the
+        // prescribed pitch reaches).
+        pitch = pitch.max(pitch_for(self.body.leg_length(KNEE_MIN)));
         FootTarget {
             ankle: ankle_at(pitch),
             pitch,
