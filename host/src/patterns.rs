@@ -196,11 +196,17 @@ pub fn footprints_json(run: &PatternRun, t_last: f64, offset: f64) -> Value {
     json!({"stance": stance, "strikes": strikes, "footprints": footprints})
 }
 
-/// Loads a recording and runs it with the default pattern: the recording,
+/// Loads a recording (or the built-in human for the path `builtin`) and
+/// runs it with the default pattern: the recording,
 /// the run and the clock offset ([`clock_offset`]).
 pub fn load_and_run(
     path: &Path,
 ) -> Result<(Recording, PatternRun, f64), Box<dyn std::error::Error>> {
+    if path.as_os_str() == "builtin" && !path.exists() {
+        let rec = crate::builtin::generate(&crate::builtin::GaitParams::default())?;
+        let run = run(&rec, &PatternParams::DEFAULT)?;
+        return Ok((rec, run, 0.0));
+    }
     let rec = recording::load(path)?;
     let offset = clock_offset(path, &rec)?;
     let run = run(&rec, &PatternParams::DEFAULT)?;
