@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 fn main() {
+    mujoco_rpath();
     println!("cargo::rustc-check-cfg=cfg(talos_missing)");
     println!("cargo:rerun-if-env-changed=WALKMIMIC_TALOS_URDF");
     println!("cargo:rerun-if-changed=../robots/talos.toml");
@@ -47,5 +48,21 @@ fn main() {
                 reason.replace('\n', " ")
             );
         }
+    }
+}
+
+/// With the `mujoco` feature: an rpath to the MuJoCo library of
+/// `bash host/mujoco-setup.sh` (`MUJOCO_DYNAMIC_LINK_DIR`, set in
+/// `.cargo/config.toml`), so the test binaries run without `LD_LIBRARY_PATH`.
+fn mujoco_rpath() {
+    println!("cargo::rerun-if-env-changed=MUJOCO_DYNAMIC_LINK_DIR");
+    if std::env::var_os("CARGO_FEATURE_MUJOCO").is_none() {
+        return;
+    }
+    if let Some(dir) = std::env::var_os("MUJOCO_DYNAMIC_LINK_DIR") {
+        println!(
+            "cargo::rustc-link-arg=-Wl,-rpath,{}",
+            PathBuf::from(dir).display()
+        );
     }
 }

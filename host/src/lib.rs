@@ -8,6 +8,8 @@ pub mod builtin;
 pub mod cli;
 pub mod joint;
 pub mod lifecycle;
+#[cfg(feature = "mujoco")]
+pub mod mujoco;
 pub mod patterns;
 pub mod mvn_net;
 pub mod plant;

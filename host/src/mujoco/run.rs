@@ -1,0 +1,440 @@
+//! A simulation on MuJoCo: the runner of [`crate::sim`] with
+//! [`MujocoRobot`] as the joint interface, and the physics metrics:
+//!
+//! * **fall**: whether and when (pelvis below
+//!   [`super::robot::FALL_PELVIS_HEIGHT`], or any contact of the ground
+//!   other than the soles);
+//! * **ZMP against the support polygon**: the sensor ZMP (F/T sensors,
+//!   true sole positions) against the convex hull of the soles the pattern
+//!   has on the ground (*planned* support: its support state, at the soles'
+//!   actual placements), leaving out the ticks within
+//!   [`PhysicsOptions::support_change_window`] of a support change of the
+//!   pattern; and, for comparison, against the soles actually carrying load
+//!   (more than [`LOADED`] of the weight);
+//! * **ZMP error**: sensor ZMP minus the pattern's reference ZMP while
+//!   walking (RMS and largest);
+//! * **contact forces**: per foot the largest normal force and the largest
+//!   friction use `|f_t| / f_n` while loaded;
+//! * **foot slip**: per loaded period of a sole, the largest horizontal
+//!   displacement of the sole origin from where the period began;
+//! * **knee μ** (\[P\] eq. 16) of the *measured* knees (encoders) against
+//!   the human reference;
+//! * **drift**: largest horizontal displacement of the pelvis from its
+//!   start (for standing runs);
+//! * the physics step's own cost per control tick.
+use super::model::{self, ModelError, PhysicsParams};
+use super::robot::{ContactState, Fall, MujocoRobot, Push};
+use crate::recording::Recording;
+use crate::sim::{SimError, SimOptions, SimResult, TickRecord, simulate_on};
+use std::time::Instant;
+use walkmimic_core::control::balance::{GRAVITY, SupportPolygon};
+use walkmimic_core::control::controller::Controller;
+use walkmimic_core::human::HumanSample;
+use walkmimic_core::metrics::Metrics;
+use walkmimic_core::robot::ROBOT;
+
+/// A sole carrying more than this fraction of the robot's weight counts as
+/// loaded (for the loaded-support polygon, slip and friction use).
+pub const LOADED: f64 = 0.05;
+
+/// How a MuJoCo run is set up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhysicsOptions {
+    /// The physics.
+    pub physics: PhysicsParams,
+    /// Whether the controller gets the measured ZMP (balance feedback).
+    pub zmp_feedback: bool,
+    /// A push on the pelvis.
+    pub push: Option<Push>,
+    /// A snapshot frame every this many control ticks (0: none).
+    pub frame_interval: usize,
+    /// Window around a support change of the pattern left out of the ZMP
+    /// check (s).
+    pub support_change_window: f64,
+}
+
+impl Default for PhysicsOptions {
+    fn default() -> Self {
+        PhysicsOptions {
+            physics: PhysicsParams::default(),
+            zmp_feedback: true,
+            push: None,
+            frame_interval: 20,
+            support_change_window: 0.05,
+        }
+    }
+}
+
+/// One tick of the physics record.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhysicsTick {
+    /// Time (s).
+    pub t: f64,
+    /// Sensor ZMP (world), NaN in the air.
+    pub zmp_sensor: [f64; 2],
+    /// Centre of pressure of the contact forces, NaN in the air.
+    pub cop: [f64; 2],
+    /// Reference ZMP (NaN while waiting).
+    pub zmp_ref: [f64; 2],
+    /// Margin of the sensor ZMP to the planned support polygon (m).
+    pub margin_planned: f64,
+    /// Margin to the polygon of the loaded soles (m).
+    pub margin_loaded: f64,
+    /// Normal force per sole (N).
+    pub normal_force: [f64; 2],
+    /// Sole origins (world).
+    pub sole: [[f64; 3]; 2],
+    /// Pelvis (world).
+    pub pelvis: [f64; 3],
+    /// COM (world).
+    pub com: [f64; 3],
+    /// Measured knee angles (rad).
+    pub knee: [f64; 2],
+    /// Wall time of the physics (ns) for this tick.
+    pub step_ns: u64,
+}
+
+/// The physics metrics of a run (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhysicsMetrics {
+    /// The first fall.
+    pub fall: Option<Fall>,
+    /// Smallest margin of the sensor ZMP to the planned support polygon,
+    /// outside the support-change windows (m; negative: outside).
+    pub zmp_margin_min_steady: f64,
+    /// The same over every tick.
+    pub zmp_margin_min: f64,
+    /// Time of the smallest steady margin (s).
+    pub zmp_margin_min_steady_t: f64,
+    /// Ticks (outside the windows) with the sensor ZMP outside the planned
+    /// polygon.
+    pub zmp_outside_ticks: u64,
+    /// Smallest margin to the loaded soles' polygon (m).
+    pub zmp_margin_loaded_min: f64,
+    /// RMS of |sensor ZMP − reference ZMP| while walking (m).
+    pub zmp_error_rms: f64,
+    /// Largest |sensor ZMP − reference ZMP| while walking (m).
+    pub zmp_error_max: f64,
+    /// Largest normal force per sole (N).
+    pub normal_force_max: [f64; 2],
+    /// Largest |f_t| / f_n per loaded sole.
+    pub friction_use_max: [f64; 2],
+    /// Largest slip of a loaded sole (m) per foot.
+    pub slip_max: [f64; 2],
+    /// Knee tracking of the measured knees.
+    pub knee: Metrics,
+    /// Largest horizontal displacement of the pelvis from its start (m).
+    pub pelvis_drift_max: f64,
+    /// Largest horizontal displacement of a sole from its start (m).
+    pub sole_drift_max: f64,
+    /// Physics cost per control tick (ns): median, p99, max.
+    pub step_ns: [u64; 3],
+    /// Physics steps per control tick.
+    pub substeps: usize,
+}
+
+impl PhysicsMetrics {
+    /// The largest slip of either foot (m).
+    pub fn slip(&self) -> f64 {
+        self.slip_max[0].max(self.slip_max[1])
+    }
+}
+
+/// A MuJoCo run: the runner's result and the physics.
+pub struct PhysicsRun {
+    /// What [`simulate_on`] returned.
+    pub result: SimResult,
+    /// The physics metrics.
+    pub metrics: PhysicsMetrics,
+    /// One record per tick.
+    pub ticks: Vec<PhysicsTick>,
+    /// The robot at the end (model, frames for snapshots).
+    pub robot: MujocoRobot,
+    /// The push that was applied.
+    pub push: Option<Push>,
+    /// Whether the balance feedback was on.
+    pub zmp_feedback: bool,
+}
+
+/// The robot for `controller` (its initial pose) on the built robot's
+/// generated model.
+pub fn robot_for(
+    controller: &Controller,
+    options: &PhysicsOptions,
+) -> Result<MujocoRobot, ModelError> {
+    let mjcf = model::generate(&model::built_sidecar(), &options.physics)?;
+    let (base, q0) = *controller.initial_pose();
+    let dt = controller.params().tracker.qp.dt;
+    let mut robot = MujocoRobot::new(mjcf, options.physics, &base, &q0, dt)?;
+    robot.set_zmp_feedback(options.zmp_feedback);
+    robot.set_push(options.push);
+    robot.set_frame_interval(options.frame_interval);
+    Ok(robot)
+}
+
+/// Accumulates the physics metrics tick by tick.
+struct Tracker {
+    weight: f64,
+    m: PhysicsMetrics,
+    ticks: Vec<PhysicsTick>,
+    start_pelvis: [f64; 2],
+    start_sole: [[f64; 2]; 2],
+    loaded_since: [Option<[f64; 2]>; 2],
+    err2: f64,
+    err_n: u64,
+    step_times: Vec<u64>,
+    // planned margins (t, margin, support) for the windowed check afterwards
+    planned: Vec<(f64, f64)>,
+    support: Vec<u8>,
+}
+
+fn horizontal(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+impl Tracker {
+    fn new(robot: &MujocoRobot, capacity: usize) -> Self {
+        let c = robot.contact();
+        Tracker {
+            weight: robot.model().body_subtreemass()[0] * GRAVITY,
+            m: PhysicsMetrics {
+                fall: None,
+                zmp_margin_min_steady: f64::INFINITY,
+                zmp_margin_min: f64::INFINITY,
+                zmp_margin_min_steady_t: f64::NAN,
+                zmp_outside_ticks: 0,
+                zmp_margin_loaded_min: f64::INFINITY,
+                zmp_error_rms: f64::NAN,
+                zmp_error_max: 0.0,
+                normal_force_max: [0.0; 2],
+                friction_use_max: [0.0; 2],
+                slip_max: [0.0; 2],
+                knee: Metrics::new(),
+                pelvis_drift_max: 0.0,
+                sole_drift_max: 0.0,
+                step_ns: [0; 3],
+                substeps: robot.substeps(),
+            },
+            ticks: Vec::with_capacity(capacity),
+            start_pelvis: [c.pelvis[0], c.pelvis[1]],
+            start_sole: [[c.sole[0][0], c.sole[0][1]], [c.sole[1][0], c.sole[1][1]]],
+            loaded_since: [None; 2],
+            err2: 0.0,
+            err_n: 0,
+            step_times: Vec::with_capacity(capacity),
+            planned: Vec::with_capacity(capacity),
+            support: Vec::with_capacity(capacity),
+        }
+    }
+
+    fn tick(&mut self, rec: &TickRecord, robot: &MujocoRobot, step_ns: u64, dt: f64) {
+        let c: &ContactState = robot.contact();
+        let nan2 = [f64::NAN; 2];
+        let zmp = c.zmp_sensor.unwrap_or(nan2);
+        // planned support at the actual sole placements
+        let planned = [rec.support != 2, rec.support != 1];
+        let soles = |which: [bool; 2]| {
+            let v: Vec<_> = (0..2)
+                .filter(|&i| which[i])
+                .map(|i| {
+                    (
+                        ROBOT.legs[i].sole,
+                        [c.sole[i][0], c.sole[i][1]],
+                        c.sole_yaw[i],
+                    )
+                })
+                .collect();
+            SupportPolygon::from_soles(&v)
+        };
+        let margin_planned = soles(planned).margin(zmp);
+        let fz = [c.wrench[0].force[2], c.wrench[1].force[2]];
+        let loaded = [fz[0] > LOADED * self.weight, fz[1] > LOADED * self.weight];
+        let margin_loaded = if loaded[0] || loaded[1] {
+            soles(loaded).margin(zmp)
+        } else {
+            f64::NAN
+        };
+        let m = &mut self.m;
+        if margin_planned.is_finite() || zmp[0].is_nan() {
+            // NaN ZMP (in the air) counts as outside
+            let mp = if zmp[0].is_nan() {
+                f64::NEG_INFINITY
+            } else {
+                margin_planned
+            };
+            m.zmp_margin_min = m.zmp_margin_min.min(mp);
+            self.planned.push((rec.t, mp));
+            self.support.push(rec.support);
+        }
+        if margin_loaded.is_finite() {
+            m.zmp_margin_loaded_min = m.zmp_margin_loaded_min.min(margin_loaded);
+        }
+        if rec.walking && zmp[0].is_finite() && rec.zmp_ref[0].is_finite() {
+            let e = horizontal(zmp, rec.zmp_ref);
+            self.err2 += e * e;
+            self.err_n += 1;
+            m.zmp_error_max = m.zmp_error_max.max(e);
+        }
+        for i in 0..2 {
+            m.normal_force_max[i] = m.normal_force_max[i].max(fz[i]);
+            let sole = [c.sole[i][0], c.sole[i][1]];
+            if loaded[i] {
+                let f = c.wrench[i].force;
+                let ft = (f[0] * f[0] + f[1] * f[1]).sqrt();
+                m.friction_use_max[i] = m.friction_use_max[i].max(ft / fz[i]);
+                let start = *self.loaded_since[i].get_or_insert(sole);
+                m.slip_max[i] = m.slip_max[i].max(horizontal(sole, start));
+            } else {
+                self.loaded_since[i] = None;
+            }
+            m.sole_drift_max = m.sole_drift_max.max(horizontal(sole, self.start_sole[i]));
+        }
+        m.pelvis_drift_max = m
+            .pelvis_drift_max
+            .max(horizontal([c.pelvis[0], c.pelvis[1]], self.start_pelvis));
+        let (q, _) = robot.joints();
+        let knees = [q[ROBOT.legs[0].knee], q[ROBOT.legs[1].knee]];
+        if rec.walking && rec.knee_ref.iter().all(|k| k.is_finite()) {
+            m.knee
+                .record_knee_errors([knees[0] - rec.knee_ref[0], knees[1] - rec.knee_ref[1]], dt);
+        }
+        if m.fall.is_none() {
+            m.fall = robot.fall().cloned();
+        }
+        self.step_times.push(step_ns);
+        self.ticks.push(PhysicsTick {
+            t: rec.t,
+            zmp_sensor: zmp,
+            cop: c.cop.unwrap_or(nan2),
+            zmp_ref: rec.zmp_ref,
+            margin_planned,
+            margin_loaded,
+            normal_force: fz,
+            sole: c.sole,
+            pelvis: c.pelvis,
+            com: c.com,
+            knee: knees,
+            step_ns,
+        });
+    }
+
+    fn finish(mut self, window: f64) -> (PhysicsMetrics, Vec<PhysicsTick>) {
+        // support changes of the pattern
+        let mut changes = Vec::new();
+        for k in 1..self.support.len() {
+            if self.support[k] != self.support[k - 1] {
+                changes.push(self.planned[k].0);
+            }
+        }
+        let mut ci = 0;
+        for &(t, margin) in &self.planned {
+            while ci < changes.len() && changes[ci] < t - window {
+                ci += 1;
+            }
+            let near = changes.get(ci).is_some_and(|&c| (c - t).abs() <= window);
+            if !near {
+                if margin < self.m.zmp_margin_min_steady {
+                    self.m.zmp_margin_min_steady = margin;
+                    self.m.zmp_margin_min_steady_t = t;
+                }
+                if margin < 0.0 {
+                    self.m.zmp_outside_ticks += 1;
+                }
+            }
+        }
+        if self.err_n > 0 {
+            self.m.zmp_error_rms = (self.err2 / self.err_n as f64).sqrt();
+        }
+        self.step_times.sort_unstable();
+        let n = self.step_times.len();
+        if n > 0 {
+            let p = |q: f64| self.step_times[((q * n as f64).ceil() as usize).clamp(1, n) - 1];
+            self.m.step_ns = [p(0.5), p(0.99), self.step_times[n - 1]];
+        }
+        (self.m, self.ticks)
+    }
+}
+
+/// Runs `recording` through a fresh controller on MuJoCo. Needs a large
+/// stack: call on a [`crate::sim::run_in_thread`] thread. `observe` sees
+/// every tick (with the robot).
+pub fn simulate_mujoco(
+    recording: &Recording,
+    options: &SimOptions,
+    physics: &PhysicsOptions,
+    mut observe: impl FnMut(&TickRecord, &MujocoRobot),
+) -> Result<PhysicsRun, SimError> {
+    let mut controller = Box::new(Controller::EMPTY);
+    controller.init(&options.controller)?;
+    let mut robot = robot_for(&controller, physics)
+        .map_err(|e| SimError::Joint(crate::joint::JointError::Backend(e.to_string())))?;
+    let dt = options.controller.tracker.qp.dt;
+    let span = match (recording.samples.first(), recording.samples.last()) {
+        (Some(a), Some(b)) => b.time - a.time,
+        _ => 0.0,
+    };
+    let mut tracker = Tracker::new(&robot, ((span + options.tail) / dt) as usize + 2);
+    let mut timed = Timed {
+        robot: &mut robot,
+        last_ns: 0,
+    };
+    let result = simulate_on(recording, options, &mut controller, &mut timed, |rec, t| {
+        tracker.tick(rec, t.robot, t.last_ns, dt);
+        observe(rec, t.robot);
+    })?;
+    let (metrics, ticks) = tracker.finish(physics.support_change_window);
+    Ok(PhysicsRun {
+        result,
+        metrics,
+        ticks,
+        robot,
+        push: physics.push,
+        zmp_feedback: physics.zmp_feedback,
+    })
+}
+
+/// The robot with the wall time of its last `write` (the physics).
+struct Timed<'a> {
+    robot: &'a mut MujocoRobot,
+    last_ns: u64,
+}
+
+impl crate::joint::JointInterface for Timed<'_> {
+    fn read(&mut self) -> Result<crate::joint::JointState, crate::joint::JointError> {
+        self.robot.read()
+    }
+    fn write(
+        &mut self,
+        q: &[f64; walkmimic_core::robot::NQ],
+    ) -> Result<(), crate::joint::JointError> {
+        let start = Instant::now();
+        let r = self.robot.write(q);
+        self.last_ns = start.elapsed().as_nanos() as u64;
+        r
+    }
+    fn name(&self) -> &str {
+        self.robot.name()
+    }
+}
+
+/// A human standing still for `duration` seconds: the built-in human's
+/// first (standing) sample, repeated at 100 Hz.
+pub fn standing_recording(duration: f64) -> Result<Recording, crate::builtin::GaitError> {
+    let mut rec = crate::builtin::generate(&crate::builtin::GaitParams::default())?;
+    let Some(first) = rec.samples.first().copied() else {
+        return Ok(rec);
+    };
+    let rate = 100.0;
+    let n = (duration * rate).round().max(1.0) as usize;
+    let mut samples: Vec<HumanSample> = Vec::with_capacity(n);
+    for k in 0..n {
+        let mut s = first;
+        s.time = first.time + k as f64 / rate;
+        samples.push(s);
+    }
+    rec.samples = samples;
+    rec.rate_hz = rate;
+    rec.events.clear();
+    rec.reference_angles.clear();
+    Ok(rec)
+}
