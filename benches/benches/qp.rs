@@ -394,7 +394,7 @@ fn summary() {
         failures: 0,
     };
     for (k, p) in seq.iter().enumerate() {
-        let (sol, us) = timed(|| ws.solve(black_box(p), &norefine));
+        let (sol, us) = timed(|| ws.solve(black_box(p), &refine));
         s.failures += usize::from(sol.status != Status::Optimal);
         s.obj_dev = s
             .obj_dev
