@@ -381,12 +381,12 @@ fn summary() {
         ref_obj.push(sol.objective);
     }
     all.push(s);
-    let norefine = Settings {
-        refine: false,
+    let refine = Settings {
+        refine: true,
         ..Settings::default()
     };
     let mut s = Samples {
-        solver: "ours (warm, no refine)",
+        solver: "ours (warm, refine)",
         set: "controller",
         us: vec![],
         iters: vec![],
