@@ -282,12 +282,18 @@ impl CommandShaper {
             let mut hi = l.velocity;
             let mut lo = -l.velocity;
             let mut vn = want;
+            // (a command a rounding error above the limit is not reported)
+            let tol = 1e-9 * l.velocity;
             if vn > hi {
+                if vn > hi + tol {
+                    s.velocity |= 1 << j;
+                }
                 vn = hi;
-                s.velocity |= 1 << j;
             } else if vn < lo {
+                if vn < lo - tol {
+                    s.velocity |= 1 << j;
+                }
                 vn = lo;
-                s.velocity |= 1 << j;
             }
             hi = v + dv;
             lo = v - dv;

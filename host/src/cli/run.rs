@@ -139,8 +139,51 @@ fn parse_input(a: &Args) -> Result<(Option<SocketAddr>, Option<PathBuf>), String
     }
 }
 
-/// Runs it.
+#[derive(clap::Parser, Debug)]
+#[command(name = "walkmimic run")]
+struct ArgsOnly {
+    #[command(flatten)]
+    args: Args,
+}
+
+/// Parses `walkmimic run` arguments (`argv[0]` is the program name), as
+/// the command line does.
+pub fn args_from<I, T>(argv: I) -> Result<Args, clap::Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    use clap::Parser;
+    ArgsOnly::try_parse_from(argv).map(|a| a.args)
+}
+
+/// Runs it: prints the summary (JSON with `--json`); a stop after a fault
+/// is an error (after the summary).
 pub fn run(a: Args) -> super::CliResult {
+    let json = a.json;
+    let result = execute(a, None)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+    } else {
+        print_summary(&result);
+    }
+    if result["ok"] == serde_json::json!(true) {
+        Ok(())
+    } else {
+        Err(format!(
+            "stopped safely after a fault: {}",
+            result["stop_message"].as_str().unwrap_or("?")
+        )
+        .into())
+    }
+}
+
+/// Runs the robot and returns the JSON summary (`ok` is false after a
+/// fault stop); `phase_watch` receives the lifecycle phase every tick.
+pub fn execute(
+    a: Args,
+    phase_watch: Option<std::sync::Arc<std::sync::atomic::AtomicU8>>,
+) -> Result<serde_json::Value, Box<dyn std::error::Error>> {
     if !(a.period_ms > 0.0 && a.period_ms.is_finite()) {
         return Err(format!("--period-ms {} is not positive", a.period_ms).into());
     }
@@ -244,6 +287,7 @@ pub fn run(a: Args) -> super::CliResult {
         stop: Some(stop),
         hold_after_stop: 0.2,
         progress: true,
+        phase_watch,
     };
     let plant_start = a.plant_start;
     let input_name = a.input.clone();
@@ -271,20 +315,7 @@ pub fn run(a: Args) -> super::CliResult {
         Ok(json)
     })?;
     let _ = backend;
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&result)?);
-    } else {
-        print_summary(&result);
-    }
-    if result["ok"] == serde_json::json!(true) {
-        Ok(())
-    } else {
-        Err(format!(
-            "stopped safely after a fault: {}",
-            result["stop_message"].as_str().unwrap_or("?")
-        )
-        .into())
-    }
+    Ok(result)
 }
 
 fn print_summary(j: &serde_json::Value) {

@@ -17,7 +17,8 @@ use crate::joint::{JointError, JointInterface};
 use crate::mvn_net::{HandoffReader, LiveSample, Receiver, ReceiverStats};
 use crate::recording::Recording;
 use crate::rt::{
-    CsvRecord, LogQueue, LogReport, Periodic, RtBuilder, RtConfig, RtError, TickStats, monotonic_ns,
+    CsvRecord, LogQueue, LogReport, Periodic, RtBuilder, RtConfig, RtError, TickStats,
+    monotonic_ns, thread_cpu_ns,
 };
 use crate::safety::SafetyLimits;
 use std::io::Write;
@@ -71,6 +72,10 @@ pub struct RunOptions {
     pub hold_after_stop: f64,
     /// Print phase changes on stderr.
     pub progress: bool,
+    /// The current phase ([`Phase::code`]) is stored here every tick (for
+    /// whoever watches the run, e.g. a test that starts a stream once the
+    /// robot is at its start pose).
+    pub phase_watch: Option<std::sync::Arc<std::sync::atomic::AtomicU8>>,
 }
 
 /// The per-tick record of the log.
@@ -375,6 +380,7 @@ pub fn run<J: JointInterface + Send>(
     let progress = opts.progress;
     let duration = opts.duration;
     let stop_flag = opts.stop;
+    let phase_watch = opts.phase_watch.clone();
 
     struct LoopOut {
         reason_fault: Option<JointError>,
@@ -424,6 +430,7 @@ pub fn run<J: JointInterface + Send>(
             let knees = [ROBOT.legs[0].knee, ROBOT.legs[1].knee];
             loop {
                 let wake = timer.wait();
+                let cpu0 = thread_cpu_ns();
                 let t = (wake.deadline_ns - t0) as f64 * 1e-9;
                 // measurement
                 let (q_meas, zmp) = match robot.read() {
@@ -522,6 +529,9 @@ pub fn run<J: JointInterface + Send>(
                     }
                 }
                 let phase = sup_ref.phase();
+                if let Some(w) = &phase_watch {
+                    w.store(phase.code(), Ordering::Relaxed);
+                }
                 if progress && phase != last_phase {
                     match phase {
                         Phase::WaitingForDoubleSupport => eprintln!(
@@ -562,7 +572,7 @@ pub fn run<J: JointInterface + Send>(
                 });
                 let end = monotonic_ns();
                 last_compute = end - wake.woke_ns;
-                stats_ref.record(&wake, end);
+                stats_ref.record_with_cpu(&wake, end, thread_cpu_ns() - cpu0);
                 if phase == Phase::Stopped {
                     stopped_ticks += 1;
                     if stopped_ticks >= hold_ticks {
@@ -653,6 +663,11 @@ pub fn report_json(r: &RunReport, robot: &str, input: &str) -> serde_json::Value
             "p50": us(r.stats.compute.quantile_ns(0.5)),
             "p99": us(r.stats.compute.quantile_ns(0.99)),
             "max": us(r.stats.compute.max_ns()),
+        },
+        "cpu_us": {
+            "p50": us(r.stats.cpu.quantile_ns(0.5)),
+            "p99": us(r.stats.cpu.quantile_ns(0.99)),
+            "max": us(r.stats.cpu.max_ns()),
         },
         "latency_us": {
             "p50": us(r.stats.latency.quantile_ns(0.5)),

@@ -12,8 +12,9 @@ extern "C" fn on_signal(sig: libc::c_int) {
 
 /// Installs the handler for SIGINT and SIGTERM (a second signal of either
 /// kind while stopping is ignored: the stop completes and the log is
-/// flushed). Returns the flag.
+/// flushed). Clears a signal left from an earlier run and returns the flag.
 pub fn install() -> std::io::Result<&'static AtomicI32> {
+    STOP_SIGNAL.store(0, Ordering::SeqCst);
     for sig in [libc::SIGINT, libc::SIGTERM] {
         // SAFETY: a zeroed sigaction is valid; the handler is an
         // async-signal-safe `extern "C"` function storing to an atomic.

@@ -13,4 +13,4 @@ pub mod timing;
 pub use logger::{CsvRecord, LogConsumer, LogProducer, LogQueue, LogReport};
 pub use stats::{Histogram, TickStats};
 pub use thread::{RtBuilder, RtConfig, RtError, RtSetup};
-pub use timing::{Periodic, Wake, monotonic_ns, sleep_until_ns};
+pub use timing::{Periodic, Wake, monotonic_ns, sleep_until_ns, thread_cpu_ns};

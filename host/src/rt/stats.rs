@@ -185,6 +185,10 @@ pub struct TickStats {
     /// Compute time of a tick: from wake-up to the end of its work
     /// (100 ns buckets to 102 µs, then 6.4 µs buckets to 6.7 ms).
     pub compute: Histogram,
+    /// CPU time of a tick's work on its own thread (same buckets as
+    /// `compute`): the tick's own cost, without preemption or stalls of the
+    /// (virtual) machine, which `compute` includes.
+    pub cpu: Histogram,
     /// Ticks that ended after the next deadline (wake-up latency plus
     /// compute longer than a period).
     pub overruns: u64,
@@ -202,10 +206,18 @@ impl TickStats {
             ticks: 0,
             latency: Histogram::new(1_000),
             compute: Histogram::new(100),
+            cpu: Histogram::new(100),
             overruns: 0,
             missed_deadlines: 0,
             compute_overruns: 0,
         }
+    }
+
+    /// Records one tick with the thread CPU time its work took (ns).
+    #[inline]
+    pub fn record_with_cpu(&mut self, wake: &super::timing::Wake, end_ns: i64, cpu_ns: i64) {
+        self.cpu.record(cpu_ns);
+        self.record(wake, end_ns);
     }
 
     /// Records one tick: its wake-up, and when its work ended (ns, monotonic).
@@ -247,6 +259,7 @@ impl TickStats {
             "compute_overruns": self.compute_overruns,
             "latency": h(&self.latency),
             "compute": h(&self.compute),
+            "cpu": h(&self.cpu),
         })
     }
 }

@@ -19,6 +19,20 @@ pub fn monotonic_ns() -> i64 {
     ts.tv_sec * 1_000_000_000 + ts.tv_nsec
 }
 
+/// CPU time of the calling thread (ns, `CLOCK_THREAD_CPUTIME_ID`): the
+/// thread's own compute, without the time it was preempted or its
+/// (virtual) CPU was stalled.
+#[inline]
+pub fn thread_cpu_ns() -> i64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec * 1_000_000_000 + ts.tv_nsec
+}
+
 /// Sleeps until `deadline_ns` on `CLOCK_MONOTONIC` (absolute; resumes
 /// after signals). Returns at once when the deadline has passed.
 #[inline]

@@ -1,0 +1,135 @@
+//! Helpers of the `walkmimic run` tests: the command line run in this
+//! process (`walkmimic::cli::run::{args_from, execute}`, the same code as
+//! the binary) against a stream sent over loopback UDP.
+#![allow(dead_code)]
+use serde_json::Value;
+use std::net::{SocketAddr, UdpSocket};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::time::{Duration, Instant};
+use walkmimic::lifecycle::Phase;
+use walkmimic::mvn_net::{ReplayOptions, replay};
+use walkmimic::recording::{self, Recording};
+
+/// A recording of `$WALKMIMIC_DATA`.
+pub fn load(name: &str) -> Recording {
+    recording::load(walkmimic_tests::mocap_dir().join(name)).unwrap()
+}
+
+/// A free UDP port on 127.0.0.1.
+pub fn free_port() -> u16 {
+    UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// Runs `walkmimic run --input udp://127.0.0.1:PORT --robot kinematic
+/// --json --sender SENDER <extra>` in this process; once the robot is at
+/// its start pose, `stream(target)` is called (on this thread) to send the
+/// human. Returns the JSON summary.
+pub fn run_udp(sender: SocketAddr, extra: &[&str], stream: impl FnOnce(SocketAddr)) -> Value {
+    let port = free_port();
+    let target: SocketAddr = format!("127.0.0.1:{port}").parse().unwrap();
+    let mut argv: Vec<String> = [
+        "walkmimic-run",
+        "--input",
+        &format!("udp://{target}"),
+        "--robot",
+        "kinematic",
+        "--json",
+        "--no-mlock",
+        "--sender",
+        &sender.to_string(),
+        "--duration",
+        "90",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    argv.extend(extra.iter().map(|s| s.to_string()));
+    let args = walkmimic::cli::run::args_from(argv).unwrap();
+    let watch = Arc::new(AtomicU8::new(0));
+    let w2 = watch.clone();
+    let h = std::thread::spawn(move || {
+        walkmimic::cli::run::execute(args, Some(w2)).map_err(|e| e.to_string())
+    });
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while watch.load(Ordering::Relaxed) < Phase::WaitingForDoubleSupport.code() {
+        assert!(
+            !h.is_finished(),
+            "the run ended before reaching its start pose"
+        );
+        assert!(Instant::now() < deadline, "no start pose after 60 s");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    stream(target);
+    h.join().unwrap().unwrap()
+}
+
+/// Streams `rec` from `socket` to `target` in real time.
+pub fn send(rec: &Recording, socket: &UdpSocket, target: SocketAddr) {
+    replay(rec, socket, target, &ReplayOptions::default()).unwrap();
+}
+
+/// A small deterministic RNG (splitmix64).
+pub struct Rng(pub u64);
+impl Rng {
+    /// Uniform in [0, 1).
+    pub fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Checks the run's command peaks against the model's limits and the
+/// shaper's acceleration limit.
+pub fn assert_within_limits(j: &Value, acceleration: f64) {
+    let v = j["command_velocity_max"].as_array().unwrap();
+    let a = j["command_acceleration_max"].as_array().unwrap();
+    for (k, joint) in walkmimic_core::robot::MODEL.joints.iter().enumerate() {
+        let vk = v[k].as_f64().unwrap();
+        let ak = a[k].as_f64().unwrap();
+        assert!(
+            vk <= joint.limits.velocity * (1.0 + 1e-9),
+            "joint {k}: velocity {vk} > {}",
+            joint.limits.velocity
+        );
+        assert!(
+            ak <= acceleration * (1.0 + 1e-6),
+            "joint {k}: acceleration {ak} > {acceleration}"
+        );
+    }
+    for (k, q) in j["q_final"].as_array().unwrap().iter().enumerate() {
+        let q = q.as_f64().unwrap();
+        let l = &walkmimic_core::robot::MODEL.joints[k].limits;
+        assert!(q >= l.lower && q <= l.upper, "joint {k}: final {q}");
+    }
+}
+
+/// Seconds of the stream imitated before the stop: the run must have gone
+/// on until the stream ended (`last_time`, human clock) plus the stale
+/// timeout.
+pub fn assert_walked_until_the_stream_ended(j: &Value, last_time: f64) {
+    assert_eq!(j["stop_reason"], "human_stale", "{j:#}");
+    let imitating = j["times"]["imitating"].as_f64().unwrap();
+    let human0 = j["times"]["imitating_human_time"].as_f64().unwrap();
+    let stopping = j["times"]["stopping"].as_f64().unwrap();
+    let streamed = last_time - human0;
+    let imitated = stopping - imitating;
+    assert!(
+        imitated >= streamed + 0.1 - 0.05,
+        "stopped {imitated:.3} s into the imitation, the stream lasted {streamed:.3} s more: {j:#}"
+    );
+    assert!(
+        j["walking_ticks"].as_u64().unwrap() > 1000,
+        "walked {} ticks",
+        j["walking_ticks"]
+    );
+    assert_eq!(j["final_phase"], "stopped");
+    assert_eq!(j["ok"], true);
+}
