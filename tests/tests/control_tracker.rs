@@ -39,6 +39,7 @@ fn standing_frame(t: &Tracker) -> PatternFrame {
         zmp: [d.com.x, d.com.y],
         com: [[d.com.x, d.com.y], [0.0; 2], [0.0; 2]],
         knee: [[q[ROBOT.legs[0].knee], 0.0], [q[ROBOT.legs[1].knee], 0.0]],
+        new_support: None,
     }
 }
 
@@ -64,6 +65,7 @@ fn tracker(mode: Mode, com_height: f64) -> Tracker {
             zmp: [0.0; 2],
             com: [[0.0; 2]; 3],
             knee: [[q[ROBOT.legs[0].knee], 0.0], [q[ROBOT.legs[1].knee], 0.0]],
+            new_support: None,
         };
         let _ = probe.step(&frame0, &m);
         standing_frame(&probe)

@@ -257,6 +257,7 @@ impl Controller {
                 com_height: 0.0,
                 solver: crate::qp::Settings::DEFAULT,
                 relaxation_weight: 0.0,
+                double_support_release: 0.0,
             },
         },
         initial: (
@@ -464,6 +465,11 @@ fn frame_from_pattern(
             footprints[sw] = to_footprint(n);
         }
     }
+    let new_support = match po.stance {
+        Stance::Dsl => Some(Side::Left),
+        Stance::Dsr => Some(Side::Right),
+        _ => None,
+    };
     let knee = [
         [po.q[ROBOT.legs[0].knee], po.qd[ROBOT.legs[0].knee]],
         [po.q[ROBOT.legs[1].knee], po.qd[ROBOT.legs[1].knee]],
@@ -477,5 +483,6 @@ fn frame_from_pattern(
         zmp: po.zmp,
         com: [po.com, po.com_velocity, po.com_acceleration],
         knee,
+        new_support,
     })
 }

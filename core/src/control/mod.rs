@@ -90,6 +90,8 @@ pub struct PatternFrame {
     /// Adapted human knee angle and velocity per side (robot joint
     /// coordinates), the knee-tracking reference.
     pub knee: [[f64; 2]; 2],
+    /// In double support: the new support foot (the one that just struck).
+    pub new_support: Option<Side>,
 }
 
 /// Phase of one foot's state-dependent control (\[P\] IV-E).
@@ -141,6 +143,15 @@ pub struct TrackerParams {
     /// Weight of an equality row turned into a cost when the hard QP is
     /// infeasible (default 1e4).
     pub relaxation_weight: f64,
+    /// How long after a strike the trailing foot stays on the ground (s,
+    /// default 0.1). The human keeps the trailing foot on its toes through
+    /// double support while the heel rises; a flat robot foot cannot, and
+    /// holding it flat bends both knees (\[P\] V-A). So once the reference
+    /// ZMP has moved onto the new support foot (the pattern's ZMP shift,
+    /// 0.1 s) the trailing foot starts its swing phase: its x/z targets
+    /// switch off and its knee follows the human's. `f64::INFINITY` keeps
+    /// the human's full double support.
+    pub double_support_release: f64,
 }
 
 impl TrackerParams {
@@ -154,6 +165,7 @@ impl TrackerParams {
             com_height,
             solver: Settings::DEFAULT,
             relaxation_weight: 1e4,
+            double_support_release: 0.1,
         }
     }
 }
@@ -284,7 +296,6 @@ pub struct Tracker {
     data: Data<NQ, NV>,
     measured: Data<NQ, NV>,
     feet: [FootState; 2],
-    last_support: Option<Support>,
     qp: Qp,
     ws_static: Workspace<NV, ME, MI>,
     ws_blend: Workspace<NV, ME, MI>,
@@ -330,6 +341,7 @@ impl Tracker {
             ("switch_duration", params.switch_duration),
             ("fallback_deceleration", params.fallback_deceleration),
             ("relaxation_weight", params.relaxation_weight),
+            ("double_support_release", params.double_support_release),
         ] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(ControlError::Parameter { name, value });
@@ -364,7 +376,6 @@ impl Tracker {
             measured: data.clone(),
             data,
             feet,
-            last_support: None,
             qp: Qp::new(),
             ws_static: Workspace::new(),
             ws_blend: Workspace::new(),
@@ -410,8 +421,6 @@ impl Tracker {
 
     fn update_feet(&mut self, frame: &PatternFrame) -> Result<[FootTarget; 2], ControlError> {
         let dt = self.params.qp.dt;
-        let support_changed = self.last_support != Some(frame.support);
-        self.last_support = Some(frame.support);
         let mut targets = [FootTarget {
             position: [0.0; 3],
             velocity: [0.0; 3],
@@ -427,23 +436,22 @@ impl Tracker {
             let p = pose.translation.vector;
             let yaw_now = yaw_of(pose.rotation.matrix());
             let fp = frame.footprints[i];
-            let contact = frame.support.in_contact(side);
+            let released = frame.support == Support::Double
+                && frame.new_support == Some(side.other())
+                && frame.phase_elapsed >= self.params.double_support_release;
+            let contact = frame.support.in_contact(side) && !released;
             let half = (frame.phase_duration / 2.0).max(dt);
             let switch = self.params.switch_duration.min(half / 2.0);
             let vel = self.data_sole_velocity(side);
             let foot = &mut self.feet[i];
             let new_phase = if contact {
                 FootPhase::Contact
-            } else if frame.phase_elapsed < half {
+            } else if released || frame.phase_elapsed < half {
                 FootPhase::Swing
             } else {
                 FootPhase::Landing
             };
-            if new_phase != foot.phase
-                || (support_changed
-                    && new_phase == FootPhase::Swing
-                    && foot.phase == FootPhase::Swing)
-            {
+            if new_phase != foot.phase {
                 match new_phase {
                     FootPhase::Contact => {
                         // touchdown: hold where the foot is (on the ground)
@@ -480,6 +488,13 @@ impl Tracker {
                     t.position = [foot.hold[0], foot.hold[1], foot.hold[2]];
                     t.yaw = foot.hold[3];
                     t.task_yaw = foot.hold[3];
+                }
+                FootPhase::Swing if released => {
+                    // released early in double support: hold x, y, yaw
+                    // (the x/z targets are switching off), lift with the knee
+                    t.position = [foot.hold[0], foot.hold[1], foot.hold[2]];
+                    t.yaw = foot.liftoff_yaw;
+                    t.task_yaw = foot.liftoff_yaw;
                 }
                 FootPhase::Swing | FootPhase::Landing => {
                     // yaw: cosine blend from lift-off to the target over the single support
