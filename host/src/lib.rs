@@ -14,6 +14,7 @@ pub mod patterns;
 pub mod mvn_net;
 pub mod plant;
 pub mod recording;
+pub mod report;
 pub mod rt;
 pub mod safety;
 pub mod sim;

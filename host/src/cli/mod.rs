@@ -2,6 +2,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod demo;
 mod footprints;
 mod inspect;
 mod kinematics;
@@ -12,6 +13,7 @@ pub mod qp;
 mod replay;
 pub mod rt_check;
 pub mod run;
+pub mod sim;
 
 /// walkmimic: a humanoid robot imitates a walking human, live.
 #[derive(Parser, Debug)]
@@ -39,6 +41,10 @@ enum Command {
     Footprints(footprints::Args),
     /// The walking pattern of a recording (footprints, ZMP, COM); `--plot` draws it.
     Pattern(pattern::Args),
+    /// Simulate: a recording (or `builtin`) through the controller(s) on the kinematic plant; metrics, CSV, plots.
+    Sim(sim::Args),
+    /// The built-in human with both controllers; report in ./walkmimic-report/ and a summary table.
+    Demo(demo::Args),
     /// Run the robot live: human input (udp:// or a file) -> controller -> joints, on the real-time thread.
     Run(run::Args),
     /// Measure this machine's wake-up latency at the control period (cyclictest-style histogram).
@@ -57,6 +63,8 @@ pub fn main() -> ExitCode {
         Command::Qp(a) => qp::run(a),
         Command::Footprints(a) => footprints::run_cli(a),
         Command::Pattern(a) => pattern::run_cli(a),
+        Command::Sim(a) => sim::run(a),
+        Command::Demo(a) => demo::run(a),
         Command::Run(a) => run::run(a),
         Command::RtCheck(a) => rt_check::run(a),
     };

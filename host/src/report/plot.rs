@@ -642,15 +642,6 @@ pub fn zmp(path: &Path, runs: &[Run]) -> Result<(), ReportError> {
                 sets_range: true,
                 points: ticks.iter().map(|t| (t.t, t.zmp_ref[axis])).collect(),
             });
-            if noisy {
-                p.lines.push(Line {
-                    label: Some("measured (noise, delay)".into()),
-                    color: MEASURED,
-                    width: 1,
-                    sets_range: false,
-                    points: ticks.iter().map(|t| (t.t, t.zmp_measured[axis])).collect(),
-                });
-            }
             p.lines.push(Line {
                 label: Some("ZMP (multibody)".into()),
                 color: color_of(r),
@@ -669,6 +660,15 @@ pub fn zmp(path: &Path, runs: &[Run]) -> Result<(), ReportError> {
                     })
                     .collect(),
             });
+            if noisy {
+                p.lines.push(Line {
+                    label: Some("measured (noise, delay)".into()),
+                    color: MEASURED,
+                    width: 1,
+                    sets_range: false,
+                    points: ticks.iter().map(|t| (t.t, t.zmp_measured[axis])).collect(),
+                });
+            }
             panels.push(p);
         }
     }
