@@ -13,9 +13,17 @@
 //! ```
 //! (ground at `z = 0`), optionally with Gaussian sensor noise and a delay
 //! of whole ticks.
+//!
+//! The plant reports this as a robot's foot sensors would: the ground
+//! reaction wrench on the anchor foot (force `f`, torque `(p − s) × f`
+//! about its sole origin `s`), the other foot unloaded. A controller then
+//! finds the ZMP from the wrench and its *own* estimate of where the soles
+//! are, exactly as from TORO's force/torque sensors, so a difference
+//! between the plant's world and the controller's (the base is integrated
+//! differently) does not leak into the balance feedback.
 use crate::joint::{JointError, JointInterface, JointState, check_command};
 use nalgebra::{SVector, Vector3};
-use walkmimic_core::control::balance::GRAVITY;
+use walkmimic_core::control::balance::{FootWrench, GRAVITY};
 use walkmimic_core::control::imitation::rotation_vector;
 use walkmimic_core::kinematics::{Data, Pose, centroidal_map, forward_kinematics, frame_placement};
 use walkmimic_core::robot::{MODEL, NQ, NV, ROBOT};
@@ -44,6 +52,14 @@ impl Default for PlantNoise {
 /// Longest ZMP delay (ticks).
 pub const MAX_DELAY: usize = 64;
 
+#[derive(Clone, Copy, Debug)]
+struct Sensed {
+    zmp: [f64; 2],
+    force: [f64; 3],
+    sole: [f64; 3],
+    anchor: usize,
+}
+
 /// The kinematic plant (see the module docs).
 pub struct KinematicPlant {
     dt: f64,
@@ -55,7 +71,9 @@ pub struct KinematicPlant {
     data: Data<NQ, NV>,
     h_prev: Option<SVector<f64, 6>>,
     zmp_true: [f64; 2],
-    delay: [[f64; 2]; MAX_DELAY + 1],
+    force: [f64; 3],
+    /// Delay line of (ZMP, ground reaction force, anchor sole origin, anchor).
+    delay: [Sensed; MAX_DELAY + 1],
     delay_head: usize,
     noise: PlantNoise,
     rng: u64,
@@ -80,6 +98,14 @@ impl KinematicPlant {
         let world_from_anchor = frame_placement(&MODEL, &data, ROBOT.legs[anchor].sole_frame)
             .map_err(|e| JointError::Backend(e.to_string()))?;
         let zmp = [data.com.x, data.com.y];
+        let weight = [0.0, 0.0, data.mass * GRAVITY];
+        let s0 = world_from_anchor.translation.vector;
+        let sensed = Sensed {
+            zmp,
+            force: weight,
+            sole: [s0.x, s0.y, s0.z],
+            anchor,
+        };
         Ok(KinematicPlant {
             dt,
             q,
@@ -90,7 +116,8 @@ impl KinematicPlant {
             data,
             h_prev: None,
             zmp_true: zmp,
-            delay: [zmp; MAX_DELAY + 1],
+            force: weight,
+            delay: [sensed; MAX_DELAY + 1],
             delay_head: 0,
             noise,
             rng: noise.seed.max(1),
@@ -149,15 +176,30 @@ impl KinematicPlant {
 impl JointInterface for KinematicPlant {
     fn read(&mut self) -> Result<JointState, JointError> {
         let idx = (self.delay_head + MAX_DELAY + 1 - self.noise.zmp_delay_ticks) % (MAX_DELAY + 1);
-        let mut zmp = self.delay[idx];
+        let sensed = self.delay[idx];
+        let mut zmp = sensed.zmp;
         if self.noise.zmp_std > 0.0 {
             zmp[0] += self.noise.zmp_std * self.gaussian();
             zmp[1] += self.noise.zmp_std * self.gaussian();
         }
+        // the wrench on the anchor foot about its sole origin
+        let f = sensed.force;
+        let r = [
+            zmp[0] - sensed.sole[0],
+            zmp[1] - sensed.sole[1],
+            -sensed.sole[2],
+        ];
+        let torque = [
+            r[1] * f[2] - r[2] * f[1],
+            r[2] * f[0] - r[0] * f[2],
+            r[0] * f[1] - r[1] * f[0],
+        ];
+        let mut wrenches = [FootWrench::ZERO; 2];
+        wrenches[sensed.anchor.min(1)] = FootWrench { force: f, torque };
         Ok(JointState {
             q: self.q,
             qd: self.qd,
-            wrenches: None,
+            wrenches: Some(wrenches),
             zmp: Some(zmp),
         })
     }
@@ -200,6 +242,7 @@ impl JointInterface for KinematicPlant {
             let c = self.data.com;
             let f = Vector3::new(hd[0], hd[1], hd[2] + m * GRAVITY);
             if f.z > 1e-6 {
+                self.force = [f.x, f.y, f.z];
                 self.zmp_true = [
                     c.x - (c.z * f.x + hd[4]) / f.z,
                     c.y - (c.z * f.y - hd[3]) / f.z,
@@ -208,7 +251,13 @@ impl JointInterface for KinematicPlant {
         }
         self.h_prev = Some(h);
         self.delay_head = (self.delay_head + 1) % (MAX_DELAY + 1);
-        self.delay[self.delay_head] = self.zmp_true;
+        let s0 = self.world_from_anchor.translation.vector;
+        self.delay[self.delay_head] = Sensed {
+            zmp: self.zmp_true,
+            force: self.force,
+            sole: [s0.x, s0.y, s0.z],
+            anchor: self.anchor,
+        };
         self.ticks += 1;
         Ok(())
     }

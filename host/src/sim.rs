@@ -66,7 +66,8 @@ pub struct TickRecord {
     pub zmp_ref: [f64; 2],
     /// ZMP the balance controller measured.
     pub zmp_measured: [f64; 2],
-    /// Noiseless multibody ZMP of the plant.
+    /// The ZMP the robot reported (the plant's multibody ZMP, with its
+    /// sensor noise and delay), in the robot's own world.
     pub zmp_true: [f64; 2],
     /// Sole origins (reference state).
     pub soles: [[f64; 3]; 2],
@@ -286,7 +287,10 @@ pub fn simulate_on<J: JointInterface>(
                 }
             }
             let poly = SupportPolygon::from_soles(&soles);
-            rec.zmp_margin = poly.margin(rec.zmp_true);
+            // the measured ZMP as the controller sees it (from the foot
+            // sensors and its own sole estimate), against the polygon of
+            // the feet in contact in the same world
+            rec.zmp_margin = poly.margin(rec.zmp_measured);
             margins.push((t, rec.zmp_margin, false));
             let _ = last_change_t;
             // metrics
