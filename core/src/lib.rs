@@ -16,6 +16,7 @@
 #![deny(missing_docs)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
+pub mod cia402;
 pub mod control;
 pub mod human;
 pub mod kinematics;
