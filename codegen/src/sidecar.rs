@@ -20,6 +20,91 @@ pub struct Sidecar {
     pub held: BTreeMap<String, f64>,
     /// Per leg joint: which human angle it follows.
     pub human_map: BTreeMap<String, HumanMapEntry>,
+    /// The EtherCAT drives of the leg joints (optional; read by the host's
+    /// EtherCAT backend, not by the generator).
+    #[serde(default)]
+    pub ethercat: Option<EthercatSpec>,
+}
+
+/// `[ethercat]`: the drive of each leg joint on the EtherCAT ring.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EthercatSpec {
+    /// Fault resets the master tries before it reports a drive faulted
+    /// (default 0: none).
+    #[serde(default)]
+    pub fault_resets: u8,
+    /// Per leg joint (all twelve).
+    pub joints: BTreeMap<String, EthercatJoint>,
+}
+
+/// `joint = { position = 0, vendor_id = .., product_code = .., counts_per_rad = .., offset = 0, direction = 1 }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EthercatJoint {
+    /// The drive's position on the ring (0 = the first SubDevice).
+    pub position: u16,
+    /// Expected vendor id (EEPROM identity).
+    pub vendor_id: u32,
+    /// Expected product code.
+    pub product_code: u32,
+    /// Encoder counts per joint radian (> 0).
+    pub counts_per_rad: f64,
+    /// Drive position (counts) at joint angle 0 (default 0).
+    #[serde(default)]
+    pub offset: i32,
+    /// +1 if drive counts grow with the joint angle, -1 if not (default +1).
+    #[serde(default = "plus_one")]
+    pub direction: i8,
+}
+
+fn plus_one() -> i8 {
+    1
+}
+
+impl EthercatSpec {
+    /// Checks the section against the leg joints: every leg joint exactly
+    /// once, distinct ring positions, counts per radian positive, direction ±1.
+    pub fn validate(&self, leg_joints: &[&str], path: &Path) -> Result<(), CodegenError> {
+        let err = |key: String, message: String| CodegenError::Sidecar {
+            key: format!("{}: {key}", path.display()),
+            message,
+        };
+        for j in leg_joints {
+            if !self.joints.contains_key(*j) {
+                return Err(err(
+                    "ethercat.joints".into(),
+                    format!("leg joint {j} has no drive"),
+                ));
+            }
+        }
+        let mut positions = BTreeMap::new();
+        for (name, d) in &self.joints {
+            let key = format!("ethercat.joints.{name}");
+            if !leg_joints.contains(&name.as_str()) {
+                return Err(err(key, "is not a leg joint".into()));
+            }
+            if !(d.counts_per_rad.is_finite() && d.counts_per_rad > 0.0) {
+                return Err(err(
+                    key,
+                    format!("counts_per_rad = {} is not positive", d.counts_per_rad),
+                ));
+            }
+            if d.direction != 1 && d.direction != -1 {
+                return Err(err(
+                    key,
+                    format!("direction = {} is not 1 or -1", d.direction),
+                ));
+            }
+            if let Some(other) = positions.insert(d.position, name) {
+                return Err(err(
+                    key,
+                    format!("ring position {} is also {other}'s", d.position),
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Right and left leg.
@@ -96,10 +181,22 @@ impl Sidecar {
 
     /// Parses sidecar text (`path` is only used in messages).
     pub fn parse(text: &str, path: &Path) -> Result<Sidecar, CodegenError> {
-        toml::from_str(text).map_err(|e| CodegenError::Sidecar {
+        let s: Sidecar = toml::from_str(text).map_err(|e| CodegenError::Sidecar {
             key: path.display().to_string(),
             message: e.to_string(),
-        })
+        })?;
+        if let Some(e) = &s.ethercat {
+            let legs: Vec<&str> = s
+                .legs
+                .right
+                .joints
+                .iter()
+                .chain(s.legs.left.joints.iter())
+                .map(String::as_str)
+                .collect();
+            e.validate(&legs, path)?;
+        }
+        Ok(s)
     }
 
     /// The URDF path, resolved against the sidecar's directory.
