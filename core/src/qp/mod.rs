@@ -174,8 +174,10 @@ pub struct Settings {
     pub dual_tol: f64,
     /// A constraint is linearly dependent on the working set when its new
     /// Gram pivot is below `dependence_tol · ‖m‖²` (squared sine of its angle
-    /// to the working set in the transformed space). Default `1e-14`; in
-    /// `(0, 1)`.
+    /// to the working set in the transformed space). A dependence is then
+    /// confirmed in the original data (the rows of the infeasibility
+    /// certificate must cancel), so an ill-conditioned `H` cannot fake one.
+    /// Default `1e-10`; in `(0, 1)`.
     pub dependence_tol: f64,
     /// `H` is rejected as not positive definite when a Cholesky pivot falls
     /// below `pd_tol · max_i H_ii`. Default `1e-14`; in `(0, 1)`.
@@ -201,7 +203,7 @@ impl Settings {
         warm_start: true,
         primal_tol: 1e-9,
         dual_tol: 1e-12,
-        dependence_tol: 1e-14,
+        dependence_tol: 1e-10,
         pd_tol: 1e-14,
         refine: false,
     };
@@ -348,8 +350,10 @@ pub enum Status {
     InvalidInput(InputError),
     /// The settings failed [`Settings::validate`].
     InvalidSettings(SettingsError),
-    /// The arithmetic overflowed (data of extreme magnitude): the result
-    /// was not finite.
+    /// The arithmetic broke down: a non-finite result (data of extreme
+    /// magnitude), or a final point that refinement could not bring to
+    /// satisfy its working set to `primal_tol` (a working set too badly
+    /// conditioned for double precision). Never reported as `Optimal`.
     NumericalFailure,
 }
 

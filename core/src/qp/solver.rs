@@ -13,12 +13,20 @@ use super::{Constraint, Field, InputError, Problem, Settings, Side, Size, Soluti
 /// Membership of a constraint in the working set.
 const OUT: u8 = 0;
 const IN: u8 = 1;
+/// Set aside for this solve: dependent on the working set with a consistent
+/// right-hand side (checked again at the end).
+const ASIDE: u8 = 2;
 /// Relative fall of the objective between full steps that is taken as the
 /// sign of rounding trouble.
 const PROGRESS: f64 = 1e-12;
 /// The final point is refined when an active constraint is off by more than
 /// this fraction of the primal tolerance (relative to `1 + |d|`).
 const REFINE_BELOW: f64 = 1e-2;
+/// Relative size below which the rows of an infeasibility certificate
+/// count as cancelling.
+const FARKAS_TOL: f64 = 1e-7;
+/// Relative gap of the right-hand sides that makes the certificate one.
+const CERT_TOL: f64 = 1e-7;
 /// Below this fraction of `‖m‖²` the Gram pivot is recomputed from the
 /// projected row (the cheap formula has cancelled).
 const NEAR_DEPENDENT: f64 = 1e-6;
@@ -388,6 +396,7 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
         let mut stall = 0usize;
         let mut pending = false;
         let mut refined_mode = false;
+        let mut any_aside = false;
         let mut best_obj = f64::NEG_INFINITY;
         let mut no_rise = 0u32;
         loop {
@@ -419,18 +428,37 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
                     }
                 }
                 if block == usize::MAX {
-                    // A certificate of infeasibility, unless the violation
-                    // of the dependent constraint is rounding error of a
-                    // badly conditioned working set: refine and look again;
-                    // from then on every primal point is refined.
-                    if refined_mode {
+                    // A certificate of infeasibility, if the dependence is
+                    // real: the combination y = (t, 1) of the rows must
+                    // vanish in the original data. If it does not, the row
+                    // only looked dependent through an ill-conditioned H:
+                    // take it into the working set after all.
+                    if self.q < n && !self.farkas_rows_vanish(p) {
+                        let loose = Settings {
+                            dependence_tol: f64::MIN_POSITIVE,
+                            ..*s
+                        };
+                        if self.try_append(&loose) {
+                            let q = self.q - 1;
+                            self.lam[q] = self.plam;
+                            pending = false;
+                            continue;
+                        }
+                    }
+                    // The rows cancel: the right-hand sides decide. If they
+                    // leave a gap, no point satisfies W and k together
+                    // (Farkas). If the gap is rounding, k holds wherever W
+                    // does: set it aside for this solve (the final check
+                    // still looks at it) and refine from now on.
+                    let (gap, scale) = self.farkas_gap(p);
+                    if gap < -CERT_TOL * scale {
                         return Status::Infeasible;
                     }
-                    refined_mode = true;
-                    self.refine(p);
-                    self.refine(p);
-                    if self.violation(p, self.pid, s) > 0.0 {
-                        return Status::Infeasible;
+                    self.set_flag(self.pid, ASIDE);
+                    any_aside = true;
+                    if !refined_mode {
+                        refined_mode = true;
+                        self.refine(p);
                     }
                     pending = false;
                     continue;
@@ -513,6 +541,17 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
                 self.refine(p);
             }
             let Some(k) = self.most_violated(p, s) else {
+                // A candidate optimum: unless its working set already holds
+                // to well within the tolerance, refine it and look again.
+                if !refined_mode
+                    && (s.refine || self.active_residual(p) > REFINE_BELOW * s.primal_tol)
+                {
+                    self.refine(p);
+                    refined_mode = true;
+                    if self.most_violated(p, s).is_some() {
+                        continue;
+                    }
+                }
                 break;
             };
             if *iters >= s.max_iter {
@@ -524,9 +563,20 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             pending = true;
         }
         let mut refined = refined_mode;
-        if !refined && (s.refine || self.active_residual(p) > REFINE_BELOW * s.primal_tol) {
+        // A badly conditioned working set may need more than one step; a
+        // point whose working set still fails the tolerance is no optimum.
+        for _ in 0..2 {
+            if self.active_residual(p) <= REFINE_BELOW * s.primal_tol {
+                break;
+            }
             self.refine(p);
             refined = true;
+        }
+        if self.active_residual(p) > s.primal_tol || self.most_violated(p, s).is_some() {
+            return Status::NumericalFailure;
+        }
+        if any_aside && self.aside_violated(p, s) {
+            return Status::NumericalFailure;
         }
         if redundant {
             // Dependent equalities hold wherever the independent ones do,
@@ -915,6 +965,92 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             }
         };
         sg * (val - d) - s.primal_tol * (1.0 + d.abs())
+    }
+
+    /// Whether `n_k + Σ t_w n_w` (pending row `k`, working-set rows `w`
+    /// weighted by the null direction `t`, all oriented) vanishes relative
+    /// to the size of its terms, in the original data.
+    fn farkas_rows_vanish(&mut self, p: &Problem<N, ME, MI>) -> bool {
+        let n = self.n;
+        self.pz[..n].fill(0.0);
+        let mut scale = 0.0f64;
+        for w in 0..=self.q {
+            let (c, y) = if w < self.q {
+                (self.wid[w], self.t[w])
+            } else {
+                (self.pid, 1.0)
+            };
+            match c {
+                Constraint::Eq(i) => {
+                    let row = &p.a_eq[i as usize][..n];
+                    axpy(y, row, &mut self.pz[..n]);
+                    scale = scale.max(y.abs() * row.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+                }
+                Constraint::Row(i, side) => {
+                    let row = &p.a[i as usize][..n];
+                    axpy(y * sign_of(side), row, &mut self.pz[..n]);
+                    scale = scale.max(y.abs() * row.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+                }
+                Constraint::Bound(j, side) => {
+                    if let Some(z) = self.pz.get_mut(j as usize) {
+                        *z += y * sign_of(side);
+                    }
+                    scale = scale.max(y.abs());
+                }
+            }
+        }
+        let resid = self.pz[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        resid <= FARKAS_TOL * scale
+    }
+
+    /// The gap `d_k + Σ t_w d_w` of the certificate's right-hand sides (in
+    /// the original data) and the size of its terms (at least 1).
+    fn farkas_gap(&self, p: &Problem<N, ME, MI>) -> (f64, f64) {
+        let side = |c: Constraint| -> f64 {
+            match c {
+                Constraint::Eq(i) => p.b_eq[i as usize],
+                Constraint::Row(i, Side::Lower) => -p.l[i as usize],
+                Constraint::Row(i, _) => p.u[i as usize],
+                Constraint::Bound(j, Side::Lower) => -p.lb[j as usize],
+                Constraint::Bound(j, _) => p.ub[j as usize],
+            }
+        };
+        let dk = side(self.pid);
+        let (mut gap, mut scale) = (dk, 1.0 + dk.abs());
+        for w in 0..self.q {
+            let d = side(self.wid[w]);
+            gap += self.t[w] * d;
+            scale += (self.t[w] * d).abs();
+        }
+        (gap, scale)
+    }
+
+    /// Whether a constraint set aside is violated by more than a hundred
+    /// times the tolerance at the final point.
+    fn aside_violated(&self, p: &Problem<N, ME, MI>, s: &Settings) -> bool {
+        let loose = Settings {
+            primal_tol: (100.0 * s.primal_tol).min(0.5),
+            ..*s
+        };
+        for i in 0..p.mi {
+            if self.row_in[i] == ASIDE {
+                for side in [Side::Upper, Side::Lower] {
+                    if self.violation(p, Constraint::Row(i as u32, side), &loose) > 0.0 {
+                        return true;
+                    }
+                }
+            }
+        }
+        for j in 0..p.n {
+            if self.bnd_in[j] == ASIDE {
+                for side in [Side::Upper, Side::Lower] {
+                    if self.violation(p, Constraint::Bound(j as u32, side), &loose) > 0.0 {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
     }
 
     /// Largest residual `|nᵀx - d| / (1 + |d|)` of the working set, in the
