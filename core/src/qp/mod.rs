@@ -27,13 +27,27 @@
 //! solver walks the dual (a bound-constrained QP in the multipliers): it
 //! starts from the equality-constrained minimiser, adds the most violated
 //! constraint, and drops a constraint whose multiplier would become negative.
-//! The working set's Gram matrix `M_W M_Wᵀ` is kept as `L D Lᵀ` and updated
-//! by rank-one appends and removals, never refactorised. Rows `m` are
-//! computed only for constraints that enter the working set (a bound costs a
-//! partial triangular solve); violation is checked in the original space.
-//! A constraint that is linearly dependent on the working set triggers a pure
-//! dual step (the primal point does not move); if no multiplier blocks that
-//! step the problem is infeasible (a certificate, not a guess).
+//! The working set's Gram matrix `M_W M_Wᵀ` is kept as `L D Lᵀ`: the
+//! equality block is factored at once at the start (one triangular solve
+//! with `me` right-hand sides, then a right-looking `L D Lᵀ`), and from then
+//! on every change is a rank-one append or removal, never a
+//! refactorisation. Rows `m` are computed only for constraints that enter
+//! the working set (a bound costs a partial triangular solve); violation is
+//! checked in the original space.
+//!
+//! A constraint that is linearly dependent on the working set triggers a
+//! pure dual step (the primal point does not move). If no multiplier blocks
+//! that step, the combination of rows found is checked in the original data:
+//! if the rows cancel and the right-hand sides leave a gap, that is a
+//! Farkas certificate and the status is [`Status::Infeasible`]; if the rows
+//! do not cancel, the dependence was an artefact of an ill-conditioned `H`
+//! and the constraint enters after all; if the gap is rounding, the
+//! constraint holds wherever the working set does and is set aside (and
+//! checked again at the end). The final point is refined (one step of
+//! iterative refinement of the KKT system, in the original data) whenever
+//! its working set is off by more than `primal_tol / 100`, and a point
+//! that still fails its constraints is reported as
+//! [`Status::NumericalFailure`], never as `Optimal`.
 //!
 //! ## Bounded time
 //! [`Settings::max_iter`] caps the iterations (add, drop or dual step; default
@@ -42,11 +56,11 @@
 //! worst-case floating-point operation count of one solve is
 //! [`worst_case_flops`]`(n, me, mi, max_iter)`: a setup of
 //! `O(n³ + me·n² + me²·n + (mi + n)·n²)` plus `max_iter` times the dearest
-//! iteration, `26n² + 2·mi·n + 24n + 6·mi` flops, all with the working set
+//! iteration, `30n² + 2·mi·n + 24n + 6·mi` flops, all with the working set
 //! bounded by `n`. For the controller's sizes (18, 14, 10) that is about
-//! 0.14 Mflop of setup and 9.3 kflop per iteration (4.8 Mflop at the
+//! 0.14 Mflop of setup and 10.6 kflop per iteration (5.4 Mflop at the
 //! default cap of 500; a controller should set a cap that fits its tick,
-//! e.g. 50 for about 0.6 Mflop). Typical solves are far cheaper: a
+//! e.g. 50 for about 0.7 Mflop). Typical solves are far cheaper: a
 //! warm-started controller solve does the setup and no iteration. Nothing
 //! allocates and nothing panics, on any input: bad sizes or non-finite data
 //! return [`Status::InvalidInput`].

@@ -139,9 +139,10 @@ fn sign_of(side: Side) -> f64 {
 ///   fixed rows/bounds and warm-start rows (at most `mi + 2n`), a row
 ///   solve and an append each `6n² + 12n`;
 /// - per iteration (the dearest branch sequence: multiplier solve, full
-///   step, violation check, a row entering, a refinement, a removal):
-///   `26n² + 2·mi·n + 24n + 6·mi`;
-/// - final refinement and checks: `14n² + 2·me·n`.
+///   step, violation check, a row entering, a refinement, a removal, or a
+///   dual step with its certificate check and a forced append):
+///   `30n² + 2·mi·n + 24n + 6·mi`;
+/// - final refinements and checks: `28n² + 2·(me + mi + n)·n`.
 ///
 /// The bound is what a tick must budget for; typical solves cost a small
 /// fraction of it (a warm-started controller solve does the setup and no
@@ -154,8 +155,8 @@ pub const fn worst_case_flops(n: usize, me: usize, mi: usize, max_iter: u32) -> 
     let eq = me * n * n + me * me * n + me * me * me / 3 + 2 * me * n + me * (5 * n * n + 10 * n);
     let rows = (mi + 2 * n) * (6 * n * n + 12 * n);
     let setup = check + chol + v + eq + rows;
-    let iter = 26 * n * n + 2 * mi * n + 24 * n + 6 * mi;
-    let fin = 14 * n * n + 2 * me * n;
+    let iter = 30 * n * n + 2 * mi * n + 24 * n + 6 * mi;
+    let fin = 28 * n * n + 2 * (me + mi + n) * n;
     setup + it * iter + fin
 }
 
