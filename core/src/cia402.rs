@@ -498,7 +498,7 @@ impl JointScaling {
         }
         let c = libm::round(self.direction * q * self.counts_per_rad);
         // |c| ≤ 2^53 keeps the cast exact; the range check is on i64
-        if !(c.abs() < 9.0e15) {
+        if c.is_nan() || c.abs() >= 9.0e15 {
             return Err(ScalingError::OutOfRange { q });
         }
         i32::try_from(self.offset + c as i64).map_err(|_| ScalingError::OutOfRange { q })
@@ -515,7 +515,7 @@ impl JointScaling {
             return Err(ScalingError::NotFinite(qd));
         }
         let c = libm::round(self.direction * qd * self.counts_per_rad);
-        if !(c.abs() <= i32::MAX as f64) {
+        if c.is_nan() || c.abs() > i32::MAX as f64 {
             return Err(ScalingError::OutOfRange { q: qd });
         }
         Ok(c as i32)

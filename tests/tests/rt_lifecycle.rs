@@ -4,6 +4,7 @@
 //! stale, ended or stopped by a signal. Whatever happens, every command sent
 //! stays within the position, velocity and acceleration limits; each stop
 //! names its reason and ends at rest.
+#![allow(clippy::needless_range_loop)] // joint loops over several arrays
 use proptest::prelude::*;
 use walkmimic::lifecycle::{HumanInput, LifecycleParams, Phase, Stepper, StopReason, Supervisor};
 use walkmimic::safety::{DEFAULT_ACCELERATION, SafetyLimits};

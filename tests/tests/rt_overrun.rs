@@ -29,7 +29,7 @@ impl<J: JointInterface> JointInterface for Stalling<J> {
     fn write(&mut self, q: &[f64; NQ]) -> Result<(), JointError> {
         self.writes += 1;
         self.commands.push(*q);
-        if self.writes % self.every == 0 {
+        if self.writes.is_multiple_of(self.every) {
             self.stalls += 1;
             // a busy stall (the thread's own CPU time grows too)
             let t = std::time::Instant::now();
@@ -141,7 +141,7 @@ fn overruns_are_counted_and_survived() {
     let over_half = s
         .cpu
         .buckets()
-        .filter(|b| b.0 >= period as u64 / 2)
+        .filter(|b| b.0 >= period / 2)
         .map(|b| b.2)
         .sum::<u64>();
     assert!(

@@ -3,6 +3,7 @@
 //! sends never leave the position limits, never exceed the velocity limit,
 //! and never change velocity by more than the acceleration limit allows in
 //! one period. Limits, periods and starting poses are drawn at random too.
+#![allow(clippy::needless_range_loop)] // joint loops over several arrays
 use proptest::prelude::*;
 use walkmimic::safety::{
     CommandShaper, DEFAULT_ACCELERATION, JointLimit, SafetyLimits, stopping_distance,

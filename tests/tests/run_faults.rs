@@ -54,6 +54,7 @@ fn twenty_percent_of_the_datagrams_lost_and_the_walk_goes_on() {
     let j = run_udp(relay_out.local_addr().unwrap(), &[], |target| {
         std::thread::scope(|s| {
             let relay = s.spawn(|| {
+                real_time(65);
                 let mut rng = Rng(20);
                 let mut buf = vec![0u8; 65536];
                 while let Ok((n, _)) = relay_in.recv_from(&mut buf) {
@@ -96,6 +97,7 @@ fn garbage_and_foreign_datagrams_are_ignored_and_counted() {
         std::thread::scope(|s| {
             s.spawn(|| {
                 // from the accepted sender: not MVN, a bad header, cut short
+                real_time(60);
                 let mut rng = Rng(7);
                 for k in 0..200u32 {
                     std::thread::sleep(Duration::from_millis(10));
@@ -111,6 +113,7 @@ fn garbage_and_foreign_datagrams_are_ignored_and_counted() {
             });
             s.spawn(|| {
                 // valid datagrams from another sender: another person
+                real_time(60);
                 let mut other = rec.clone();
                 other.samples.truncate(300);
                 for s in other.samples.iter_mut() {

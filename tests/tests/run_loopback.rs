@@ -10,6 +10,12 @@
 //! on the same stream from that sample on) and the person's strikes are
 //! taken from there.
 //!
+//! The BVH clips are 30 Hz: the default stale timeout (100 ms, three
+//! sample periods) is tested with the 100 Hz C3D in `run_faults.rs`; here
+//! it is 250 ms, because these virtual machines stall for tens of
+//! milliseconds and a stall of the sender or of the loop would end the walk
+//! early.
+//!
 //! `e2e_*` check what the real-time host guarantees: the run imitates until
 //! the stream ends, stops safely, every command within the limits, no
 //! tick's CPU time near the period. `e2e_quality_*` (run with `--ignored`)
@@ -88,9 +94,11 @@ fn e2e(name: &str) -> E2e {
     let stream = stream_of(&rec);
     let last = stream.samples.last().unwrap().time;
     let sender = UdpSocket::bind("127.0.0.1:0").unwrap();
-    let j = run_udp(sender.local_addr().unwrap(), &[], |target| {
-        send(&stream, &sender, target)
-    });
+    let j = run_udp(
+        sender.local_addr().unwrap(),
+        &["--stale-ms", "250"],
+        |target| send(&stream, &sender, target),
+    );
     let h0 = j["times"]["imitating_human_time"].as_f64().unwrap();
     // the person's strikes after imitation began (changes into double support)
     let strikes = stance_changes(&stream)

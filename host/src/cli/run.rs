@@ -244,6 +244,19 @@ pub fn execute(
                 ..Default::default()
             })
             .map_err(|e| format!("--input {}: {e}", a.input))?;
+            // the receiver feeds the control thread: real-time too, below it
+            if a.priority > 1 {
+                let prio = (a.priority - 10).max(1);
+                match crate::rt::thread::set_priority_by_name("mvn-rx", prio) {
+                    Ok(n) if n > 0 => {}
+                    Ok(_) => eprintln!(
+                        "walkmimic run: warning: receiver thread not found for SCHED_FIFO"
+                    ),
+                    Err(e) => eprintln!(
+                        "walkmimic run: warning: SCHED_FIFO {prio} for the receiver thread failed: {e}"
+                    ),
+                }
+            }
             if !a.json {
                 eprintln!(
                     "walkmimic run: listening for Xsens MVN datagrams on {}",

@@ -296,9 +296,9 @@ impl MovePlan {
         }
         let u = (t / self.duration).max(0.0);
         let s = 0.5 * (1.0 - (std::f64::consts::PI * u).cos());
-        let mut q = [0.0; NQ];
-        for j in 0..NQ {
-            q[j] = self.from[j] + (self.to[j] - self.from[j]) * s;
+        let mut q = self.from;
+        for (q, to) in q.iter_mut().zip(&self.to) {
+            *q += (to - *q) * s;
         }
         q
     }
@@ -621,8 +621,8 @@ impl Supervisor {
                         return self.stop_tick(t, out);
                     }
                     let contact = r.phases.map(|p| p == FootPhase::Contact);
-                    for i in 0..2 {
-                        if contact[i] && !self.contact_prev[i] {
+                    for (i, (&c, &before)) in contact.iter().zip(&self.contact_prev).enumerate() {
+                        if c && !before {
                             self.counts.steps[i] += 1;
                             out.strikes[i] = true;
                         }
@@ -647,8 +647,8 @@ impl Supervisor {
                 let (q, s) = self.shape(&o.q_cmd);
                 out.q_cmd = q;
                 out.shaped = s;
-                for joint in 0..NQ {
-                    let d = (q[joint] - o.q_cmd[joint]).abs();
+                for (joint, (&qs, &qc)) in q.iter().zip(&o.q_cmd).enumerate() {
+                    let d = (qs - qc).abs();
                     self.counts.max_deviation = self.counts.max_deviation.max(d);
                     if d > self.params.max_deviation {
                         self.request_stop(

@@ -182,6 +182,8 @@ pub struct RunReport {
     pub times: PhaseTimes,
     /// Duration of the move to the start pose (s).
     pub move_duration: f64,
+    /// The stale timeout in force (s).
+    pub stale_after: f64,
     /// Knee tracking and other metrics over the walking ticks.
     pub metrics: Metrics,
     /// Walking ticks.
@@ -233,6 +235,8 @@ impl std::error::Error for RunError {}
 /// Log queue capacity (records): 8 s at 1 kHz.
 pub const LOG_QUEUE: usize = 8192;
 
+// The UDP variant holds the current sample in place (no allocation).
+#[allow(clippy::large_enum_variant)]
 enum Source<'a> {
     Udp {
         reader: &'a mut HandoffReader<LiveSample>,
@@ -331,7 +335,7 @@ pub fn run<J: JointInterface + Send>(
 ) -> Result<RunReport, RunError> {
     let dt = opts.period;
     let ctrl_dt = controller.params().tracker.qp.dt;
-    if (ctrl_dt - dt).abs() > 1e-12 || !(dt > 0.0) {
+    if (ctrl_dt - dt).abs() > 1e-12 || dt.is_nan() || dt <= 0.0 {
         return Err(RunError::Setup(format!(
             "control period {dt} s differs from the controller's dt {ctrl_dt} s"
         )));
@@ -350,7 +354,7 @@ pub fn run<J: JointInterface + Send>(
         })?),
         None => None,
     };
-    let mut queue: Box<LogQueue<TickLog, LOG_QUEUE>> = Box::new(LogQueue::new());
+    let mut queue: Box<LogQueue<TickLog, LOG_QUEUE>> = Box::default();
     let mut stats = Box::new(TickStats::new((dt * 1e9).round() as i64));
     let (mut producer, consumer) = queue.split();
     let log_stop = consumer.stop_flag();
@@ -629,6 +633,7 @@ pub fn run<J: JointInterface + Send>(
         counts: *sup.counts(),
         times: sup.times,
         move_duration,
+        stale_after: opts.lifecycle.stale_after,
         metrics: out.metrics,
         walking_ticks: out.walking_ticks,
         zmp_ticks: out.zmp_ticks,
@@ -690,6 +695,7 @@ pub fn report_json(r: &RunReport, robot: &str, input: &str) -> serde_json::Value
         },
         "times": r.times,
         "move_duration_s": r.move_duration,
+        "stale_after_s": r.stale_after,
         "steps": { "right": r.counts.steps[0], "left": r.counts.steps[1] },
         "walking_ticks": r.walking_ticks,
         "knee_mu": num(m.knee_mu()),

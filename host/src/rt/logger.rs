@@ -181,7 +181,7 @@ mod tests {
 
     #[test]
     fn rows_arrive_in_order_and_overflow_is_counted() {
-        let mut q: Box<LogQueue<Row, 64>> = Box::new(LogQueue::new());
+        let mut q: Box<LogQueue<Row, 64>> = Box::default();
         let mut out = Vec::new();
         let (mut p, c) = q.split();
         // fill beyond capacity before the logger runs: 63 fit

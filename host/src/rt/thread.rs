@@ -242,6 +242,32 @@ pub fn apply(cfg: &RtConfig) -> RtSetup {
     }
 }
 
+/// Puts every thread of this process named `name` (as the kernel shows
+/// it, at most 15 bytes) under `SCHED_FIFO` at `priority`, e.g. the
+/// network receiver that feeds the control thread. Returns how many
+/// threads were changed; the first failure is an error.
+pub fn set_priority_by_name(name: &str, priority: i32) -> std::io::Result<usize> {
+    let want: String = name.chars().take(15).collect();
+    let mut n = 0;
+    for entry in std::fs::read_dir("/proc/self/task")? {
+        let entry = entry?;
+        let comm = std::fs::read_to_string(entry.path().join("comm")).unwrap_or_default();
+        if comm.trim_end() != want {
+            continue;
+        }
+        let Ok(tid) = entry.file_name().to_string_lossy().parse::<libc::pid_t>() else {
+            continue;
+        };
+        let param = libc::sched_param {
+            sched_priority: priority,
+        };
+        // SAFETY: `param` is valid; `tid` is a thread of this process.
+        os_result(unsafe { libc::sched_setscheduler(tid, libc::SCHED_FIFO, &param) })?;
+        n += 1;
+    }
+    Ok(n)
+}
+
 /// Spawns real-time threads (see the [module docs](self)).
 #[derive(Clone, Debug)]
 pub struct RtBuilder {

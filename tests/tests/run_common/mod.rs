@@ -68,9 +68,29 @@ pub fn run_udp(sender: SocketAddr, extra: &[&str], stream: impl FnOnce(SocketAdd
     h.join().unwrap().unwrap()
 }
 
-/// Streams `rec` from `socket` to `target` in real time.
+/// Puts the calling thread under SCHED_FIFO `priority` (no memory
+/// locking, no pinning): the test's sender and relay stand for a suit and
+/// a network that do not stall when the machine is busy.
+pub fn real_time(priority: i32) {
+    let mut cfg = walkmimic::rt::RtConfig::new("test-sender");
+    cfg.lock_memory = false;
+    cfg.cpu = None;
+    cfg.prefault_stack = 0;
+    cfg.priority = Some(priority);
+    let _ = walkmimic::rt::thread::apply(&cfg);
+}
+
+/// Streams `rec` from `socket` to `target` in real time (from a
+/// real-time thread).
 pub fn send(rec: &Recording, socket: &UdpSocket, target: SocketAddr) {
-    replay(rec, socket, target, &ReplayOptions::default()).unwrap();
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            real_time(60);
+            replay(rec, socket, target, &ReplayOptions::default()).unwrap();
+        })
+        .join()
+        .unwrap()
+    });
 }
 
 /// A small deterministic RNG (splitmix64).
@@ -119,10 +139,11 @@ pub fn assert_walked_until_the_stream_ended(j: &Value, last_time: f64) {
     let imitating = j["times"]["imitating"].as_f64().unwrap();
     let human0 = j["times"]["imitating_human_time"].as_f64().unwrap();
     let stopping = j["times"]["stopping"].as_f64().unwrap();
+    let stale = j["stale_after_s"].as_f64().unwrap();
     let streamed = last_time - human0;
     let imitated = stopping - imitating;
     assert!(
-        imitated >= streamed + 0.1 - 0.05,
+        imitated >= streamed + stale - 0.05,
         "stopped {imitated:.3} s into the imitation, the stream lasted {streamed:.3} s more: {j:#}"
     );
     assert!(
