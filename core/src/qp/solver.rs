@@ -285,7 +285,9 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             Status::Optimal | Status::IterationLimit | Status::Cycling
         ) && n > 0
         {
-            sol.objective = p.objective(&self.x[..n]);
+            // ½‖u‖² + vᵀu = ½xᵀHx + fᵀx, in 3n flops (u = Lᵀx is kept
+            // with x, through refinement too).
+            sol.objective = self.objective_u();
         } else if n == 0 && status == Status::Optimal {
             sol.objective = 0.0;
         }
@@ -398,6 +400,7 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
         let mut pending = false;
         let mut refined_mode = false;
         let mut any_aside = false;
+        let mut residual = f64::INFINITY;
         let mut best_obj = f64::NEG_INFINITY;
         let mut no_rise = 0u32;
         loop {
@@ -544,14 +547,14 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
             let Some(k) = self.most_violated(p, s) else {
                 // A candidate optimum: unless its working set already holds
                 // to well within the tolerance, refine it and look again.
-                if !refined_mode
-                    && (s.refine || self.active_residual(p) > REFINE_BELOW * s.primal_tol)
-                {
+                residual = self.active_residual(p);
+                if !refined_mode && (s.refine || residual > REFINE_BELOW * s.primal_tol) {
                     self.refine(p);
                     refined_mode = true;
                     if self.most_violated(p, s).is_some() {
                         continue;
                     }
+                    residual = self.active_residual(p);
                 }
                 break;
             };
@@ -566,14 +569,19 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
         let mut refined = refined_mode;
         // A badly conditioned working set may need more than one step; a
         // point whose working set still fails the tolerance is no optimum.
+        // (`residual` and the violation check are those of the point the
+        // loop ended on; only a further step calls for them again.)
+        let mut moved = false;
         for _ in 0..2 {
-            if self.active_residual(p) <= REFINE_BELOW * s.primal_tol {
+            if residual <= REFINE_BELOW * s.primal_tol {
                 break;
             }
             self.refine(p);
             refined = true;
+            moved = true;
+            residual = self.active_residual(p);
         }
-        if self.active_residual(p) > s.primal_tol || self.most_violated(p, s).is_some() {
+        if residual > s.primal_tol || (moved && self.most_violated(p, s).is_some()) {
             return Status::NumericalFailure;
         }
         if any_aside && self.aside_violated(p, s) {
