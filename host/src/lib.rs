@@ -6,6 +6,8 @@
 //! core; it owns every thread and all I/O.
 pub mod builtin;
 pub mod cli;
+#[cfg(feature = "ethercat")]
+pub mod ethercat;
 pub mod joint;
 pub mod lifecycle;
 #[cfg(feature = "mujoco")]

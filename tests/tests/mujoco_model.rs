@@ -18,7 +18,7 @@ use walkmimic_core::robot::{MODEL, NQ, NV, ROBOT};
 fn robot_at(base: &Pose, q: &[f64; NQ]) -> MujocoRobot {
     let params = PhysicsParams::default();
     let mjcf = model::generate(&model::built_sidecar(), &params).expect("generate the MJCF");
-    MujocoRobot::new(mjcf, params, base, q, 0.001).expect("load the MJCF")
+    MujocoRobot::placed(mjcf, params, base, q, 0.001).expect("load the MJCF")
 }
 
 /// A deterministic pseudo-random joint vector inside the limits.
@@ -102,19 +102,19 @@ fn sensor_wrenches_agree_with_the_contact_forces_while_standing() {
         (fz - weight).abs() < 0.01 * weight,
         "sensed vertical force {fz} N vs weight {weight} N"
     );
-    for i in 0..2 {
+    for (i, (s, w)) in sensed.iter().zip(&c.wrench).enumerate() {
         for k in 0..3 {
             assert!(
-                (sensed[i].force[k] - c.wrench[i].force[k]).abs() < 2.0,
+                (s.force[k] - w.force[k]).abs() < 2.0,
                 "foot {i} force {k}: sensor {} vs contacts {}",
-                sensed[i].force[k],
-                c.wrench[i].force[k]
+                s.force[k],
+                w.force[k]
             );
             assert!(
-                (sensed[i].torque[k] - c.wrench[i].torque[k]).abs() < 0.5,
+                (s.torque[k] - w.torque[k]).abs() < 0.5,
                 "foot {i} torque {k}: sensor {} vs contacts {}",
-                sensed[i].torque[k],
-                c.wrench[i].torque[k]
+                s.torque[k],
+                w.torque[k]
             );
         }
     }

@@ -98,6 +98,19 @@ pub struct PlantArgs {
     /// released them in simulation for its 35 cm steps).
     #[arg(long, value_name = "X")]
     pub velocity_limit_scale: Option<f64>,
+    /// The robot: the kinematic plant, or MuJoCo physics (feature `mujoco`;
+    /// default: kinematic for `sim`, MuJoCo when built in for `demo`).
+    #[arg(long, value_enum)]
+    pub physics: Option<Physics>,
+}
+
+/// Which robot the controller drives.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Physics {
+    /// The kinematic plant (joints where commanded, multibody ZMP).
+    Kinematic,
+    /// MuJoCo: servos, contacts, foot F/T sensors (feature `mujoco`).
+    Mujoco,
 }
 
 impl Default for PlantArgs {
@@ -107,6 +120,7 @@ impl Default for PlantArgs {
             zmp_delay_ms: 0,
             seed: 1,
             velocity_limit_scale: None,
+            physics: None,
         }
     }
 }
@@ -342,6 +356,17 @@ pub fn execute(job: Job) -> super::CliResult {
         .iter()
         .map(|&m| options_for(m, &job.plant))
         .collect::<Result<_, _>>()?;
+    if job.plant.physics == Some(Physics::Mujoco) {
+        #[cfg(not(feature = "mujoco"))]
+        return Err("--physics mujoco: this walkmimic was built without MuJoCo; run \
+                    `bash host/mujoco-setup.sh` and build with `--features mujoco`"
+            .into());
+        #[cfg(feature = "mujoco")]
+        {
+            let (recording, input) = load(&job)?;
+            return crate::mujoco::cli::execute(&job, recording, input, options);
+        }
+    }
     let (recording, input) = load(&job)?;
     let progress = !job.json && std::io::stderr().is_terminal();
     let runs = run_in_thread(move || -> Result<Vec<Run>, SimError> {

@@ -31,7 +31,7 @@
 //!
 //! Collision filtering: the floor collides with every robot geom; robot
 //! geoms do not collide with each other (no self-collision).
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use walkmimic_codegen::Description;
@@ -324,6 +324,52 @@ fn shape(geometry: &urdf_rs::Geometry, body_from_geom: &Placement, attrs: &str) 
     }
 }
 
+/// The body tree being written.
+struct Tree<'a> {
+    d: &'a Description,
+    params: &'a PhysicsParams,
+    geoms: &'a [Vec<String>],
+    children: &'a [Vec<usize>],
+    name_of: &'a dyn Fn(Option<usize>) -> String,
+}
+
+impl Tree<'_> {
+    /// Writes the body of joint `j` and its subtree, indented `depth` levels.
+    fn emit(&self, j: usize, depth: usize, out: &mut String) {
+        let joint = &self.d.joints[j];
+        let pad = "  ".repeat(depth);
+        let _ = writeln!(
+            out,
+            "{pad}<body name=\"{}\" {}>",
+            (self.name_of)(Some(j)),
+            pose_attr(&joint.parent_from_joint)
+        );
+        let range = match joint.kind {
+            Kind::Revolute => format!(
+                " range=\"{} {}\" limited=\"true\"",
+                joint.limits[0], joint.limits[1]
+            ),
+            Kind::Continuous => " limited=\"false\"".into(),
+        };
+        let _ = writeln!(
+            out,
+            "{pad}  <joint name=\"{}\" type=\"hinge\" axis=\"{}\"{range} armature=\"{}\" damping=\"{}\"/>",
+            joint.name,
+            fmt3(joint.axis),
+            self.params.armature,
+            self.params.joint_damping
+        );
+        let _ = writeln!(out, "{pad}  {}", inertial(&joint.inertia));
+        for g in &self.geoms[j + 1] {
+            let _ = writeln!(out, "{pad}  {g}");
+        }
+        for &c in &self.children[j + 1] {
+            self.emit(c, depth + 1, out);
+        }
+        let _ = writeln!(out, "{pad}</body>");
+    }
+}
+
 /// Generates the MJCF of the robot described by `sidecar` (and the URDF it
 /// names), checking that the URDF is the one `walkmimic-core` was built
 /// from.
@@ -460,65 +506,21 @@ pub fn generate_from(
     for (j, joint) in d.joints.iter().enumerate() {
         children[slot(joint.parent)].push(j);
     }
+    let tree = Tree {
+        d,
+        params,
+        geoms: &geoms,
+        children: &children,
+        name_of: &body_name,
+    };
     let mut body_xml = String::new();
-    fn emit_body(
-        d: &Description,
-        j: usize,
-        depth: usize,
-        params: &PhysicsParams,
-        geoms: &[Vec<String>],
-        children: &[Vec<usize>],
-        name_of: &dyn Fn(Option<usize>) -> String,
-        out: &mut String,
-    ) {
-        let joint = &d.joints[j];
-        let pad = "  ".repeat(depth);
-        let _ = writeln!(
-            out,
-            "{pad}<body name=\"{}\" {}>",
-            name_of(Some(j)),
-            pose_attr(&joint.parent_from_joint)
-        );
-        let range = match joint.kind {
-            Kind::Revolute => format!(
-                " range=\"{} {}\" limited=\"true\"",
-                joint.limits[0], joint.limits[1]
-            ),
-            Kind::Continuous => " limited=\"false\"".into(),
-        };
-        let _ = writeln!(
-            out,
-            "{pad}  <joint name=\"{}\" type=\"hinge\" axis=\"{}\"{range} armature=\"{}\" damping=\"{}\"/>",
-            joint.name,
-            fmt3(joint.axis),
-            params.armature,
-            params.joint_damping
-        );
-        let _ = writeln!(out, "{pad}  {}", inertial(&joint.inertia));
-        for g in &geoms[j + 1] {
-            let _ = writeln!(out, "{pad}  {g}");
-        }
-        for &c in &children[j + 1] {
-            emit_body(d, c, depth + 1, params, geoms, children, name_of, out);
-        }
-        let _ = writeln!(out, "{pad}</body>");
-    }
     for &c in &children[0] {
-        emit_body(
-            d,
-            c,
-            3,
-            params,
-            &geoms,
-            &children,
-            &body_name,
-            &mut body_xml,
-        );
+        tree.emit(c, 3, &mut body_xml);
     }
 
     // actuators: leg joint slot k of each leg
     let mut actuators = String::new();
-    for (i, leg) in d.legs.iter().enumerate() {
+    for leg in &d.legs {
         for (k, &j) in leg.joints.iter().enumerate() {
             let joint = &d.joints[j];
             let g = params.gains[k];
@@ -540,16 +542,13 @@ pub fn generate_from(
                 "    <position name=\"{}_servo\" joint=\"{}\" kp=\"{}\" kv=\"{}\"{ctrl}{force}/>",
                 joint.name, joint.name, g.kp, g.kv
             );
-            let _ = i;
         }
     }
     let mut sensors = String::new();
-    for i in 0..2 {
+    for (side, site) in sides.iter().zip(&names.ft_sites) {
         let _ = writeln!(
             sensors,
-            "    <force name=\"{s}_ft_force\" site=\"{site}\"/>\n    <torque name=\"{s}_ft_torque\" site=\"{site}\"/>",
-            s = sides[i],
-            site = names.ft_sites[i]
+            "    <force name=\"{side}_ft_force\" site=\"{site}\"/>\n    <torque name=\"{side}_ft_torque\" site=\"{site}\"/>"
         );
     }
     let _ = writeln!(
@@ -572,6 +571,7 @@ pub fn generate_from(
     <headlight ambient="0.35 0.35 0.35" diffuse="0.6 0.6 0.6"/>
   </visual>
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.97 0.98 1" rgb2="0.78 0.84 0.9" width="256" height="256"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.68 0.71 0.74" width="512" height="512"/>
     <material name="grid" texture="grid" texrepeat="1 1" texuniform="true" reflectance="0.05"/>
   </asset>
@@ -614,7 +614,6 @@ pub fn generate_from(
         base = names.base_body,
         base_inertial = inertial(&d.base_inertia),
     );
-    let _ = Vector3::<f64>::zeros();
     Ok(Mjcf {
         xml,
         names,

@@ -73,8 +73,7 @@ pub struct Image {
 
 /// Renders `frames` of `robot`'s model, one panel of `panel` (width,
 /// height) pixels each, side by side, the camera `distance` metres from the
-/// pelvis, seen from the robot's right (`azimuth` 90° looks along +y... see
-/// MuJoCo's free camera).
+/// pelvis on the robot's right, walking direction to the right.
 pub fn render_strip(
     robot: &MujocoRobot,
     frames: &[&Frame],
@@ -106,8 +105,9 @@ pub fn render_strip(
         let mut cam = MjvCamera::new_free(model);
         cam.lookat = [p[0], p[1], 0.75];
         cam.distance = distance;
-        // MuJoCo's azimuth: 90 looks along +y, i.e. from the robot's right
-        cam.azimuth = 90.0;
+        // azimuth -90: the camera stands at -y (the robot's right) and
+        // looks along +y, so the robot walks (+x) to the right
+        cam.azimuth = -90.0;
         cam.elevation = -8.0;
         renderer.set_camera(cam);
         renderer
@@ -194,7 +194,7 @@ pub fn snapshot_strip(
     n: usize,
 ) -> Result<(), RenderError> {
     let frames = pick_frames(robot.frames(), t0, t1, n);
-    let mut image = render_strip(robot, &frames, (320, 480), 2.6)?;
+    let mut image = render_strip(robot, &frames, (320, 480), 2.3)?;
     let labels: Vec<String> = frames
         .iter()
         .map(|f| format!("t = {:.2} s", f.time))

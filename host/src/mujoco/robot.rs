@@ -35,6 +35,10 @@ use walkmimic_core::control::balance::{FootWrench, GRAVITY, zmp_from_wrenches};
 use walkmimic_core::kinematics::Pose;
 use walkmimic_core::robot::NQ;
 
+/// How long the robot stands, holding its initial pose, before the clock
+/// starts (s).
+pub const SETTLE_TIME: f64 = 0.5;
+
 /// A pelvis (base body origin) lower than this (m) is a fall.
 pub const FALL_PELVIS_HEIGHT: f64 = 0.6;
 
@@ -168,6 +172,7 @@ pub struct MujocoRobot {
     frame_every: usize,
     ticks: u64,
     names: Vec<String>,
+    time_offset: f64,
 }
 
 fn id(model: &MjModel, ty: MjtObjBase, name: &str) -> Result<usize, ModelError> {
@@ -205,10 +210,26 @@ fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 }
 
 impl MujocoRobot {
-    /// Loads the generated model and places the robot at `(base, q)`
-    /// (`world_from_base`, joint angles in controller order), at rest;
-    /// `dt` is the control period (a whole multiple of the physics step).
+    /// Loads the generated model, places the robot at `(base, q)`
+    /// (`world_from_base`, joint angles in controller order) at rest and
+    /// lets it settle for [`SETTLE_TIME`] holding `q`; the clock then
+    /// starts at zero. `dt` is the control period (a whole multiple of the
+    /// physics step).
     pub fn new(
+        mjcf: Mjcf,
+        params: PhysicsParams,
+        base: &Pose,
+        q: &[f64; NQ],
+        dt: f64,
+    ) -> Result<Self, ModelError> {
+        let mut robot = Self::placed(mjcf, params, base, q, dt)?;
+        robot.settle(q);
+        Ok(robot)
+    }
+
+    /// [`MujocoRobot::new`] without settling: the state is exactly
+    /// `(base, q)` at rest, time zero.
+    pub fn placed(
         mjcf: Mjcf,
         params: PhysicsParams,
         base: &Pose,
@@ -316,6 +337,7 @@ impl MujocoRobot {
             frame_every: 20,
             ticks: 0,
             names,
+            time_offset: 0.0,
         };
         robot.place(base, q);
         Ok(robot)
@@ -335,15 +357,37 @@ impl MujocoRobot {
             qpos[4] = r.i;
             qpos[5] = r.j;
             qpos[6] = r.k;
-            for j in 0..NQ {
-                qpos[self.ix.qpos[j]] = q[j];
+            for (&adr, &qj) in self.ix.qpos.iter().zip(q) {
+                qpos[adr] = qj;
             }
         }
-        for j in 0..NQ {
-            let a = self.ix.act[j];
-            self.data.ctrl_mut()[a] = q[j];
+        self.set_ctrl(q);
+        self.data.forward();
+        self.update_contact();
+        self.record_frame();
+    }
+
+    /// The servo set points (joint positions, controller order).
+    fn set_ctrl(&mut self, q: &[f64; NQ]) {
+        let ctrl = self.data.ctrl_mut();
+        for (&a, &qj) in self.ix.act.iter().zip(q) {
+            ctrl[a] = qj;
+        }
+    }
+
+    /// Lets the robot settle for [`SETTLE_TIME`] with the servos holding
+    /// `q` (the soles sink into the ground and the servos deflect under the
+    /// weight), then starts the clock at zero.
+    fn settle(&mut self, q: &[f64; NQ]) {
+        let steps = (SETTLE_TIME / self.params.timestep).round() as usize;
+        self.set_ctrl(q);
+        for _ in 0..steps {
+            self.data.step();
         }
         self.data.forward();
+        self.time_offset = self.data.ffi().time;
+        self.fall = None;
+        self.frames.clear();
         self.update_contact();
         self.record_frame();
     }
@@ -370,7 +414,7 @@ impl MujocoRobot {
 
     /// Simulation time (s).
     pub fn time(&self) -> f64 {
-        self.data.ffi().time
+        self.data.ffi().time - self.time_offset
     }
 
     /// Physics steps per control tick.
@@ -529,7 +573,7 @@ impl MujocoRobot {
             com,
         };
         if self.fall.is_none() {
-            let time = self.data.ffi().time;
+            let time = self.time();
             if pelvis[2] < FALL_PELVIS_HEIGHT {
                 self.fall = Some(Fall {
                     time,
@@ -551,7 +595,7 @@ impl MujocoRobot {
 
     fn record_frame(&mut self) {
         self.frames.push(Frame {
-            time: self.data.ffi().time,
+            time: self.time(),
             qpos: self.data.qpos().to_vec(),
         });
     }
@@ -560,7 +604,7 @@ impl MujocoRobot {
     /// commands (and the push, when one is due).
     fn advance(&mut self) {
         for _ in 0..self.substeps {
-            let t = self.data.ffi().time;
+            let t = self.time();
             let force = match self.push {
                 Some(p) if t >= p.start && t < p.start + p.duration => p.force,
                 _ => [0.0; 3],
@@ -575,7 +619,7 @@ impl MujocoRobot {
         }
         self.ticks += 1;
         self.update_contact();
-        if self.frame_every > 0 && self.ticks % self.frame_every as u64 == 0 {
+        if self.frame_every > 0 && self.ticks.is_multiple_of(self.frame_every as u64) {
             self.record_frame();
         }
     }
@@ -624,10 +668,7 @@ impl JointInterface for MujocoRobot {
 
     fn write(&mut self, q_cmd: &[f64; NQ]) -> Result<(), JointError> {
         check_command(q_cmd)?;
-        for j in 0..NQ {
-            let a = self.ix.act[j];
-            self.data.ctrl_mut()[a] = q_cmd[j];
-        }
+        self.set_ctrl(q_cmd);
         self.advance();
         Ok(())
     }

@@ -22,6 +22,9 @@
 //! * **drift**: largest horizontal displacement of the pelvis from its
 //!   start (for standing runs);
 //! * the physics step's own cost per control tick.
+//!
+//! After a fall the metrics stop: they describe the run up to the fall
+//! (the time series goes on to the end).
 use super::model::{self, ModelError, PhysicsParams};
 use super::robot::{ContactState, Fall, MujocoRobot, Push};
 use crate::recording::Recording;
@@ -127,6 +130,9 @@ pub struct PhysicsMetrics {
     pub pelvis_drift_max: f64,
     /// Largest horizontal displacement of a sole from its start (m).
     pub sole_drift_max: f64,
+    /// Largest horizontal displacement of the whole-body COM from its
+    /// start (m).
+    pub com_drift_max: f64,
     /// Physics cost per control tick (ns): median, p99, max.
     pub step_ns: [u64; 3],
     /// Physics steps per control tick.
@@ -178,6 +184,7 @@ struct Tracker {
     m: PhysicsMetrics,
     ticks: Vec<PhysicsTick>,
     start_pelvis: [f64; 2],
+    start_com: [f64; 2],
     start_sole: [[f64; 2]; 2],
     loaded_since: [Option<[f64; 2]>; 2],
     err2: f64,
@@ -212,11 +219,13 @@ impl Tracker {
                 knee: Metrics::new(),
                 pelvis_drift_max: 0.0,
                 sole_drift_max: 0.0,
+                com_drift_max: 0.0,
                 step_ns: [0; 3],
                 substeps: robot.substeps(),
             },
             ticks: Vec::with_capacity(capacity),
             start_pelvis: [c.pelvis[0], c.pelvis[1]],
+            start_com: [c.com[0], c.com[1]],
             start_sole: [[c.sole[0][0], c.sole[0][1]], [c.sole[1][0], c.sole[1][1]]],
             loaded_since: [None; 2],
             err2: 0.0,
@@ -228,6 +237,7 @@ impl Tracker {
     }
 
     fn tick(&mut self, rec: &TickRecord, robot: &MujocoRobot, step_ns: u64, dt: f64) {
+        self.step_times.push(step_ns);
         let c: &ContactState = robot.contact();
         let nan2 = [f64::NAN; 2];
         let zmp = c.zmp_sensor.unwrap_or(nan2);
@@ -254,6 +264,26 @@ impl Tracker {
         } else {
             f64::NAN
         };
+        let (q, _) = robot.joints();
+        let knees = [q[ROBOT.legs[0].knee], q[ROBOT.legs[1].knee]];
+        self.ticks.push(PhysicsTick {
+            t: rec.t,
+            zmp_sensor: zmp,
+            cop: c.cop.unwrap_or(nan2),
+            zmp_ref: rec.zmp_ref,
+            margin_planned,
+            margin_loaded,
+            normal_force: fz,
+            sole: c.sole,
+            pelvis: c.pelvis,
+            com: c.com,
+            knee: knees,
+            step_ns,
+        });
+        if self.m.fall.is_some() {
+            // the metrics describe the run up to the fall
+            return;
+        }
         let m = &mut self.m;
         if margin_planned.is_finite() || zmp[0].is_nan() {
             // NaN ZMP (in the air) counts as outside
@@ -289,11 +319,12 @@ impl Tracker {
             }
             m.sole_drift_max = m.sole_drift_max.max(horizontal(sole, self.start_sole[i]));
         }
+        m.com_drift_max = m
+            .com_drift_max
+            .max(horizontal([c.com[0], c.com[1]], self.start_com));
         m.pelvis_drift_max = m
             .pelvis_drift_max
             .max(horizontal([c.pelvis[0], c.pelvis[1]], self.start_pelvis));
-        let (q, _) = robot.joints();
-        let knees = [q[ROBOT.legs[0].knee], q[ROBOT.legs[1].knee]];
         if rec.walking && rec.knee_ref.iter().all(|k| k.is_finite()) {
             m.knee
                 .record_knee_errors([knees[0] - rec.knee_ref[0], knees[1] - rec.knee_ref[1]], dt);
@@ -301,21 +332,6 @@ impl Tracker {
         if m.fall.is_none() {
             m.fall = robot.fall().cloned();
         }
-        self.step_times.push(step_ns);
-        self.ticks.push(PhysicsTick {
-            t: rec.t,
-            zmp_sensor: zmp,
-            cop: c.cop.unwrap_or(nan2),
-            zmp_ref: rec.zmp_ref,
-            margin_planned,
-            margin_loaded,
-            normal_force: fz,
-            sole: c.sole,
-            pelvis: c.pelvis,
-            com: c.com,
-            knee: knees,
-            step_ns,
-        });
     }
 
     fn finish(mut self, window: f64) -> (PhysicsMetrics, Vec<PhysicsTick>) {

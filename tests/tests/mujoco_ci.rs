@@ -1,0 +1,168 @@
+//! A short walk on MuJoCo (the built-in human, 6 s, the conventional
+//! controller: its take-over from the initial hold is smooth), small enough
+//! for CI:
+//! the MuJoCo backend as the controller sees it, whatever the walking
+//! quality of the controller (the walking requirements are in
+//! `mujoco_walk.rs`):
+//! * the run goes to its end (and on after a fall, if there is one);
+//! * the controller's measured ZMP, from the simulated ankle F/T sensors
+//!   through `zmp_from_wrenches` with its own sole estimate, matches the
+//!   ZMP of the same sensors at the true sole positions until the first
+//!   lift-off (after it, foot slip moves the controller's world);
+//! * the sensor ZMP matches the centre of pressure of MuJoCo's contact
+//!   forces (foot-inertia error only) while the soles carry load;
+//! * the report's physics files and the snapshot strip are written;
+//! * a hard shove is detected as a fall, with its time and reason.
+//!
+//! `cargo test -p walkmimic-tests --features mujoco --test mujoco_ci`
+//! after `bash host/mujoco-setup.sh`; the snapshots need EGL with an OpenGL
+//! driver (Debian: libegl1, libegl-mesa0, libgl1-mesa-dri).
+mod mujoco_common;
+use mujoco_common::mujoco;
+use walkmimic::builtin::{self, GaitParams};
+use walkmimic::mujoco::Push;
+use walkmimic::mujoco::report::{self, run_one};
+use walkmimic::mujoco::run::{PhysicsOptions, standing_recording};
+use walkmimic::sim::{SimOptions, run_in_thread};
+use walkmimic_core::control::imitation::Mode;
+
+fn short_walk() -> walkmimic::recording::Recording {
+    builtin::generate(&GaitParams {
+        duration: 6.0,
+        ..GaitParams::default()
+    })
+    .expect("built-in human")
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+#[test]
+fn a_short_walk_on_mujoco_through_the_joint_interface() {
+    let rec = short_walk();
+    let span = rec.samples.last().unwrap().time - rec.samples[0].time;
+    let dir = std::env::temp_dir().join(format!("walkmimic-mujoco-ci-{}", std::process::id()));
+    let d2 = dir.clone();
+    let (run, physics) = run_in_thread(move || {
+        let o = SimOptions::new(Mode::Conventional);
+        run_one(&rec, &o, &PhysicsOptions::default(), Some(&d2), |_| {}).expect("MuJoCo run")
+    });
+    let ticks = &run.result.ticks;
+    let o = SimOptions::new(Mode::Conventional);
+    assert_eq!(
+        ticks.len(),
+        ((span + o.tail) / o.controller.tracker.qp.dt).ceil() as usize,
+        "the run must go to its end"
+    );
+    assert_eq!(physics.ticks.len(), ticks.len());
+    let fall_t = physics
+        .metrics
+        .fall
+        .as_ref()
+        .map_or(f64::INFINITY, |f| f.time);
+    eprintln!(
+        "short walk: fall {:?}; {}",
+        physics.metrics.fall,
+        report::table(std::slice::from_ref(&physics))
+    );
+    // the controller's ZMP is the sensors' ZMP
+    let mut compared = 0;
+    let mut worst: f64 = 0.0;
+    let mut cop_worst = Vec::new();
+    let mut stepped = false;
+    // tick k's controller read the state left by tick k-1's physics
+    for (rec, p) in ticks.iter().skip(1).zip(&physics.ticks) {
+        if p.t >= fall_t - 0.2 {
+            break;
+        }
+        // until the first lift-off the feet are where the controller
+        // believes them (after it, foot slip shifts its world)
+        let both_down = p.normal_force.iter().all(|&f| f > 100.0);
+        stepped |= rec.walking && !both_down;
+        if rec.walking && !stepped && p.zmp_sensor[0].is_finite() {
+            worst = worst.max(dist(rec.zmp_measured, p.zmp_sensor));
+            compared += 1;
+        }
+        if p.normal_force[0] + p.normal_force[1] > 200.0 && p.cop[0].is_finite() {
+            cop_worst.push(dist(p.zmp_sensor, p.cop));
+        }
+    }
+    eprintln!("controller vs sensor ZMP: {compared} ticks, worst {worst:.5} m");
+    assert!(compared > 500, "only {compared} ticks with both feet down");
+    assert!(
+        worst < 0.002,
+        "the controller's measured ZMP is {worst:.4} m from the sensor ZMP at the true soles"
+    );
+    cop_worst.sort_by(f64::total_cmp);
+    let p95 = cop_worst[cop_worst.len() * 95 / 100];
+    eprintln!("sensor ZMP vs centre of pressure: p95 {p95:.5} m");
+    assert!(
+        p95 < 0.01,
+        "sensor ZMP vs contact centre of pressure: 95th percentile {p95:.4} m"
+    );
+    // the report
+    let files = report::write(&dir, std::slice::from_ref(&physics)).expect("physics report");
+    for name in ["physics.json", "physics.csv", "model.xml"] {
+        assert!(
+            files.iter().any(|f| f.ends_with(name)) && dir.join(name).is_file(),
+            "{name} not written"
+        );
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("physics.json")).unwrap()).unwrap();
+    for key in [
+        "fell",
+        "zmp_margin_min_steady_m",
+        "zmp_error_rms_m",
+        "normal_force_max_n",
+        "stance_slip_max_m",
+        "physics_us_per_tick",
+    ] {
+        assert!(
+            json["conventional"].get(key).is_some(),
+            "physics.json lacks {key}"
+        );
+    }
+    let strip = physics
+        .snapshots
+        .as_ref()
+        .unwrap_or_else(|e| panic!("no snapshot strip: {e}"));
+    let png = std::fs::read(strip).expect("read the strip");
+    assert_eq!(&png[1..4], b"PNG");
+    let width = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
+    let height = u32::from_be_bytes([png[20], png[21], png[22], png[23]]);
+    assert_eq!((width, height), (8 * 320, 480));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_hard_shove_is_a_fall() {
+    let rec = standing_recording(5.0).expect("standing recording");
+    let push = Push {
+        start: 3.0,
+        duration: 0.1,
+        force: [0.0, 1500.0, 0.0],
+    };
+    let run = mujoco(
+        &rec,
+        Mode::Conventional,
+        PhysicsOptions {
+            push: Some(push),
+            ..PhysicsOptions::default()
+        },
+    );
+    let fall = run
+        .metrics
+        .fall
+        .as_ref()
+        .expect("a 150 N s shove must topple TORO");
+    assert!(
+        fall.time > 3.0 && fall.time < 6.0,
+        "fall at {} s",
+        fall.time
+    );
+    // and nothing falls without the shove
+    let quiet = mujoco(&rec, Mode::Conventional, PhysicsOptions::default());
+    assert!(quiet.metrics.fall.is_none(), "{:?}", quiet.metrics.fall);
+}

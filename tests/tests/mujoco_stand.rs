@@ -1,0 +1,49 @@
+//! TORO stands still on MuJoCo for 10 s, balanced by its own foot sensors,
+//! with both controllers: no fall, and the whole-body COM and the soles
+//! drift less than 1 cm. (The pelvis moves too when the imitation
+//! controller takes over and straightens the knees — a posture change, not
+//! a drift; it is printed with the other physics metrics.)
+//!
+//! Run with `cargo test -p walkmimic-tests --features mujoco --test mujoco_stand`
+//! after `bash host/mujoco-setup.sh`.
+mod mujoco_common;
+use mujoco_common::{MODES, mujoco, name, summary};
+use walkmimic::mujoco::run::{PhysicsOptions, standing_recording};
+
+#[test]
+fn stands_still_for_10_s_without_drifting() {
+    // 10 s of a standing human (plus the runner's tail)
+    let rec = standing_recording(10.0).expect("standing recording");
+    let mut failures = Vec::new();
+    for mode in MODES {
+        let run = mujoco(&rec, mode, PhysicsOptions::default());
+        let m = &run.metrics;
+        let line = summary(&run);
+        eprintln!("{}: {line}", name(mode));
+        let end = run.ticks.last().map(|t| t.t).unwrap_or(0.0);
+        assert!(end >= 10.0, "{}: the run ended at {end} s", name(mode));
+        if let Some(f) = &m.fall {
+            failures.push(format!(
+                "{}: fell at {:.3} s ({})",
+                name(mode),
+                f.time,
+                f.reason
+            ));
+        }
+        if m.com_drift_max >= 0.01 {
+            failures.push(format!(
+                "{}: the COM drifted {:.4} m",
+                name(mode),
+                m.com_drift_max
+            ));
+        }
+        if m.sole_drift_max >= 0.01 {
+            failures.push(format!(
+                "{}: a sole drifted {:.4} m",
+                name(mode),
+                m.sole_drift_max
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
