@@ -7,6 +7,9 @@
 //! [`MODEL`], the controller's [`ROBOT`] information and index constants in
 //! [`joints`] and [`frames`].
 
+// The URDF's numbers are data (e.g. a limit of 1.5708 rad), not attempts at π/2.
+#![allow(clippy::approx_constant)]
+
 use crate::model::{
     Frame, HeldJoint, HumanDof, HumanMapping, Inertia, Joint, JointKind, JointLimits, Leg, Model,
     Placement, RobotInfo, Side, SoleRect,

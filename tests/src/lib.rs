@@ -32,6 +32,7 @@ pub fn mocap_dir() -> PathBuf {
 /// package example-robot-data (see `tests/build.rs`); empty when that URDF
 /// was not found (cfg `talos_missing`).
 #[cfg(not(talos_missing))]
+#[allow(clippy::approx_constant)]
 pub mod talos {
     use walkmimic_core::model::{
         Frame, HeldJoint, HumanDof, HumanMapping, Inertia, Joint, JointKind, JointLimits, Leg,

@@ -40,6 +40,7 @@ fn standing_frame(t: &Tracker) -> PatternFrame {
         com: [[d.com.x, d.com.y], [0.0; 2], [0.0; 2]],
         knee: [[q[ROBOT.legs[0].knee], 0.0], [q[ROBOT.legs[1].knee], 0.0]],
         new_support: None,
+        phase_end_known: false,
     }
 }
 
@@ -66,6 +67,7 @@ fn tracker(mode: Mode, com_height: f64) -> Tracker {
             com: [[0.0; 2]; 3],
             knee: [[q[ROBOT.legs[0].knee], 0.0], [q[ROBOT.legs[1].knee], 0.0]],
             new_support: None,
+            phase_end_known: false,
         };
         let _ = probe.step(&frame0, &m);
         standing_frame(&probe)

@@ -484,5 +484,6 @@ fn frame_from_pattern(
         com: [po.com, po.com_velocity, po.com_acceleration],
         knee,
         new_support,
+        phase_end_known: po.phase_end.is_some(),
     })
 }

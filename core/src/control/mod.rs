@@ -92,6 +92,9 @@ pub struct PatternFrame {
     pub knee: [[f64; 2]; 2],
     /// In double support: the new support foot (the one that just struck).
     pub new_support: Option<Side>,
+    /// Whether the end of the current phase is known (it is unless the
+    /// phase lasts longer than the preview, e.g. standing).
+    pub phase_end_known: bool,
 }
 
 /// Phase of one foot's state-dependent control (\[P\] IV-E).
@@ -150,9 +153,15 @@ pub struct TrackerParams {
     /// ZMP has moved onto the new support foot (the pattern's ZMP shift,
     /// 0.1 s) the trailing foot starts its swing phase: its x/z targets
     /// switch off and its knee follows the human's. `f64::INFINITY` keeps
-    /// the human's full double support.
+    /// the human's full double support. Only double supports of walking
+    /// (at most [`WALKING_DOUBLE_SUPPORT_MAX`]) are cut short; standing
+    /// keeps both feet down.
     pub double_support_release: f64,
 }
+
+/// The longest double support treated as a step's (s): longer ones are
+/// standing, and both feet stay on the ground.
+pub const WALKING_DOUBLE_SUPPORT_MAX: f64 = 0.6;
 
 impl TrackerParams {
     /// Defaults for a pendulum of `com_height`.
@@ -438,6 +447,8 @@ impl Tracker {
             let fp = frame.footprints[i];
             let released = frame.support == Support::Double
                 && frame.new_support == Some(side.other())
+                && frame.phase_end_known
+                && frame.phase_duration <= WALKING_DOUBLE_SUPPORT_MAX
                 && frame.phase_elapsed >= self.params.double_support_release;
             let contact = frame.support.in_contact(side) && !released;
             let half = (frame.phase_duration / 2.0).max(dt);

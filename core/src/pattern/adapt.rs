@@ -13,8 +13,8 @@
 //!
 //! Near a limit (within `q0`) the repulsive field is stiff, and the
 //! explicit step above would overshoot its equilibrium and chatter between
-//! two values each tick; there the step is implicit (backward Euler,
-//! `q⁺ = q + Δt sat(K (q_h − q⁺) + q̇_re(q⁺))`, solved by bisection),
+//! two values each tick; there the repulsion is taken implicitly
+//! (`q⁺ = q + Δt sat(K (q_h − q) + q̇_re(q⁺))`, solved by bisection),
 //! which settles smoothly.
 //!
 //! The repulsive velocity is \[P\] eq. 1 made continuous. As printed,
@@ -363,14 +363,20 @@ impl<const NQ: usize> Adapter<NQ> {
             if near(*q) || near(next) {
                 // The field is stiff near a limit: an explicit step would
                 // jump across the equilibrium and chatter. Take the
-                // implicit (backward Euler) step instead: `x = q + Δt
-                // sat(field(x))` has one root, because the right side falls
-                // as x grows; bisect for it (bounded, 24 halvings).
+                // repulsion implicitly (the tracking term stays explicit):
+                // `x = q + Δt sat(K (q_h − q) + q̇_re(x))` has one root,
+                // because the right side falls as x grows; bisect for it
+                // (bounded, 24 halvings).
                 let (mut lo, mut hi) = (
                     (*q - self.dt * b.velocity).max(b.lower),
                     (*q + self.dt * b.velocity).min(b.upper),
                 );
-                let g = |x: f64| x - *q - self.dt * field(x).clamp(-b.velocity, b.velocity);
+                let track = p.gain * (t - *q);
+                let g = |x: f64| {
+                    let v = track + repulsive_velocity(x, b, p);
+                    let v = if v.is_nan() { 0.0 } else { v };
+                    x - *q - self.dt * v.clamp(-b.velocity, b.velocity)
+                };
                 if g(lo) >= 0.0 {
                     next = lo;
                 } else if g(hi) <= 0.0 {
