@@ -358,9 +358,11 @@ pub fn execute(job: Job) -> super::CliResult {
         .collect::<Result<_, _>>()?;
     if job.plant.physics == Some(Physics::Mujoco) {
         #[cfg(not(feature = "mujoco"))]
-        return Err("--physics mujoco: this walkmimic was built without MuJoCo; run \
+        return Err(
+            "--physics mujoco: this walkmimic was built without MuJoCo; run \
                     `bash host/mujoco-setup.sh` and build with `--features mujoco`"
-            .into());
+                .into(),
+        );
         #[cfg(feature = "mujoco")]
         {
             let (recording, input) = load(&job)?;
