@@ -1,0 +1,160 @@
+//! The EtherCAT master (`walkmimic::ethercat`, feature `ethercat`) against
+//! recorded traffic: `tests/fixtures/ethercat/kickcat-12-drives.pcap` was
+//! captured on the master's side of a veth pair whose other end, in a
+//! network namespace, ran the network simulator of the KickCAT project
+//! (twelve emulated CiA 402 drives, its `ecat402-drive` ESI). The replay
+//! test runs the same scenario against the capture, without a network: every
+//! frame the master sends must be byte for byte the recorded one, and the
+//! master must see what it saw then — the ring up, twelve drives mapped and
+//! enabled in CSP, a trajectory followed, the orderly shutdown.
+//!
+//! `live_scenario_on_an_interface` runs the scenario on a real interface
+//! (`WALKMIMIC_ETHERCAT_IFACE`, needs CAP_NET_RAW and a ring or an emulator
+//! on it): that is how the capture was made.
+#![cfg(feature = "ethercat")]
+use std::time::Duration;
+use walkmimic::ethercat::replay::{Capture, LAST_REPORT};
+use walkmimic::ethercat::{DriveConfig, EthercatConfig, EthercatRobot, Transport};
+use walkmimic::joint::JointInterface;
+use walkmimic_core::cia402::{FaultPolicy, JointScaling, State};
+use walkmimic_core::robot::{MODEL, NQ};
+
+const FIXTURE: &str = "fixtures/ethercat/kickcat-12-drives.pcap";
+/// KickCAT's emulated drive (ESI `ecat402-drive.xml`): Ingenia EVS-NET-01.
+const VENDOR: u32 = 0x0000_029c;
+const PRODUCT: u32 = 61_935_618;
+const COUNTS_PER_RAD: f64 = 10_000.0;
+
+fn config() -> EthercatConfig {
+    let mut drives = [DriveConfig {
+        position: 0,
+        vendor_id: VENDOR,
+        product_code: PRODUCT,
+        scaling: JointScaling::new(COUNTS_PER_RAD, 0, 1).unwrap(),
+    }; NQ];
+    for (j, d) in drives.iter_mut().enumerate() {
+        d.position = j as u16;
+        // alternate directions and offsets, as a real robot's sidecar would
+        let dir = if j % 2 == 0 { 1 } else { -1 };
+        d.scaling = JointScaling::new(COUNTS_PER_RAD, 100 * j as i32, dir).unwrap();
+    }
+    EthercatConfig {
+        drives,
+        period: Duration::from_millis(1),
+        dc: false,
+        faults: FaultPolicy::DEFAULT,
+        enable_cycles: 3000,
+        // the emulator on a virtual machine answers within ~100 ms at worst
+        pdu_timeout: Duration::from_secs(1),
+        state_timeout: Duration::from_secs(20),
+    }
+}
+
+/// What the scenario saw.
+#[derive(Debug)]
+struct Outcome {
+    states_after_enable: [Option<State>; NQ],
+    q_start: [f64; NQ],
+    tracking_error_max: f64,
+    q_end: [f64; NQ],
+    wkc_errors: u64,
+    cycles: u64,
+    states_after_shutdown: [Option<State>; NQ],
+}
+
+/// Connect, follow a 200-cycle ramp of 0.05 rad on every joint (within the
+/// limits), shut down.
+fn scenario(transport: Transport) -> Outcome {
+    let mut robot = EthercatRobot::connect(config(), transport).expect("connect");
+    let states_after_enable = robot.drive_states();
+    let q_start = robot.read().unwrap().q;
+    let mut target = q_start;
+    let mut err: f64 = 0.0;
+    for k in 0..200 {
+        for j in 0..NQ {
+            let l = &MODEL.joints[j].limits;
+            let mid = 0.5 * (l.lower + l.upper);
+            let dir = if q_start[j] < mid { 1.0 } else { -1.0 };
+            target[j] = (q_start[j] + dir * 0.05 * (k as f64 / 199.0)).clamp(l.lower, l.upper);
+        }
+        robot.write(&target).expect("cycle");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    // let the drives settle on the last target
+    for _ in 0..100 {
+        robot.write(&target).expect("cycle");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let q_end = robot.read().unwrap().q;
+    for j in 0..NQ {
+        err = err.max((q_end[j] - target[j]).abs());
+    }
+    let stats = robot.stats();
+    robot.shutdown().expect("shutdown");
+    Outcome {
+        states_after_enable,
+        q_start,
+        tracking_error_max: err,
+        q_end,
+        wkc_errors: stats.wkc_errors,
+        cycles: stats.cycles,
+        states_after_shutdown: robot.drive_states(),
+    }
+}
+
+fn check(o: &Outcome) {
+    println!("{o:#?}");
+    assert!(
+        o.states_after_enable
+            .iter()
+            .all(|s| *s == Some(State::OperationEnabled)),
+        "{:?}",
+        o.states_after_enable
+    );
+    assert_eq!(o.wkc_errors, 0);
+    assert!(o.cycles >= 300);
+    assert!(
+        o.tracking_error_max < 0.01,
+        "the drives did not follow: {:?}",
+        o.q_end
+    );
+    for j in 0..NQ {
+        assert!(
+            (o.q_end[j] - o.q_start[j]).abs() > 0.04,
+            "joint {j} did not move"
+        );
+    }
+    assert!(
+        o.states_after_shutdown
+            .iter()
+            .all(|s| *s == Some(State::SwitchOnDisabled)),
+        "{:?}",
+        o.states_after_shutdown
+    );
+}
+
+#[test]
+fn the_master_replays_the_kickcat_capture() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(FIXTURE);
+    let bytes = std::fs::read(&path).unwrap();
+    let capture = Capture::from_pcap(&bytes).unwrap().ethercat_only();
+    let expected = capture.master_frames();
+    assert!(expected > 1000, "{expected} master frames");
+    let o = scenario(Transport::Replay(capture));
+    let report = LAST_REPORT.lock().unwrap().clone().unwrap();
+    let r = report.lock().unwrap().clone();
+    assert!(
+        r.mismatch.is_none(),
+        "the master went another way: {:?}",
+        r.mismatch
+    );
+    assert_eq!(r.matched, expected, "every recorded frame was sent");
+    check(&o);
+}
+
+#[test]
+#[ignore = "needs an EtherCAT ring or emulator on WALKMIMIC_ETHERCAT_IFACE (and CAP_NET_RAW)"]
+fn live_scenario_on_an_interface() {
+    let iface = std::env::var("WALKMIMIC_ETHERCAT_IFACE").expect("WALKMIMIC_ETHERCAT_IFACE");
+    check(&scenario(Transport::Interface(iface)));
+}
