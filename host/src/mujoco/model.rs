@@ -76,12 +76,17 @@ impl Default for PhysicsParams {
     /// * time step 0.5 ms (two physics steps per 1 kHz control tick):
     ///   the stiffest servo on the lightest body (ankle pitch on the 1.4 kg
     ///   foot) has a natural frequency near 200 rad/s;
-    /// * gains: `kp` 4000 N m/rad on the hip pitch, knee and ankle pitch
-    ///   (the sagittal joints that carry the weight: 40 N m of gravity
-    ///   torque leaves 0.01 rad of error), 3000 on the hip roll and hip
-    ///   yaw, 2000 on the ankle roll (its effort limit is 50 N m); `kv` is
-    ///   `kp / 100` (a 10 ms time constant). The torque is clamped to the
-    ///   URDF effort limits (176, 100, 100, 165, 50, 165 N m on TORO);
+    /// * gains from the URDF effort limits: `kp = effort / 0.01 rad` (a
+    ///   joint reaches its torque limit 0.57° off its command: stiff position
+    ///   control, as TORO's joint position mode), `kv = 0.025 s · kp`. On
+    ///   TORO (efforts 176, 100, 100, 165, 50, 165 N m, hip roll to ankle
+    ///   pitch) `kp` = 17600, 10000, 10000, 16500, 5000, 16500 N m/rad and
+    ///   `kv` = 440, 250, 250, 412.5, 125, 412.5 N m s/rad. The damping is
+    ///   sized for the whole-body sway on the ankles (about 54 kg m² about
+    ///   the ankle axis, 4 Hz): damping ratio about 0.3. Softer servos
+    ///   (`kp` a few thousand, `kv = kp / 100`) leave that mode with a
+    ///   damping ratio near 0.06, and the robot rocks heel to toe as soon as
+    ///   the balance loop acts. The torque is clamped to the effort limits;
     /// * armature 0.1 kg m² (estimate: the reflected rotor inertia of a
     ///   harmonic-drive joint, rotor ~1e-5 kg m² × gear ratio² 100²);
     /// * joint damping 1 N m s/rad (gear friction, estimate);
