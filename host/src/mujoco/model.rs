@@ -75,7 +75,9 @@ impl Default for PhysicsParams {
     /// The defaults, with their reasons:
     /// * time step 0.5 ms (two physics steps per 1 kHz control tick):
     ///   the stiffest servo on the lightest body (ankle pitch on the 1.4 kg
-    ///   foot) has a natural frequency near 200 rad/s;
+    ///   foot with its armature) has a natural frequency near 400 rad/s,
+    ///   `ω Δt ≈ 0.2`; the servo damping is integrated implicitly
+    ///   (`implicitfast`);
     /// * gains from the URDF effort limits: `kp = effort / 0.01 rad` (a
     ///   joint reaches its torque limit 0.57° off its command: stiff position
     ///   control, as TORO's joint position mode), `kv = 0.025 s · kp`. On
