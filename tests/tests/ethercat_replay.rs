@@ -41,7 +41,7 @@ fn config() -> EthercatConfig {
     EthercatConfig {
         drives,
         period: Duration::from_millis(1),
-        dc: false,
+        dc: true,
         faults: FaultPolicy::DEFAULT,
         enable_cycles: 3000,
         // the emulator on a virtual machine answers within ~100 ms at worst
@@ -131,6 +131,70 @@ fn check(o: &Outcome) {
         "{:?}",
         o.states_after_shutdown
     );
+}
+
+/// The PDUs of an EtherCAT frame: (command, register or logical offset, data).
+fn pdus(frame: &[u8]) -> Vec<(u8, u16, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut at = 16; // Ethernet header, EtherCAT header
+    while let Some(h) = frame.get(at..at + 10) {
+        let cmd = h[0];
+        let ado = u16::from_le_bytes([h[4], h[5]]);
+        let len_flags = u16::from_le_bytes([h[6], h[7]]);
+        let len = (len_flags & 0x07FF) as usize;
+        let Some(data) = frame.get(at + 10..at + 10 + len) else {
+            break;
+        };
+        out.push((cmd, ado, data.to_vec()));
+        at += 10 + len + 2;
+        if len_flags & 0x8000 == 0 {
+            break;
+        }
+    }
+    out
+}
+
+#[test]
+fn the_capture_has_distributed_clocks_with_sync0_on_the_period() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(FIXTURE);
+    let capture = Capture::from_pcap(&std::fs::read(path).unwrap())
+        .unwrap()
+        .ethercat_only();
+    let master: Vec<_> = capture
+        .frames
+        .iter()
+        .filter(|f| f.get(6..12) == Some(&[0x10u8; 6][..]))
+        .collect();
+    // FPWR (5) of the SYNC0 cycle time register 0x09A0 = 1 ms, to every drive
+    let sync0: Vec<_> = master
+        .iter()
+        .flat_map(|f| pdus(f))
+        .filter(|(cmd, ado, _)| *cmd == 5 && *ado == 0x09A0)
+        .collect();
+    assert_eq!(sync0.len(), NQ, "SYNC0 cycle time written to every drive");
+    for (_, _, d) in &sync0 {
+        assert_eq!(u32::from_le_bytes([d[0], d[1], d[2], d[3]]), 1_000_000);
+    }
+    // the reference clock's system time distributed (FRMW 0x0910) in
+    // the cyclic frames
+    let frmw = master
+        .iter()
+        .filter(|f| {
+            pdus(f)
+                .iter()
+                .any(|(cmd, ado, _)| *cmd == 14 && *ado == 0x0910)
+        })
+        .count();
+    assert!(frmw > 300, "{frmw} DC frames");
+    // SYNC0 activated (0x0981) on every drive
+    let active = master
+        .iter()
+        .flat_map(|f| pdus(f))
+        .filter(|(cmd, ado, d)| {
+            *cmd == 5 && *ado == 0x0981 && d.first().is_some_and(|b| b & 0x03 == 0x03)
+        })
+        .count();
+    assert_eq!(active, NQ, "SYNC0 activated on every drive");
 }
 
 #[test]

@@ -35,8 +35,10 @@
 pub mod replay;
 
 use crate::joint::{JointError, JointInterface, JointState};
-use ethercrab::subdevice_group::Op;
-use ethercrab::{MainDevice, MainDeviceConfig, PduStorage, SubDeviceGroup, Timeouts};
+use ethercrab::subdevice_group::{DcConfiguration, HasDc, Op};
+use ethercrab::{
+    DcSync, MainDevice, MainDeviceConfig, PduStorage, RegisterAddress, SubDeviceGroup, Timeouts,
+};
 use std::time::Duration;
 use walkmimic_core::cia402::{self, Drive, FaultPolicy, Goal, JointScaling};
 use walkmimic_core::robot::{MODEL, NQ};
@@ -150,10 +152,21 @@ pub struct EthercatStats {
     pub last_wkc: u16,
 }
 
+type Group<DC> = SubDeviceGroup<MAX_SUBDEVICES, PDI_LEN, ethercrab::DefaultLock, Op, DC>;
+
+/// The ring in OP, with or without distributed clocks.
+enum Ring {
+    Plain(Group<ethercrab::subdevice_group::NoDc>),
+    Dc(Group<HasDc>),
+}
+
+/// Largest SubDevice clock deviation (ns) before SYNC0 is started.
+pub const DC_ALIGNED_NS: u32 = 1_000;
+
 /// The running EtherCAT robot (see the [module docs](self)).
 pub struct EthercatRobot {
     maindevice: &'static MainDevice<'static>,
-    group: Option<SubDeviceGroup<MAX_SUBDEVICES, PDI_LEN, ethercrab::DefaultLock, Op>>,
+    group: Option<Ring>,
     cfg: EthercatConfig,
     /// Group index of each joint's SubDevice.
     slot: [usize; NQ],
@@ -269,10 +282,69 @@ impl EthercatRobot {
             })
             .map_err(sdo)?;
         }
-        let group = block_on(group.into_op(maindevice))
-            .map_err(|e| backend(format!("EtherCAT PRE-OP -> OP: {e}")))?;
+        let mut group = group;
+        let ring = if cfg.dc {
+            for mut sd in group.iter_mut(maindevice) {
+                sd.set_dc_sync(DcSync::Sync0);
+            }
+            let group = block_on(group.into_pre_op_pdi(maindevice))
+                .map_err(|e| backend(format!("EtherCAT PRE-OP process data: {e}")))?;
+            // align the SubDevice clocks (static drift compensation frames)
+            let mut aligned = false;
+            for _ in 0..2000 {
+                block_on(group.tx_rx_sync_system_time(maindevice))
+                    .map_err(|e| backend(format!("EtherCAT DC alignment: {e}")))?;
+                let mut worst = 0u32;
+                for sd in group.iter(maindevice) {
+                    let v: u32 =
+                        block_on(sd.register_read::<u32>(RegisterAddress::DcSystemTimeDifference))
+                            .map_err(|e| backend(format!("EtherCAT DC deviation: {e}")))?;
+                    // sign-magnitude: the top bit is the sign
+                    worst = worst.max(v & 0x7FFF_FFFF);
+                }
+                if worst < DC_ALIGNED_NS {
+                    aligned = true;
+                    break;
+                }
+            }
+            if !aligned {
+                return Err(backend("EtherCAT DC: the SubDevice clocks did not align"));
+            }
+            let group = block_on(group.configure_dc_sync(
+                maindevice,
+                DcConfiguration {
+                    start_delay: Duration::from_millis(100),
+                    sync0_period: cfg.period,
+                    sync0_shift: cfg.period / 2,
+                },
+            ))
+            .map_err(|e| backend(format!("EtherCAT DC SYNC0: {e}")))?;
+            let group = block_on(group.into_safe_op(maindevice))
+                .map_err(|e| backend(format!("EtherCAT PRE-OP -> SAFE-OP: {e}")))?;
+            let group = block_on(group.request_into_op(maindevice))
+                .map_err(|e| backend(format!("EtherCAT SAFE-OP -> OP: {e}")))?;
+            let mut op = false;
+            for _ in 0..10_000 {
+                let r = block_on(group.tx_rx_dc(maindevice))
+                    .map_err(|e| backend(format!("EtherCAT cycle: {e}")))?;
+                if r.all_op() {
+                    op = true;
+                    break;
+                }
+                std::thread::sleep(cfg.period);
+            }
+            if !op {
+                return Err(backend("EtherCAT: the SubDevices did not all reach OP"));
+            }
+            Ring::Dc(group)
+        } else {
+            Ring::Plain(
+                block_on(group.into_op(maindevice))
+                    .map_err(|e| backend(format!("EtherCAT PRE-OP -> OP: {e}")))?,
+            )
+        };
         for (j, &s) in slot.iter().enumerate() {
-            let sd = group.subdevice(maindevice, s).map_err(backend)?;
+            let sd = ring.subdevice(maindevice, s).map_err(backend)?;
             let io = sd.io_raw();
             let (i, o) = (io.inputs(), io.outputs());
             if i.len() < IN_LEN || o.len() < OUT_LEN {
@@ -284,10 +356,10 @@ impl EthercatRobot {
                 )));
             }
         }
-        let expected_wkc = 3 * group.len() as u16;
+        let expected_wkc = 3 * ring.len() as u16;
         let mut robot = EthercatRobot {
             maindevice,
-            group: Some(group),
+            group: Some(ring),
             drives: [Drive::new(Goal::Enabled, cfg.faults); NQ],
             cfg,
             slot,
@@ -349,16 +421,15 @@ impl EthercatRobot {
                 b[6] = cia402::mode::CSP as u8;
             }
         }
-        let r = block_on(group.tx_rx(self.maindevice))
-            .map_err(|e| backend(format!("EtherCAT cycle: {e}")))?;
+        let wkc = group.tx_rx(self.maindevice)?;
         self.stats.cycles += 1;
-        self.stats.last_wkc = r.working_counter;
+        self.stats.last_wkc = wkc;
         let mut err: Option<String> = None;
-        if r.working_counter != self.stats.expected_wkc {
+        if wkc != self.stats.expected_wkc {
             self.stats.wkc_errors += 1;
             err = Some(format!(
                 "working counter {} instead of {}",
-                r.working_counter, self.stats.expected_wkc
+                wkc, self.stats.expected_wkc
             ));
         }
         let mut all_done = true;
@@ -419,10 +490,20 @@ impl EthercatRobot {
             std::thread::sleep(self.cfg.period);
         }
         if let Some(g) = self.group.take() {
+            let md = self.maindevice;
             block_on(async {
-                let g = g.into_safe_op(self.maindevice).await?;
-                let g = g.into_pre_op(self.maindevice).await?;
-                g.into_init(self.maindevice).await.map(|_| ())
+                match g {
+                    Ring::Plain(g) => {
+                        let g = g.into_safe_op(md).await?;
+                        let g = g.into_pre_op(md).await?;
+                        g.into_init(md).await.map(|_| ())
+                    }
+                    Ring::Dc(g) => {
+                        let g = g.into_safe_op(md).await?;
+                        let g = g.into_pre_op(md).await?;
+                        g.into_init(md).await.map(|_| ())
+                    }
+                }
             })
             .map_err(|e| backend(format!("EtherCAT OP -> INIT: {e}")))?;
         }
@@ -439,6 +520,38 @@ impl EthercatRobot {
         } else {
             Err(backend("the drives did not all disable"))
         }
+    }
+}
+
+impl Ring {
+    fn subdevice<'a>(
+        &'a self,
+        md: &'a MainDevice<'a>,
+        index: usize,
+    ) -> Result<
+        ethercrab::SubDeviceRef<'a, ethercrab::SubDevicePdi<'a, PDI_LEN, ethercrab::DefaultLock>>,
+        ethercrab::error::Error,
+    > {
+        match self {
+            Ring::Plain(g) => g.subdevice(md, index),
+            Ring::Dc(g) => g.subdevice(md, index),
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Ring::Plain(g) => g.len(),
+            Ring::Dc(g) => g.len(),
+        }
+    }
+
+    /// One exchange; the working counter.
+    fn tx_rx(&self, md: &'static MainDevice<'static>) -> Result<u16, JointError> {
+        let r = match self {
+            Ring::Plain(g) => block_on(g.tx_rx(md)).map(|r| r.working_counter),
+            Ring::Dc(g) => block_on(g.tx_rx_dc(md)).map(|r| r.working_counter),
+        };
+        r.map_err(|e| backend(format!("EtherCAT cycle: {e}")))
     }
 }
 
