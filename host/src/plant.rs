@@ -84,7 +84,12 @@ impl KinematicPlant {
     /// A plant standing at `(base, q)`, ticking every `dt` seconds.
     pub fn new(base: Pose, q: [f64; NQ], dt: f64, noise: PlantNoise) -> Result<Self, JointError> {
         check_command(&q)?;
-        if noise.zmp_delay_ticks > MAX_DELAY || !(noise.zmp_std >= 0.0) || !(dt > 0.0) {
+        if noise.zmp_delay_ticks > MAX_DELAY
+            || noise.zmp_std.is_nan()
+            || noise.zmp_std < 0.0
+            || dt.is_nan()
+            || dt <= 0.0
+        {
             return Err(JointError::Backend(format!(
                 "plant settings out of range: delay {} ticks (max {MAX_DELAY}), noise {} m, dt {dt}",
                 noise.zmp_delay_ticks, noise.zmp_std
