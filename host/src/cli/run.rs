@@ -96,10 +96,62 @@ pub struct Args {
     /// BVH: the file is Z-up (default Y-up).
     #[arg(long)]
     pub z_up: bool,
+    /// EtherCAT: the robot sidecar with the `[ethercat]` section (default:
+    /// `$WALKMIMIC_ROBOT` or robots/toro.toml).
+    #[arg(long, value_name = "FILE")]
+    pub sidecar: Option<PathBuf>,
+    /// EtherCAT: how long a frame may take to come back (ms; an emulated
+    /// ring on a virtual machine needs far more than a real one).
+    #[arg(long, value_name = "MS", default_value_t = 100.0)]
+    pub pdu_timeout_ms: f64,
     /// Kinematic robot: where it starts, as a fraction of the start pose's
     /// joint angles (0 = all joints at zero, 1 = already at the start pose).
     #[arg(long, value_name = "X", default_value_t = 0.5)]
     pub plant_start: f64,
+}
+
+/// The joint interface of a run.
+enum Backend {
+    Kinematic,
+    #[cfg(feature = "ethercat")]
+    Ethercat(String, Box<crate::ethercat::EthercatConfig>),
+}
+
+#[cfg(not(feature = "ethercat"))]
+fn ethercat_backend(r: &str, _a: &Args) -> Result<Backend, Box<dyn std::error::Error>> {
+    Err(format!(
+        "--robot {r}: this walkmimic was built without the EtherCAT backend (cargo feature `ethercat`)"
+    )
+    .into())
+}
+
+#[cfg(feature = "ethercat")]
+fn ethercat_backend(r: &str, a: &Args) -> Result<Backend, Box<dyn std::error::Error>> {
+    let iface = r.trim_start_matches("ethercat:");
+    if iface.is_empty() {
+        return Err("--robot ethercat:IFACE needs an interface name".into());
+    }
+    let sidecar = a.sidecar.clone().unwrap_or_else(|| {
+        std::path::PathBuf::from(
+            std::env::var("WALKMIMIC_ROBOT").unwrap_or_else(|_| "robots/toro.toml".into()),
+        )
+    });
+    let s = walkmimic_codegen::Sidecar::read(&sidecar)?;
+    let spec = s.ethercat.as_ref().ok_or_else(|| {
+        format!(
+            "{}: no [ethercat] section (see robots/README.md); pass the robot's sidecar with --sidecar",
+            sidecar.display()
+        )
+    })?;
+    let mut cfg = crate::ethercat::EthercatConfig::from_sidecar(
+        spec,
+        std::time::Duration::from_secs_f64(a.period_ms * 1e-3),
+    )?;
+    if !(a.pdu_timeout_ms > 0.0 && a.pdu_timeout_ms.is_finite()) {
+        return Err(format!("--pdu-timeout-ms {} is not positive", a.pdu_timeout_ms).into());
+    }
+    cfg.pdu_timeout = std::time::Duration::from_secs_f64(a.pdu_timeout_ms * 1e-3);
+    Ok(Backend::Ethercat(iface.to_string(), Box::new(cfg)))
 }
 
 /// The kinematic plant standing at `fraction` of the start pose's angles,
@@ -202,16 +254,11 @@ pub fn execute(
         return Err(format!("--duration {d} is not positive").into());
     }
     let backend = match a.robot.as_str() {
-        "kinematic" => "kinematic",
+        "kinematic" => Backend::Kinematic,
         "mujoco" => {
             return Err("--robot mujoco: the MuJoCo joint interface is not wired into `walkmimic run` yet (use --robot kinematic)".into());
         }
-        r if r.starts_with("ethercat:") => {
-            return Err(format!(
-                "--robot {r}: this walkmimic was built without the EtherCAT backend (cargo feature `ethercat`)"
-            )
-            .into());
-        }
+        r if r.starts_with("ethercat:") => ethercat_backend(r, &a)?,
         r => {
             return Err(
                 format!("--robot {r}: expected kinematic, mujoco or ethercat:IFACE").into(),
@@ -304,16 +351,49 @@ pub fn execute(
     };
     let plant_start = a.plant_start;
     let input_name = a.input.clone();
+    #[cfg_attr(not(feature = "ethercat"), allow(unused_variables))]
+    let rt_priority = a.priority;
     let result = run_in_thread(move || -> Result<serde_json::Value, String> {
         let mut controller = Box::new(Controller::EMPTY);
         controller
             .init(&params)
             .map_err(|e| format!("controller: {e}"))?;
-        let mut plant =
-            plant_at_fraction(&controller, plant_start, dt).map_err(|e| e.to_string())?;
-        let report =
-            run_live(&mut plant, &mut controller, input, &opts).map_err(|e| e.to_string())?;
-        let mut json = report_json(&report, plant.name(), &input_name);
+        let (report, mut json) = match backend {
+            Backend::Kinematic => {
+                let mut plant =
+                    plant_at_fraction(&controller, plant_start, dt).map_err(|e| e.to_string())?;
+                let report = run_live(&mut plant, &mut controller, input, &opts)
+                    .map_err(|e| e.to_string())?;
+                let json = report_json(&report, plant.name(), &input_name);
+                (report, json)
+            }
+            #[cfg(feature = "ethercat")]
+            Backend::Ethercat(iface, cfg) => {
+                use crate::ethercat::{EthercatRobot, Transport};
+                let mut robot = EthercatRobot::connect(*cfg, Transport::Interface(iface.clone()))
+                    .map_err(|e| format!("--robot ethercat:{iface}: {e}"))?;
+                // the frame I/O thread serves the control thread: real-time too
+                if rt_priority > 1 {
+                    let prio = (rt_priority - 5).max(1);
+                    if let Err(e) = crate::rt::thread::set_priority_by_name("ethercat-io", prio) {
+                        eprintln!(
+                            "walkmimic run: warning: SCHED_FIFO {prio} for the EtherCAT I/O thread failed: {e}"
+                        );
+                    }
+                }
+                let run = run_live(&mut robot, &mut controller, input, &opts);
+                // the orderly shutdown whatever happened
+                let down = robot.shutdown();
+                let report = run.map_err(|e| e.to_string())?;
+                let mut json = report_json(&report, "ethercat", &input_name);
+                json["ethercat"] = serde_json::json!({
+                    "interface": iface,
+                    "stats": robot.stats(),
+                    "shutdown": down.err().map(|e| e.to_string()),
+                });
+                (report, json)
+            }
+        };
         json["ok"] = serde_json::json!(!matches!(
             report.reason,
             Some(
@@ -327,7 +407,6 @@ pub fn execute(
         ));
         Ok(json)
     })?;
-    let _ = backend;
     Ok(result)
 }
 

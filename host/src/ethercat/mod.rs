@@ -566,7 +566,18 @@ impl JointInterface for EthercatRobot {
     }
 
     fn write(&mut self, q_cmd: &[f64; NQ]) -> Result<(), JointError> {
-        crate::joint::check_command(q_cmd)?;
+        // Within the limits, or (a robot found outside them) no further out
+        // than it is: the shaper brings it back in.
+        for (joint, (&value, j)) in q_cmd.iter().zip(MODEL.joints.iter()).enumerate() {
+            if !value.is_finite() {
+                return Err(JointError::NotFinite { joint });
+            }
+            let q = self.q[joint];
+            let (lo, hi) = (j.limits.lower.min(q), j.limits.upper.max(q));
+            if value < lo - 1e-9 || value > hi + 1e-9 {
+                return Err(JointError::CommandOutOfLimits { joint, value });
+            }
+        }
         for (j, &q) in q_cmd.iter().enumerate() {
             self.target[j] = self.cfg.drives[j]
                 .scaling
