@@ -186,8 +186,9 @@ pub struct TickStats {
     /// (100 ns buckets to 102 µs, then 6.4 µs buckets to 6.7 ms).
     pub compute: Histogram,
     /// CPU time of a tick's work on its own thread (same buckets as
-    /// `compute`): the tick's own cost, without preemption or stalls of the
-    /// (virtual) machine, which `compute` includes.
+    /// `compute`): the tick's own cost without preemption by other threads
+    /// (a stall of a virtual CPU without steal-time accounting still
+    /// counts), which `compute` includes.
     pub cpu: Histogram,
     /// Ticks that ended after the next deadline (wake-up latency plus
     /// compute longer than a period).

@@ -20,8 +20,9 @@ pub fn monotonic_ns() -> i64 {
 }
 
 /// CPU time of the calling thread (ns, `CLOCK_THREAD_CPUTIME_ID`): the
-/// thread's own compute, without the time it was preempted or its
-/// (virtual) CPU was stalled.
+/// thread's own compute, without the time it was preempted (a stalled
+/// virtual CPU may still count, where the guest has no steal-time
+/// accounting).
 #[inline]
 pub fn thread_cpu_ns() -> i64 {
     let mut ts = libc::timespec {
