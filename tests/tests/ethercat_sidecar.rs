@@ -8,11 +8,13 @@ use walkmimic_codegen::Sidecar;
 use walkmimic_core::cia402::JointScaling;
 
 fn toro_with(section: &str) -> Result<Sidecar, String> {
-    let base =
-        std::fs::read_to_string(walkmimic_tests::workspace_root().join("robots/toro.toml"))
-            .unwrap();
-    Sidecar::parse(&format!("{base}\n{section}"), Path::new("toro+ethercat.toml"))
-        .map_err(|e| e.to_string())
+    let base = std::fs::read_to_string(walkmimic_tests::workspace_root().join("robots/toro.toml"))
+        .unwrap();
+    Sidecar::parse(
+        &format!("{base}\n{section}"),
+        Path::new("toro+ethercat.toml"),
+    )
+    .map_err(|e| e.to_string())
 }
 
 fn leg_joints(s: &Sidecar) -> Vec<String> {
@@ -82,7 +84,10 @@ fn a_complete_section_parses_and_gives_the_scalings() {
 #[test]
 fn bad_sections_are_errors_naming_the_joint() {
     let missing = toro_with(&section(Some(3), |_, _| {})).unwrap_err();
-    assert!(missing.contains("r_knee") && missing.contains("no drive"), "{missing}");
+    assert!(
+        missing.contains("r_knee") && missing.contains("no drive"),
+        "{missing}"
+    );
     let dup = toro_with(&section(None, |k, l| {
         if k == 5 {
             *l = l.replace("position = 5", "position = 4");
@@ -96,7 +101,10 @@ fn bad_sections_are_errors_naming_the_joint() {
         }
     }))
     .unwrap_err();
-    assert!(cpr.contains("r_hip_yaw") && cpr.contains("counts_per_rad"), "{cpr}");
+    assert!(
+        cpr.contains("r_hip_yaw") && cpr.contains("counts_per_rad"),
+        "{cpr}"
+    );
     let dir = toro_with(&section(None, |k, l| {
         if k == 0 {
             *l = l.replace("direction = 1", "direction = 2");
@@ -116,5 +124,8 @@ fn bad_sections_are_errors_naming_the_joint() {
         section(None, |_, _| {})
     ))
     .unwrap_err();
-    assert!(extra.contains("torso_yaw") && extra.contains("not a leg joint"), "{extra}");
+    assert!(
+        extra.contains("torso_yaw") && extra.contains("not a leg joint"),
+        "{extra}"
+    );
 }
