@@ -12,9 +12,9 @@
 //!
 //! The BVH clips are 30 Hz: the default stale timeout (100 ms, three
 //! sample periods) is tested with the 100 Hz C3D in `run_faults.rs`; here
-//! it is 250 ms, because these virtual machines stall for tens of
-//! milliseconds and a stall of the sender or of the loop would end the walk
-//! early.
+//! it is 400 ms, because these virtual machines stall for tens (now and
+//! then more than a hundred) of milliseconds and a stall of the sender or
+//! of the loop would end the walk early.
 //!
 //! `e2e_*` check what the real-time host guarantees: the run imitates until
 //! the stream ends, stops safely, every command within the limits, no
@@ -96,7 +96,7 @@ fn e2e(name: &str) -> E2e {
     let sender = UdpSocket::bind("127.0.0.1:0").unwrap();
     let j = run_udp(
         sender.local_addr().unwrap(),
-        &["--stale-ms", "250"],
+        &["--stale-ms", "400"],
         |target| send(&stream, &sender, target),
     );
     let h0 = j["times"]["imitating_human_time"].as_f64().unwrap();
