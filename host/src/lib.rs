@@ -12,8 +12,8 @@ pub mod joint;
 pub mod lifecycle;
 #[cfg(feature = "mujoco")]
 pub mod mujoco;
-pub mod patterns;
 pub mod mvn_net;
+pub mod patterns;
 pub mod plant;
 pub mod recording;
 pub mod report;

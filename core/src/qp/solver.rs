@@ -400,7 +400,7 @@ impl<const N: usize, const ME: usize, const MI: usize> Workspace<N, ME, MI> {
         let mut pending = false;
         let mut refined_mode = false;
         let mut any_aside = false;
-        let mut residual = f64::INFINITY;
+        let mut residual: f64;
         let mut best_obj = f64::NEG_INFINITY;
         let mut no_rise = 0u32;
         loop {

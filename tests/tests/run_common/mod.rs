@@ -25,11 +25,18 @@ pub fn free_port() -> u16 {
         .port()
 }
 
+/// Serialises the live runs of one test binary.
+static LIVE_RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Runs `walkmimic run --input udp://127.0.0.1:PORT --robot kinematic
 /// --json --sender SENDER <extra>` in this process; once the robot is at
 /// its start pose, `stream(target)` is called (on this thread) to send the
 /// human. Returns the JSON summary.
 pub fn run_udp(sender: SocketAddr, extra: &[&str], stream: impl FnOnce(SocketAddr)) -> Value {
+    // One live run at a time: each pins a SCHED_FIFO control thread to the
+    // same CPU, and two of them at once (the test harness runs tests in
+    // parallel) starve each other's receivers on a 2-core machine.
+    let _one_at_a_time = LIVE_RUN.lock().unwrap_or_else(|e| e.into_inner());
     let port = free_port();
     let target: SocketAddr = format!("127.0.0.1:{port}").parse().unwrap();
     let mut argv: Vec<String> = [
