@@ -453,7 +453,6 @@ impl Tracker {
             let contact = frame.support.in_contact(side) && !released;
             let half = (frame.phase_duration / 2.0).max(dt);
             let switch = self.params.switch_duration.min(half / 2.0);
-            let vel = self.data_sole_velocity(side);
             let foot = &mut self.feet[i];
             let new_phase = if contact {
                 FootPhase::Contact
@@ -481,7 +480,7 @@ impl Tracker {
                         let to_task =
                             |v: [f64; 3]| [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]];
                         let cur = to_task([p.x, p.y, p.z]);
-                        let v = to_task(vel);
+                        let v = to_task(sole_velocity(&self.data, &self.v_prev, side));
                         let goal = to_task([fp.position[0], fp.position[1], fp_ground()]);
                         let remaining = (frame.phase_duration - frame.phase_elapsed).max(dt);
                         for k in 0..3 {
@@ -540,19 +539,6 @@ impl Tracker {
         Ok(targets)
     }
 
-    fn data_sole_velocity(&self, side: Side) -> [f64; 3] {
-        let mut j = nalgebra::SMatrix::<f64, 6, NV>::zeros();
-        let _ = crate::kinematics::frame_jacobian(
-            &MODEL,
-            &self.data,
-            ROBOT.legs[side.index()].sole_frame,
-            &mut j,
-        );
-        let v = SVector::<f64, NV>::from(self.v_prev);
-        let lin = j.fixed_rows::<3>(0) * v;
-        [lin[0], lin[1], lin[2]]
-    }
-
     /// One control tick: references from `frame`, measurement `m`; returns
     /// the commanded joint positions and the diagnostics.
     pub fn step(
@@ -587,19 +573,21 @@ impl Tracker {
         let base_from_sole = frame_placement(&MODEL, &self.measured, sole)?;
         let world_from_sole = frame_placement(&MODEL, &self.data, sole)?;
         let base_meas = world_from_sole * base_from_sole.inverse();
-        forward_kinematics(&MODEL, &mut self.measured, &base_meas, &SVector::from(m.q))?;
+        // `measured` holds the encoders' kinematics relative to the base;
+        // the base placement is a rigid motion of all of it
         crate::kinematics::center_of_mass(&MODEL, &mut self.measured);
-        let c_r = self.measured.com;
+        let c_r = base_meas.transform_point(&self.measured.com.into()).coords;
         let p_r = match m.zmp {
             ZmpSource::Point(p) => p,
             ZmpSource::Wrenches(w) => {
                 let mut soles = [[0.0; 3]; 2];
                 for side in Side::BOTH {
-                    let s = frame_placement(
-                        &MODEL,
-                        &self.measured,
-                        ROBOT.legs[side.index()].sole_frame,
-                    )?;
+                    let s = base_meas
+                        * frame_placement(
+                            &MODEL,
+                            &self.measured,
+                            ROBOT.legs[side.index()].sole_frame,
+                        )?;
                     soles[side.index()] = [
                         s.translation.vector.x,
                         s.translation.vector.y,
@@ -769,6 +757,20 @@ impl Tracker {
         };
         Ok((self.q, report))
     }
+}
+
+/// Linear velocity (world) of `side`'s sole origin under the generalised
+/// velocity `v` (needed only when a landing trajectory starts).
+fn sole_velocity(data: &Data<NQ, NV>, v: &[f64; NV], side: Side) -> [f64; 3] {
+    let mut j = nalgebra::SMatrix::<f64, 6, NV>::zeros();
+    let _ = crate::kinematics::frame_jacobian(
+        &MODEL,
+        data,
+        ROBOT.legs[side.index()].sole_frame,
+        &mut j,
+    );
+    let lin = j.fixed_rows::<3>(0) * SVector::<f64, NV>::from(*v);
+    [lin[0], lin[1], lin[2]]
 }
 
 /// Height of the ground plane (world z).
