@@ -155,6 +155,11 @@ fn garbage_and_foreign_datagrams_are_ignored_and_counted() {
     assert_eq!(malformed, sent_garbage, "{rx}");
     assert_eq!(rx["foreign"].as_u64(), Some(sent_foreign));
     assert_eq!(rx["published"].as_u64(), Some(rec.samples.len() as u64));
+    if j["rt"]["sched_fifo"] == "ok" {
+        // the receiver runs real-time below the control thread (80 - 10),
+        // or the three senders at 60 starve it on two cores
+        assert_eq!(rx["priority"].as_i64(), Some(70), "{rx}");
+    }
     assert_walked_until_the_stream_ended(&j, last);
     assert_within_limits(&j, DEFAULT_ACCELERATION);
 }

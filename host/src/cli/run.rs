@@ -284,25 +284,18 @@ pub fn execute(
                 ),
                 None => None,
             };
+            // the receiver feeds the control thread: real-time too, below it
+            let priority = (a.priority > 1).then(|| (a.priority - 10).max(1));
             let (receiver, reader) = Receiver::spawn(ReceiverConfig {
                 bind,
                 sender,
                 character_id: a.character_id,
+                priority,
                 ..Default::default()
             })
             .map_err(|e| format!("--input {}: {e}", a.input))?;
-            // the receiver feeds the control thread: real-time too, below it
-            if a.priority > 1 {
-                let prio = (a.priority - 10).max(1);
-                match crate::rt::thread::set_priority_by_name("mvn-rx", prio) {
-                    Ok(n) if n > 0 => {}
-                    Ok(_) => eprintln!(
-                        "walkmimic run: warning: receiver thread not found for SCHED_FIFO"
-                    ),
-                    Err(e) => eprintln!(
-                        "walkmimic run: warning: SCHED_FIFO {prio} for the receiver thread failed: {e}"
-                    ),
-                }
+            if let Some(Err(e)) = receiver.priority() {
+                eprintln!("walkmimic run: warning: the receiver thread: {e}");
             }
             if !a.json {
                 eprintln!(
@@ -375,10 +368,14 @@ pub fn execute(
                 // the frame I/O thread serves the control thread: real-time too
                 if rt_priority > 1 {
                     let prio = (rt_priority - 5).max(1);
-                    if let Err(e) = crate::rt::thread::set_priority_by_name("ethercat-io", prio) {
-                        eprintln!(
+                    match crate::rt::thread::set_priority_by_name("ethercat-io", prio) {
+                        Ok(n) if n > 0 => {}
+                        Ok(_) => eprintln!(
+                            "walkmimic run: warning: EtherCAT I/O thread not found for SCHED_FIFO"
+                        ),
+                        Err(e) => eprintln!(
                             "walkmimic run: warning: SCHED_FIFO {prio} for the EtherCAT I/O thread failed: {e}"
-                        );
+                        ),
                     }
                 }
                 let run = run_live(&mut robot, &mut controller, input, &opts);

@@ -51,6 +51,11 @@ pub struct ReceiverConfig {
     /// such as `walkmimic mvn listen` that want every sample; the real-time
     /// thread reads the handoff instead.
     pub sink: Option<std::sync::mpsc::SyncSender<LiveSample>>,
+    /// Run the receiver thread under `SCHED_FIFO` at this priority (it
+    /// feeds the control thread, so it should be real-time too, below it).
+    /// The thread sets it on itself before it reads its first datagram;
+    /// [`Receiver::priority`] tells how that went.
+    pub priority: Option<i32>,
 }
 
 impl Default for ReceiverConfig {
@@ -61,6 +66,7 @@ impl Default for ReceiverConfig {
             character_id: 0,
             thread_name: "mvn-rx".into(),
             sink: None,
+            priority: None,
         }
     }
 }
@@ -107,6 +113,9 @@ pub struct ReceiverStats {
     pub sink_dropped: u64,
     /// Malformed datagrams by error kind (only kinds that occurred).
     pub malformed: Vec<(String, u64)>,
+    /// The `SCHED_FIFO` priority the receiver thread runs at (`None`: not
+    /// asked for, or it could not be set).
+    pub priority: Option<i32>,
 }
 
 impl ReceiverStats {
@@ -154,6 +163,7 @@ impl Counters {
                     (n > 0).then(|| (k.name().to_string(), n))
                 })
                 .collect(),
+            priority: None,
         }
     }
 }
@@ -164,6 +174,7 @@ pub struct Receiver {
     stop: Arc<AtomicBool>,
     counters: Arc<Counters>,
     thread: Option<JoinHandle<()>>,
+    priority: Option<Result<i32, String>>,
 }
 
 impl Receiver {
@@ -185,9 +196,16 @@ impl Receiver {
         let counters = Arc::new(Counters::default());
         let mut state = State::new(cfg.clone(), writer, counters.clone());
         let stop2 = stop.clone();
+        let (told, priority_set) = std::sync::mpsc::sync_channel(1);
         let thread = std::thread::Builder::new()
             .name(cfg.thread_name.clone())
             .spawn(move || {
+                if let Some(prio) = cfg.priority {
+                    let r = crate::rt::thread::set_current_priority(prio)
+                        .map(|()| prio)
+                        .map_err(|e| format!("SCHED_FIFO {prio}: {e}"));
+                    let _ = told.send(r);
+                }
                 // Allocated once, before the loop.
                 let mut buf = vec![0u8; 65_536];
                 while !stop2.load(Ordering::Relaxed) {
@@ -202,15 +220,28 @@ impl Receiver {
                     }
                 }
             })?;
+        // wait for the thread's own report (it sends one only when asked)
+        let priority = cfg.priority.map(|_| {
+            priority_set
+                .recv()
+                .unwrap_or_else(|_| Err("the receiver thread ended before setting it".into()))
+        });
         Ok((
             Receiver {
                 local_addr,
                 stop,
                 counters,
                 thread: Some(thread),
+                priority,
             },
             reader,
         ))
+    }
+
+    /// The outcome of [`ReceiverConfig::priority`]: `None` when none was
+    /// asked for, else the priority the thread runs at or why it could not.
+    pub fn priority(&self) -> Option<&Result<i32, String>> {
+        self.priority.as_ref()
     }
 
     /// The bound address.
@@ -220,13 +251,16 @@ impl Receiver {
 
     /// Current statistics.
     pub fn stats(&self) -> ReceiverStats {
-        self.counters.snapshot()
+        ReceiverStats {
+            priority: self.priority.as_ref().and_then(|p| p.as_ref().ok().copied()),
+            ..self.counters.snapshot()
+        }
     }
 
     /// Stops the thread and returns the final statistics.
     pub fn stop(mut self) -> ReceiverStats {
         self.shutdown();
-        self.counters.snapshot()
+        self.stats()
     }
 
     fn shutdown(&mut self) {

@@ -242,6 +242,15 @@ pub fn apply(cfg: &RtConfig) -> RtSetup {
     }
 }
 
+/// Puts the calling thread under `SCHED_FIFO` at `priority`.
+pub fn set_current_priority(priority: i32) -> std::io::Result<()> {
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
+    // SAFETY: `param` is valid; pid 0 is the calling thread.
+    os_result(unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) })
+}
+
 /// Puts every thread of this process named `name` (as the kernel shows
 /// it, at most 15 bytes) under `SCHED_FIFO` at `priority`, e.g. the
 /// network receiver that feeds the control thread. Returns how many
