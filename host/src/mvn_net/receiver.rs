@@ -252,7 +252,10 @@ impl Receiver {
     /// Current statistics.
     pub fn stats(&self) -> ReceiverStats {
         ReceiverStats {
-            priority: self.priority.as_ref().and_then(|p| p.as_ref().ok().copied()),
+            priority: self
+                .priority
+                .as_ref()
+                .and_then(|p| p.as_ref().ok().copied()),
             ..self.counters.snapshot()
         }
     }
