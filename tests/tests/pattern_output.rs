@@ -86,13 +86,15 @@ fn outputs_describe_the_delayed_walk() {
                     for (i, v) in s.via.iter().enumerate() {
                         assert!((v.time - (s.t_start + i as f64 * dt)).abs() < 1e-9);
                     }
-                    // The swing foot is lifted in the middle of its swing.
-                    let mid = s.via[s.via.len() / 2].position[2];
+                    // The swing foot is lifted during its swing and never
+                    // goes below the ground.
+                    let top = s.via.iter().map(|v| v.position[2]).fold(0.0, f64::max);
                     assert!(
-                        mid > 0.0,
-                        "{name}: swing of {swing:?} at {:.3} s has height {mid}",
+                        top > 0.01,
+                        "{name}: swing of {swing:?} at {:.3} s lifts the foot {top} m",
                         s.t_start
                     );
+                    assert!(s.via.iter().all(|v| v.position[2] >= 0.0));
                 }
                 // After the shift, the reference ZMP is on the support sole
                 // and moves only forward along it.

@@ -290,10 +290,11 @@ fn step_lengths_scale_with_the_leg_length() {
                 (mean - 1.0).abs() <= 0.15,
                 "{name}: mean step ratio {mean:.3} of the scaled human step"
             );
-            if marionette == MarionetteAngles::Limited {
-                // Without the velocity saturation every step is the human's,
-                // scaled. (With it, a swing faster than the robot's joints
-                // shortens the step, as in [P] V.)
+            if marionette == PatternParams::DEFAULT.marionette {
+                // The default marionette (no velocity saturation): every
+                // step is the human's, scaled. (With the saturation, a swing
+                // faster than the robot's joints shortens the step, as in
+                // [P] V; only the mean is held to 15 % then.)
                 assert!(
                     lo >= 0.85 && hi <= 1.15,
                     "{name}: step ratios {lo:.3} .. {hi:.3}"

@@ -26,12 +26,14 @@
 //!
 //! ```text
 //!   xy_i = f_S + r_xy(t_i) + (1 − u_i) (f_F,prev − f_S − r_xy(t_0)),    u_i = i/(K − 1)
-//!   z_i  = r_z(t_i) − ((1 − u_i) r_z(t_0) + u_i r_z(t_1))
+//!   z_i  = max(0, r_z(t_i) − ((1 − u_i) r_z(t_0) + u_i r_z(t_1)))
 //!   yaw_i = yaw_F,prev + u_i (yaw_F − yaw_F,prev)
 //! ```
 //!
 //! so that the first via point is the footprint the foot lifts from, the
-//! last the one it lands on, and the height is zero at both ends.
+//! last the one it lands on, and the height is zero at both ends and never
+//! below the ground (a marionette foot that grazes the ground mid-swing,
+//! as a shuffling human's does, gives height zero there, not a dip).
 use super::ring::Ring;
 use super::stance::Stance;
 use crate::model::Side;
@@ -281,7 +283,8 @@ pub fn swing(
             position: [
                 support.position[0] + r[0] + (1.0 - u) * corr[0],
                 support.position[1] + r[1] + (1.0 - u) * corr[1],
-                r[2] - ((1.0 - u) * r0[2] + u * r1[2]),
+                // never below the ground the foot lifts from and lands on
+                (r[2] - ((1.0 - u) * r0[2] + u * r1[2])).max(0.0),
             ],
             yaw: yaw0 + u * (to.yaw - yaw0),
         };

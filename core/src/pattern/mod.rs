@@ -123,7 +123,10 @@ pub enum MarionetteAngles {
     Adapted,
     /// The mapped human angles clamped into the adaptation's position
     /// limits, without the tracking system's velocity saturation: the
-    /// footprints are the human's scaled to the robot's size.
+    /// footprints are the human's scaled to the robot's size (the default:
+    /// the robot walks on the human's footprints in task space, and the
+    /// QP, not the marionette, keeps its joints within their velocity
+    /// limits).
     Limited,
 }
 
@@ -136,7 +139,7 @@ impl PatternParams {
         zmp: ZmpParams::DEFAULT,
         preview: PreviewParams::DEFAULT,
         marionette_period: 0.01,
-        marionette: MarionetteAngles::Adapted,
+        marionette: MarionetteAngles::Limited,
     };
 }
 
