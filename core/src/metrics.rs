@@ -11,6 +11,10 @@
 //! (`σ = (1/T)∫ s² dt − μ²`); the standard deviation `sqrt(σ)` is reported
 //! too, and μ per knee. The other metrics are extremes over the run.
 
+/// How far inside the support polygon the ZMP must stay to count as
+/// balanced (m; the 1 cm).
+pub const BALANCE_MARGIN: f64 = 0.01;
+
 /// Running extremes and integrals of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Metrics {
@@ -24,6 +28,11 @@ pub struct Metrics {
     /// The same, leaving out the ticks within the exclusion window of a
     /// support change (see [`Metrics::record_zmp`]).
     pub zmp_margin_min_steady: f64,
+    /// Ticks outside the exclusion window with a ZMP margin.
+    pub zmp_steady_ticks: u64,
+    /// Of those, the ticks whose ZMP is at least [`BALANCE_MARGIN`] inside
+    /// the support polygon.
+    pub zmp_balanced_ticks: u64,
     /// Largest displacement of a foot in contact since its contact began (m).
     pub stance_slip_max: f64,
     /// Lowest COM height (m).
@@ -69,6 +78,8 @@ impl Metrics {
             per_knee_int: [0.0; 2],
             zmp_margin_min: f64::INFINITY,
             zmp_margin_min_steady: f64::INFINITY,
+            zmp_steady_ticks: 0,
+            zmp_balanced_ticks: 0,
             stance_slip_max: 0.0,
             com_height_min: f64::INFINITY,
             com_height_max: f64::NEG_INFINITY,
@@ -145,6 +156,20 @@ impl Metrics {
         self.zmp_margin_min = self.zmp_margin_min.min(margin);
         if !near_support_change {
             self.zmp_margin_min_steady = self.zmp_margin_min_steady.min(margin);
+            self.zmp_steady_ticks += 1;
+            if margin >= BALANCE_MARGIN {
+                self.zmp_balanced_ticks += 1;
+            }
+        }
+    }
+
+    /// Fraction of the steady ticks whose ZMP is at least
+    /// [`BALANCE_MARGIN`] inside the support polygon (NaN without any).
+    pub fn zmp_balanced_fraction(&self) -> f64 {
+        if self.zmp_steady_ticks == 0 {
+            f64::NAN
+        } else {
+            self.zmp_balanced_ticks as f64 / self.zmp_steady_ticks as f64
         }
     }
 

@@ -91,6 +91,13 @@ pub struct TickRecord {
     pub cascaded: bool,
     /// Whether the safe fallback command was used.
     pub fallback: bool,
+    /// Whether the QP's equalities were relaxed into costs this tick.
+    pub relaxed: bool,
+    /// Whether the COM-height row was lifted this tick.
+    pub com_height_released: bool,
+    /// Which feet the robot's sensors find loaded (normal force above
+    /// 10 N; both `false` without force sensing).
+    pub loaded: [bool; 2],
     /// Time of `Controller::step` (ns).
     pub tick_ns: u64,
 }
@@ -243,6 +250,11 @@ pub fn simulate_on<J: JointInterface>(
             iterations: 0,
             cascaded: false,
             fallback: false,
+            relaxed: false,
+            com_height_released: false,
+            loaded: state
+                .wrenches
+                .map_or([false; 2], |w| w.map(|f| f.force[2] > 10.0)),
             tick_ns,
         };
         if let (Some(r), Some(po), Some(frame)) = (out.report, out.pattern, out.frame) {
@@ -267,6 +279,8 @@ pub fn simulate_on<J: JointInterface>(
             rec.iterations = r.iterations;
             rec.cascaded = r.cascaded;
             rec.fallback = r.fallback;
+            rec.relaxed = r.relaxed;
+            rec.com_height_released = r.com_height_released;
             if prev_support != Some(frame.support) {
                 if prev_support.is_some() {
                     last_change_t = t;

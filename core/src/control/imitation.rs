@@ -8,11 +8,13 @@
 //! ```text
 //! min_v  w₁‖ω_ref,body − J_body,ori v‖² + w₂‖q̇_ref,knee − S_knee v‖²
 //!        + w₃‖ẋ_ref,swing,xz − J_swing,xz v‖² + λ‖v‖²                  [P] (4)
+//!        + w_k‖A_G,ang v‖²       (centroidal angular momentum, not in [P])
 //! s.t.   J_com,xy v = u                         (balance, [P] eq. 15)
 //!        J_foot,y,ori v = ẋ_ref,foot,y,ori      (both feet)
 //!        J_foot,xz v = h ẋ_ref,xz + (1 − h) J_foot,xz v_static
 //!                                               (dynamic, [P] eq. 14)
 //!        z̈_min Δt + ż_prev ≤ J_com,z v ≤ z̈_max Δt + ż_prev   ([P] eq. 11, 13)
+//!        J_foot,z v ≥ −√(2 a_f (z − z_ground))  (each foot with h < 1)
 //!        lb ≤ v ≤ ub  (joint velocity and position limits, knee [P] eq. 7)
 //! ```
 //! Every velocity reference carries a position feedback term so the tasks
@@ -25,7 +27,29 @@
 //! Knee bound (\[P\] eq. 7, with the minus sign eq. 6 lacks as printed):
 //! `max(q̇_min, (q_s − q)/Δt, −sqrt(2 (q − q_s) q̈_max)) ≤ q̇_knee`.
 //! Every joint also has `(q_min − q)/Δt ≤ q̇ ≤ (q_max − q)/Δt`, so the
-//! integrated command never leaves the position limits.
+//! integrated command never leaves the position limits, and approaches
+//! them no faster than `√(2 a (q − q_min))` ([`QpParams::limit_deceleration`]).
+//!
+//! Two rows beyond \[P\], both found necessary on the kinematic plant,
+//! whose multibody ZMP shows what the paper's kinematic tasks leave open:
+//! - **Floor.** A foot whose x/z target is off (swing, and while `h`
+//!   switches) has no height task; the knee-led swing dipped it up to
+//!   0.5 mm under the ground, where a real floor takes the weight (the
+//!   plant then hangs the robot from that foot, and the ZMP leaves the
+//!   stance foot). The row keeps it above ground, approaching it with at
+//!   most [`QpParams::floor_acc_max`].
+//! - **Angular momentum.** Knee tracking with the COM and the feet
+//!   prescribed moves the legs and the trunk against each other; the rate
+//!   of the resulting centroidal angular momentum `k` shifts the ZMP by
+//!   `k̇ / (M g)`. [`QpParams::w_momentum`] pulls `k` toward zero (humans
+//!   keep theirs small while walking). On the built-in walk it raises the
+//!   share of steady ticks with the ZMP 1 cm inside the feet from 59 % to
+//!   88 % (knee μ 0.159 → 0.151).
+//!
+//! When a QP is infeasible, the COM-height row is lifted first
+//! ([`release_com_height`]); only if that does not help are the
+//! equalities relaxed into weighted costs ([`relax_equalities`]), which
+//! can let a stance foot move.
 //!
 //! COM height acceleration (\[P\] eq. 10–11): with `e_m` the largest ZMP
 //! error the vertical COM motion may cause (per axis, from the sole size),
@@ -46,8 +70,8 @@ use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// Capacity of equality rows (the conventional QP needs `NV`).
 pub const ME: usize = NV;
-/// Capacity of general rows (the COM-height row).
-pub const MI: usize = 2;
+/// Capacity of general rows (the COM-height row and a floor row per foot).
+pub const MI: usize = 3;
 /// The QP type of the controller.
 pub type Qp = Problem<NV, ME, MI>;
 
@@ -69,6 +93,10 @@ pub struct QpParams {
     pub w_knee: f64,
     /// Swing-foot x/z weight `w₃ < w₂` (default 5).
     pub w_foot: f64,
+    /// Weight of the centroidal angular momentum `k = A_G,ang v` toward
+    /// zero (imitation only; default 100, 0 = off). The ZMP moves by `k̇ / (M g)`;
+    /// humans keep their whole-body angular momentum small while walking.
+    pub w_momentum: f64,
     /// Regularisation `λ` of every velocity (default 1e-3).
     pub regularisation: f64,
     /// Position feedback gain of the foot tasks (1/s, default 20).
@@ -88,6 +116,17 @@ pub struct QpParams {
     pub e_pxm: f64,
     /// The same in y (m; default: half the sole width minus 1 cm).
     pub e_pym: f64,
+    /// Deceleration (rad/s², default 40) with which a joint may approach
+    /// its position limits: `√(2 a (q − q_lower)) ≥ −q̇` and the mirror,
+    /// besides the one-tick bound `(q_lower − q)/Δt`. Without it a joint
+    /// runs into its limit at full speed and stops within one tick.
+    pub limit_deceleration: f64,
+    /// Largest downward deceleration of a foot whose x/z target is off
+    /// (m/s², default 5): its sole never goes below the ground, through
+    /// the row `ż ≥ −√(2 a (z − z_ground))` (and `ż ≥ k_foot (z_ground − z)`
+    /// once below). Without it the knee-led swing dips the foot under the
+    /// ground, where on a real floor it would carry the robot.
+    pub floor_acc_max: f64,
     /// Scale of the joint velocity limits (1 = the URDF's; \[P\]'s
     /// simulation released them; default 1).
     pub velocity_limit_scale: f64,
@@ -105,6 +144,7 @@ impl Default for QpParams {
             w_body: 500.0,
             w_knee: 50.0,
             w_foot: 5.0,
+            w_momentum: 100.0,
             regularisation: 1e-3,
             k_foot: 20.0,
             k_body: 20.0,
@@ -112,6 +152,8 @@ impl Default for QpParams {
             k_com_z: 20.0,
             knee_min: 5.0_f64.to_radians(),
             knee_acc_max: 30.0,
+            limit_deceleration: 40.0,
+            floor_acc_max: 5.0,
             e_pxm: ((sole.x_max - sole.x_min) / 2.0 - 0.02).max(0.01),
             e_pym: ((sole.y_max - sole.y_min) / 2.0 - 0.01).max(0.005),
             velocity_limit_scale: 1.0,
@@ -173,6 +215,8 @@ impl QpParams {
             ("k_com_z", self.k_com_z),
             ("knee_min", self.knee_min),
             ("knee_acc_max", self.knee_acc_max),
+            ("floor_acc_max", self.floor_acc_max),
+            ("limit_deceleration", self.limit_deceleration),
             ("e_pxm", self.e_pxm),
             ("e_pym", self.e_pym),
             ("velocity_limit_scale", self.velocity_limit_scale),
@@ -181,6 +225,12 @@ impl QpParams {
             if !(value.is_finite() && value > 0.0) {
                 return Err(QpParamError::NotPositive { name, value });
             }
+        }
+        if !(self.w_momentum.is_finite() && self.w_momentum >= 0.0) {
+            return Err(QpParamError::NotPositive {
+                name: "w_momentum",
+                value: self.w_momentum,
+            });
         }
         if self.w_foot >= self.w_knee {
             return Err(QpParamError::FootWeightNotBelowKnee {
@@ -300,11 +350,18 @@ pub fn joint_velocity_bounds(params: &QpParams, j: usize, q: f64) -> (f64, f64) 
     let vmax = joint.limits.velocity * params.velocity_limit_scale;
     let mut lo = -vmax;
     let mut hi = vmax;
+    let a = params.limit_deceleration;
     if joint.limits.lower.is_finite() {
         lo = lo.max((joint.limits.lower - q) / params.dt);
+        if q > joint.limits.lower {
+            lo = lo.max(-libm::sqrt(2.0 * (q - joint.limits.lower) * a));
+        }
     }
     if joint.limits.upper.is_finite() {
         hi = hi.min((joint.limits.upper - q) / params.dt);
+        if q < joint.limits.upper {
+            hi = hi.min(libm::sqrt(2.0 * (joint.limits.upper - q) * a));
+        }
     }
     if ROBOT.legs.iter().any(|l| l.knee == j) {
         let qs = params.knee_min;
@@ -354,6 +411,8 @@ fn push_eq(p: &mut Qp, row: &[f64; NV], b: f64) {
 struct FootRows {
     jac: SMatrix<f64, 6, NV>,
     vel: [f64; 6],
+    /// Current sole height (world z).
+    z: f64,
 }
 
 fn foot_rows(params: &QpParams, rows: &Rows<'_>, side: Side, t: &FootTarget) -> FootRows {
@@ -377,6 +436,7 @@ fn foot_rows(params: &QpParams, rows: &Rows<'_>, side: Side, t: &FootTarget) -> 
     FootRows {
         jac: jt,
         vel: [v_ref[0], v_ref[1], v_ref[2], w_ref[0], w_ref[1], w_ref[2]],
+        z: p.z,
     }
 }
 
@@ -451,6 +511,11 @@ pub fn assemble(
                 &jb,
                 &[body_ref[0], body_ref[1], body_ref[2]],
             );
+            // Centroidal angular momentum toward zero.
+            if params.w_momentum > 0.0 {
+                let ka = data.a_g.fixed_rows::<3>(3).into_owned();
+                add_cost_rows(p, params.w_momentum, &ka, &[0.0; 3]);
+            }
             // Knee tracking.
             for side in Side::BOTH {
                 let leg = &ROBOT.legs[side.index()];
@@ -465,7 +530,8 @@ pub fn assemble(
             let c_z = (data.com.z - ground_height(reference)).max(0.1);
             let (zmin, zmax) =
                 com_height_acceleration_limits(params, c_z, reference.com_acceleration_xy);
-            if p.mi < MI && params.com_height_constraint {
+            if params.com_height_constraint {
+                debug_assert_eq!(p.mi, COM_HEIGHT_ROW);
                 let mut row = [0.0; NV];
                 for (i, c) in row.iter_mut().enumerate() {
                     *c = data.j_com[(2, i)];
@@ -517,6 +583,19 @@ pub fn assemble(
                     jxz.set_row(1, &fr.jac.row(2));
                     add_cost_rows(p, params.w_foot, &jxz, &[fr.vel[0], fr.vel[2]]);
                 }
+                if t.h < 1.0 && p.mi < MI {
+                    // the foot stays above the ground
+                    let gap = fr.z - ground_height(reference);
+                    let lower = if gap > 0.0 {
+                        -libm::sqrt(2.0 * params.floor_acc_max * gap)
+                    } else {
+                        -params.k_foot * gap
+                    };
+                    p.a[p.mi] = row_of(&fr.jac, 2);
+                    p.l[p.mi] = lower;
+                    p.u[p.mi] = f64::INFINITY;
+                    p.mi += 1;
+                }
                 if t.h >= 1.0 {
                     for r in xz {
                         push_eq(p, &row_of(&fr.jac, r), fr.vel[r]);
@@ -533,6 +612,22 @@ pub fn assemble(
             }
         }
     }
+}
+
+/// The general row of the COM-height acceleration constraint (\[P\] eq.
+/// 13) in an imitation QP: it is added first.
+pub const COM_HEIGHT_ROW: usize = 0;
+
+/// Lifts the COM-height acceleration row of an imitation QP (when it has
+/// one): the first fallback when the QP is infeasible, before any
+/// equality is relaxed. Returns whether there was a row to lift.
+pub fn release_com_height(mode: Mode, params: &QpParams, p: &mut Qp) -> bool {
+    if mode != Mode::Imitation || !params.com_height_constraint || p.mi < COM_HEIGHT_ROW + 1 {
+        return false;
+    }
+    p.l[COM_HEIGHT_ROW] = f64::NEG_INFINITY;
+    p.u[COM_HEIGHT_ROW] = f64::INFINITY;
+    true
 }
 
 /// Turns every equality row of `p` into the cost `w ‖a v − b‖²` (the

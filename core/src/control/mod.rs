@@ -25,7 +25,7 @@ pub mod imitation;
 pub mod pose;
 
 use crate::kinematics::{
-    Data, KinematicsError, Pose, com_jacobian, forward_kinematics, frame_placement,
+    Data, KinematicsError, Pose, centroidal_map, com_jacobian, forward_kinematics, frame_placement,
 };
 use crate::model::Side;
 use crate::qp::{Settings, Status, Workspace};
@@ -270,6 +270,9 @@ pub struct TickReport {
     /// Whether the equalities had to be relaxed into weighted costs (the
     /// hard QP was infeasible).
     pub relaxed: bool,
+    /// Whether the COM-height acceleration row was lifted to make the QP
+    /// feasible.
+    pub com_height_released: bool,
     /// Activation `h` per foot.
     pub h: [f64; 2],
     /// Phase per foot.
@@ -554,7 +557,8 @@ impl Tracker {
         }
         let dt = self.params.qp.dt;
         forward_kinematics(&MODEL, &mut self.data, &self.base, &SVector::from(self.q))?;
-        com_jacobian(&MODEL, &mut self.data);
+        // COM Jacobian and the centroidal momentum matrix
+        centroidal_map(&MODEL, &mut self.data);
         let feet = self.update_feet(frame)?;
 
         // measured COM: encoders, base placed so the support foot sits at
@@ -627,6 +631,9 @@ impl Tracker {
         };
         let cascaded = needs_cascade(self.mode, &reference);
         let mut iterations = 0;
+        // The COM-height row (eq. 13) is the first thing given up when a
+        // QP is infeasible; the equalities only after it.
+        let mut com_height_released = false;
         let mut ok;
         if cascaded {
             assemble(
@@ -637,8 +644,15 @@ impl Tracker {
                 Dynamic::StaticOnly,
                 &mut self.qp,
             );
-            let s = self.ws_static.solve(&self.qp, &self.params.solver);
+            let mut s = self.ws_static.solve(&self.qp, &self.params.solver);
             iterations += s.iterations;
+            if s.status != Status::Optimal
+                && imitation::release_com_height(self.mode, &self.params.qp, &mut self.qp)
+            {
+                com_height_released = true;
+                s = self.ws_static.solve(&self.qp, &self.params.solver);
+                iterations += s.iterations;
+            }
             ok = s.status == Status::Optimal;
             if ok {
                 self.v_static.copy_from_slice(&self.ws_static.x()[..NV]);
@@ -662,8 +676,19 @@ impl Tracker {
                 &mut self.qp,
             );
         }
+        if com_height_released {
+            imitation::release_com_height(self.mode, &self.params.qp, &mut self.qp);
+        }
         let mut solution = self.ws_blend.solve(&self.qp, &self.params.solver);
         iterations += solution.iterations;
+        if solution.status != Status::Optimal
+            && !com_height_released
+            && imitation::release_com_height(self.mode, &self.params.qp, &mut self.qp)
+        {
+            com_height_released = true;
+            solution = self.ws_blend.solve(&self.qp, &self.params.solver);
+            iterations += solution.iterations;
+        }
         ok &= solution.status == Status::Optimal;
         let mut relaxed = false;
         let mut use_static_ws = false;
@@ -744,6 +769,7 @@ impl Tracker {
             cascaded,
             fallback,
             relaxed,
+            com_height_released,
             h: [reference.feet[0].h, reference.feet[1].h],
             phases: [self.feet[0].phase, self.feet[1].phase],
             zmp_measured: p_r,

@@ -153,6 +153,7 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
         "knee_time_s": num(m.knee_time()),
         "zmp_margin_min_m": num(m.zmp_margin_min),
         "zmp_margin_min_steady_m": num(m.zmp_margin_min_steady),
+        "zmp_balanced_fraction": num(m.zmp_balanced_fraction()),
         "com_height_range_m": num(if m.com_height_max >= m.com_height_min { m.com_height_range() } else { f64::NAN }),
         "com_height_min_m": num(m.com_height_min),
         "com_height_max_m": num(m.com_height_max),
@@ -249,6 +250,10 @@ pub fn csv_header() -> String {
         "iterations",
         "cascaded",
         "fallback",
+        "relaxed",
+        "com_height_released",
+        "loaded_r",
+        "loaded_l",
         "tick_ns",
         "zmp_plant_x",
         "zmp_plant_y",
@@ -267,7 +272,7 @@ pub fn csv_header() -> String {
 
 /// Number of columns of [`csv_header`].
 pub fn csv_columns() -> usize {
-    5 + 2 * NQ + 43
+    5 + 2 * NQ + 47
 }
 
 /// The axis-aligned extent `[x_min, x_max, y_min, y_max]` of the support
@@ -358,6 +363,10 @@ pub fn write_csv_to(out: &mut impl Write, runs: &[Run]) -> std::io::Result<usize
             put(f64::from(t.iterations));
             put(f64::from(u8::from(t.cascaded)));
             put(f64::from(u8::from(t.fallback)));
+            put(f64::from(u8::from(t.relaxed)));
+            put(f64::from(u8::from(t.com_height_released)));
+            put(f64::from(u8::from(t.loaded[0])));
+            put(f64::from(u8::from(t.loaded[1])));
             put(t.tick_ns as f64);
             let zp = run.zmp_plant.get(k).copied().unwrap_or([f64::NAN; 2]);
             zp.iter().for_each(|&x| put(x));
@@ -557,6 +566,9 @@ mod tests {
             iterations: 0,
             cascaded: false,
             fallback: false,
+            relaxed: false,
+            com_height_released: false,
+            loaded: [false; 2],
             tick_ns: 10_000,
         }
     }
