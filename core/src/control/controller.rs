@@ -234,6 +234,7 @@ impl Controller {
                     w_knee: 0.0,
                     w_foot: 0.0,
                     w_momentum: 0.0,
+                    w_smooth: 0.0,
                     regularisation: 0.0,
                     k_foot: 0.0,
                     k_body: 0.0,
@@ -261,6 +262,7 @@ impl Controller {
                 solver: crate::qp::Settings::DEFAULT,
                 relaxation_weight: 0.0,
                 double_support_release: 0.0,
+                release_zmp_margin: 0.0,
             },
         },
         initial: (

@@ -125,6 +125,9 @@ pub struct FootState {
     pub landing_elapsed: f64,
     /// Contact start placement (for the slip metric).
     pub contact_start: [f64; 3],
+    /// Released early in this double support (see
+    /// [`TrackerParams::double_support_release`]).
+    pub released: bool,
 }
 
 /// Parameters of the tracker (the QP's are in [`QpParams`]).
@@ -157,6 +160,10 @@ pub struct TrackerParams {
     /// (at most [`WALKING_DOUBLE_SUPPORT_MAX`]) are cut short; standing
     /// keeps both feet down.
     pub double_support_release: f64,
+    /// The trailing foot is released only once the measured ZMP is this
+    /// far inside the new support sole (m, default 0.01): its weight has
+    /// moved over, and lifting it leaves the robot balanced.
+    pub release_zmp_margin: f64,
 }
 
 /// The longest double support treated as a step's (s): longer ones are
@@ -175,6 +182,7 @@ impl TrackerParams {
             solver: Settings::DEFAULT,
             relaxation_weight: 1e4,
             double_support_release: 0.1,
+            release_zmp_margin: 0.01,
         }
     }
 }
@@ -304,6 +312,8 @@ pub struct Tracker {
     q: [f64; NQ],
     base: Pose,
     v_prev: [f64; NV],
+    /// The previous tick's measured ZMP (controller world).
+    zmp_prev: Option<[f64; 2]>,
     com_z_velocity_prev: f64,
     data: Data<NQ, NV>,
     measured: Data<NQ, NV>,
@@ -354,6 +364,7 @@ impl Tracker {
             ("fallback_deceleration", params.fallback_deceleration),
             ("relaxation_weight", params.relaxation_weight),
             ("double_support_release", params.double_support_release),
+            ("release_zmp_margin", params.release_zmp_margin),
         ] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(ControlError::Parameter { name, value });
@@ -370,6 +381,7 @@ impl Tracker {
             landing: [MonotoneCubic::new(0.0, 0.0, 0.0, 1.0); 3],
             landing_elapsed: 0.0,
             contact_start: [0.0; 3],
+            released: false,
         }; 2];
         for side in Side::BOTH {
             let pose = frame_placement(&MODEL, &data, ROBOT.legs[side.index()].sole_frame)?;
@@ -384,6 +396,7 @@ impl Tracker {
             q,
             base,
             v_prev: [0.0; NV],
+            zmp_prev: None,
             com_z_velocity_prev: 0.0,
             measured: data.clone(),
             data,
@@ -439,6 +452,7 @@ impl Tracker {
             yaw: 0.0,
             yaw_rate: 0.0,
             task_yaw: 0.0,
+            soft: [[0.0; 3]; 2],
             h: 1.0,
         }; 2];
         for side in Side::BOTH {
@@ -448,11 +462,34 @@ impl Tracker {
             let p = pose.translation.vector;
             let yaw_now = yaw_of(pose.rotation.matrix());
             let fp = frame.footprints[i];
-            let released = frame.support == Support::Double
+            // release the trailing foot once its time has come and the
+            // measured ZMP has moved onto the new support foot
+            let trailing = frame.support == Support::Double
                 && frame.new_support == Some(side.other())
                 && frame.phase_end_known
-                && frame.phase_duration <= WALKING_DOUBLE_SUPPORT_MAX
-                && frame.phase_elapsed >= self.params.double_support_release;
+                && frame.phase_duration <= WALKING_DOUBLE_SUPPORT_MAX;
+            if !trailing {
+                self.feet[i].released = false;
+            } else if !self.feet[i].released
+                && frame.phase_elapsed >= self.params.double_support_release
+            {
+                let other = ROBOT.legs[side.other().index()];
+                let s = frame_placement(&MODEL, &self.data, other.sole_frame)?;
+                let on_it = self.zmp_prev.is_some_and(|z| {
+                    let local = s.inverse_transform_point(&nalgebra::Point3::new(
+                        z[0],
+                        z[1],
+                        s.translation.vector.z,
+                    ));
+                    let m = self.params.release_zmp_margin;
+                    local.x >= other.sole.x_min + m
+                        && local.x <= other.sole.x_max - m
+                        && local.y >= other.sole.y_min + m
+                        && local.y <= other.sole.y_max - m
+                });
+                self.feet[i].released = on_it;
+            }
+            let released = trailing && self.feet[i].released;
             let contact = frame.support.in_contact(side) && !released;
             let half = (frame.phase_duration / 2.0).max(dt);
             let switch = self.params.switch_duration.min(half / 2.0);
@@ -518,7 +555,14 @@ impl Tracker {
                     t.yaw = foot.liftoff_yaw + b * dyaw;
                     t.yaw_rate = db * dyaw / frame.phase_duration.max(dt);
                     t.task_yaw = fp.yaw;
-                    if foot.phase == FootPhase::Swing {
+                    if foot.phase == FootPhase::Swing && self.mode == Mode::Imitation {
+                        // the equality switches off from the hold target;
+                        // the soft cost follows the swing
+                        t.position = [foot.hold[0], foot.hold[1], foot.hold[2]];
+                        t.velocity = [0.0; 3];
+                        t.soft = frame.swing[i];
+                    } else if foot.phase == FootPhase::Swing {
+                        // conventional: the swing is an equality throughout
                         t.position = frame.swing[i][0];
                         t.velocity = frame.swing[i][1];
                     } else {
@@ -535,6 +579,9 @@ impl Tracker {
                         foot.landing_elapsed += dt;
                     }
                 }
+            }
+            if !(foot.phase == FootPhase::Swing && !released && self.mode == Mode::Imitation) {
+                t.soft = [t.position, t.velocity];
             }
             t.h = foot.activation.value();
             foot.activation.advance(dt);
@@ -602,6 +649,7 @@ impl Tracker {
             }
             ZmpSource::None => frame.zmp,
         };
+        self.zmp_prev = Some(p_r);
         let u = self.balance.command(
             dt,
             frame.com[1],
@@ -628,12 +676,14 @@ impl Tracker {
             data: &self.data,
             q: &self.q,
             com_z_velocity_prev: self.com_z_velocity_prev,
+            v_prev: &self.v_prev,
         };
         let cascaded = needs_cascade(self.mode, &reference);
         let mut iterations = 0;
         // The COM-height row (eq. 13) is the first thing given up when a
         // QP is infeasible; the equalities only after it.
         let mut com_height_released = false;
+        let foot_rows;
         let mut ok;
         if cascaded {
             assemble(
@@ -657,7 +707,7 @@ impl Tracker {
             if ok {
                 self.v_static.copy_from_slice(&self.ws_static.x()[..NV]);
             }
-            assemble(
+            foot_rows = assemble(
                 self.mode,
                 &self.params.qp,
                 &rows,
@@ -667,7 +717,7 @@ impl Tracker {
             );
         } else {
             ok = true;
-            assemble(
+            foot_rows = assemble(
                 self.mode,
                 &self.params.qp,
                 &rows,
@@ -696,9 +746,38 @@ impl Tracker {
             // The equalities conflict with the limits (a reference jumped):
             // keep them as heavily weighted costs instead, which is always
             // feasible, and report it.
-            imitation::relax_equalities(&mut self.qp, self.params.relaxation_weight);
-            let s = self.ws_static.solve(&self.qp, &self.params.solver);
+            // The feet in contact stay hard (a relaxed stance foot slips);
+            // only if that is still infeasible is everything relaxed.
+            let mut keep = [(0, 0); 2];
+            for (k, f) in keep.iter_mut().zip(Side::BOTH) {
+                if self.feet[f.index()].phase == FootPhase::Contact {
+                    *k = foot_rows[f.index()];
+                }
+            }
+            imitation::relax_equalities_except(&mut self.qp, self.params.relaxation_weight, &keep);
+            let mut s = self.ws_static.solve(&self.qp, &self.params.solver);
             iterations += s.iterations;
+            if s.status != Status::Optimal && keep != [(0, 0); 2] {
+                let dynamic = if cascaded {
+                    Dynamic::Blended(&self.v_static)
+                } else {
+                    Dynamic::StaticOnly
+                };
+                assemble(
+                    self.mode,
+                    &self.params.qp,
+                    &rows,
+                    &reference,
+                    dynamic,
+                    &mut self.qp,
+                );
+                if com_height_released {
+                    imitation::release_com_height(self.mode, &self.params.qp, &mut self.qp);
+                }
+                imitation::relax_equalities(&mut self.qp, self.params.relaxation_weight);
+                s = self.ws_static.solve(&self.qp, &self.params.solver);
+                iterations += s.iterations;
+            }
             if s.status == Status::Optimal {
                 ok = true;
                 relaxed = true;
