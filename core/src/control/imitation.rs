@@ -52,7 +52,7 @@
 //! ([`relax_equalities_except`]), and only then all of them
 //! ([`relax_equalities`]), which can let a stance foot move. Keeping the
 //! contact feet hard took the largest stance slip on the recordings from
-//! 4–15 cm to at most 2.5 cm.
+//! 3–15 cm to at most 2.5 cm (imitation; 0 on the built-in walk).
 //!
 //! COM height acceleration (\[P\] eq. 10–11): with `e_m` the largest ZMP
 //! error the vertical COM motion may cause (per axis, from the sole size),
