@@ -4,7 +4,9 @@
 //! commanded). The floating base follows from the support foot staying
 //! put: the base hangs from an *anchor* sole fixed in the world; when the
 //! other foot would sink below the anchor's height, that foot becomes the
-//! anchor (the robot rolls onto the lower foot). The "measured" ZMP is that
+//! anchor (the robot rolls onto the lower foot); and while both feet are
+//! on the ground (within 0.5 mm), the one the ZMP has moved onto becomes
+//! the anchor (the loaded foot stays put, the unloaded one may move). The "measured" ZMP is that
 //! of the multibody motion: from the rate of the centroidal momentum
 //! `h = A_G v` (linear `l`, angular `k` about the COM `c`) with the ground
 //! reaction `f = l̇ + M g e_z`,
@@ -27,6 +29,9 @@ use walkmimic_core::control::balance::{FootWrench, GRAVITY};
 use walkmimic_core::control::imitation::rotation_vector;
 use walkmimic_core::kinematics::{Data, Pose, centroidal_map, forward_kinematics, frame_placement};
 use walkmimic_core::robot::{MODEL, NQ, NV, ROBOT};
+
+/// Height difference (m) under which both feet count as on the ground.
+const GROUND_CONTACT: f64 = 5e-4;
 
 /// Sensor imperfections of the plant's ZMP.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -218,7 +223,22 @@ impl JointInterface for KinematicPlant {
         forward_kinematics(&MODEL, &mut self.data, &base, &SVector::from(*q_cmd)).map_err(e)?;
         let other_pose =
             frame_placement(&MODEL, &self.data, ROBOT.legs[other].sole_frame).map_err(e)?;
-        if other_pose.translation.vector.z < self.world_from_anchor.translation.vector.z - 1e-4 {
+        let dz = other_pose.translation.vector.z - self.world_from_anchor.translation.vector.z;
+        // both feet on the ground: the one under the ZMP carries the weight
+        // and stays put (the other, unloaded, may slide or lift)
+        let on = |pose: &Pose, side: usize| {
+            let sole = &ROBOT.legs[side].sole;
+            let l = pose.inverse_transform_point(&nalgebra::Point3::new(
+                self.zmp_true[0],
+                self.zmp_true[1],
+                pose.translation.vector.z,
+            ));
+            l.x >= sole.x_min && l.x <= sole.x_max && l.y >= sole.y_min && l.y <= sole.y_max
+        };
+        let load_moved = dz.abs() < GROUND_CONTACT
+            && on(&other_pose, other)
+            && !on(&self.world_from_anchor, self.anchor);
+        if dz < -1e-4 || load_moved {
             self.anchor = other;
             self.world_from_anchor = other_pose;
             base = self.hang_from(other, q_cmd)?;
