@@ -108,7 +108,7 @@ fn balanced_share(r: &SimResult) -> f64 {
 }
 
 #[test]
-#[ignore = "not met yet: ZMP 1 cm inside the support polygon on 88 % of the built-in walk's steady ticks (imitation), 2-10 % on the recordings"]
+#[ignore = "not met yet: ZMP 1 cm inside the support polygon on 92 % of the built-in walk's steady ticks (imitation), 2-10 % on the recordings"]
 fn the_robot_never_leaves_balance() {
     let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
     walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
@@ -126,7 +126,7 @@ fn the_robot_never_leaves_balance() {
 }
 
 #[test]
-#[ignore = "not met yet: COM height range 5.4 cm and body orientation error 6.3 deg on the built-in walk (imitation)"]
+#[ignore = "not met yet: COM height range 5.9 cm and body orientation error 2.15 deg (1.7 deg before the stopping step) on the built-in walk (imitation)"]
 fn table_one_com_height_and_body_orientation() {
     let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
     let m = &r.metrics;

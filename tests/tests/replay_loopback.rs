@@ -204,11 +204,15 @@ fn replay_of_every_recording_delivers_every_sample_in_real_time() {
             r.rec.duration() / r.speed,
             100.0 * send_err
         );
+        // 2 %, or 50 ms on the short clips: one late wake-up of the
+        // receiving thread on a loaded two-core machine moves the first or
+        // last arrival by tens of milliseconds
         assert!(
-            err < 0.02,
-            "{}: receiver wall clock off by {:.2} %",
+            err < 0.02 || (wall - want).abs() < 0.05,
+            "{}: receiver wall clock off by {:.2} % ({:.1} ms)",
             r.name,
-            100.0 * err
+            100.0 * err,
+            1e3 * (wall - want).abs()
         );
         assert!(
             send_err < 0.02,

@@ -143,9 +143,11 @@ fn e2e(name: &str) -> E2e {
     );
     assert_walked_until_the_stream_ended(&out.run, last);
     assert_within_limits(&out.run, DEFAULT_ACCELERATION);
-    // the ticks' own CPU time stays far below the 1 ms period
+    // the ticks' own CPU time stays well below the 1 ms period (in this
+    // test build, at opt-level 1; the release build's p99 is ~40 µs, see
+    // the controller benchmark)
     let p99 = out.run["cpu_us"]["p99"].as_f64().unwrap();
-    assert!(p99 < 250.0, "p99 CPU time {p99} µs");
+    assert!(p99 < 500.0, "p99 CPU time {p99} µs");
     out
 }
 

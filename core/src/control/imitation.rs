@@ -30,7 +30,7 @@
 //! integrated command never leaves the position limits, and approaches
 //! them no faster than `√(2 a (q − q_min))` ([`QpParams::limit_deceleration`]).
 //!
-//! Two rows beyond \[P\], both found necessary on the kinematic plant,
+//! Terms beyond \[P\], found necessary on the kinematic plant,
 //! whose multibody ZMP shows what the paper's kinematic tasks leave open:
 //! - **Floor.** A foot whose x/z target is off (swing, and while `h`
 //!   switches) has no height task; the knee-led swing dipped it up to
@@ -43,8 +43,12 @@
 //!   of the resulting centroidal angular momentum `k` shifts the ZMP by
 //!   `k̇ / (M g)`. [`QpParams::w_momentum`] pulls `k` toward zero (humans
 //!   keep theirs small while walking). On the built-in walk it raises the
-//!   share of steady ticks with the ZMP 1 cm inside the feet from 59 % to
-//!   88 % (knee μ 0.159 → 0.151).
+//!   share of steady ticks with the ZMP 1 cm inside the feet from 67 % to
+//!   92 % (knee μ 0.209 → 0.184).
+//! - **Smoothing.** `w_s` (default 100) ties each joint velocity to the
+//!   previous tick's, which softens what a lifted row or a relaxation does
+//!   to the command (balanced share 91.2 % → 92.1 %, largest jump 3.07 →
+//!   3.02 rad/s on the built-in walk).
 //!
 //! When a QP is infeasible, the COM-height row is lifted first
 //! ([`release_com_height`]); if that does not help, the equalities except
@@ -90,7 +94,12 @@ pub enum Mode {
 /// Tunable parameters of the QP, with documented defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct QpParams {
-    /// Body-orientation weight `w₁` (\[P\] V-C: 500).
+    /// Body-orientation weight `w₁` (default 3000; \[P\] V-C uses 500).
+    /// With both feet flat in double support, knees that follow the human
+    /// give the two legs different vertical extents, which the trunk takes
+    /// up as roll: with 500 it rolled up to 6.3° on the built-in walk;
+    /// with 3000 the body error stays under 1.8° while walking (2.2° on the
+    /// stopping step) at knee μ 0.184 (0.152 with 500).
     pub w_body: f64,
     /// Knee-tracking weight `w₂` (\[P\] V-C: 50).
     pub w_knee: f64,
@@ -125,7 +134,7 @@ pub struct QpParams {
     /// runs into its limit at full speed and stops within one tick.
     pub limit_deceleration: f64,
     /// Weight of the change of each joint velocity from the previous
-    /// tick's, `w_s ‖q̇ − q̇_prev‖²` (default 0): smooths what a change of
+    /// tick's, `w_s ‖q̇ − q̇_prev‖²` (default 100): smooths what a change of
     /// the active constraints (a relaxation, a lifted row) would make a
     /// jump.
     pub w_smooth: f64,
@@ -149,7 +158,7 @@ impl Default for QpParams {
     fn default() -> Self {
         let sole = ROBOT.legs[0].sole;
         QpParams {
-            w_body: 500.0,
+            w_body: 3000.0,
             w_knee: 50.0,
             w_foot: 5.0,
             w_momentum: 100.0,
