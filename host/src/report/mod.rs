@@ -465,6 +465,10 @@ pub fn summary_table(runs: &[Run]) -> String {
             Box::new(move |r| f(r.result.metrics.zmp_margin_min_steady, 4)),
         ),
         (
+            "steady ticks with ZMP 1 cm inside (%)",
+            Box::new(move |r| f(100.0 * r.result.metrics.zmp_balanced_fraction(), 1)),
+        ),
+        (
             "COM height range (m)",
             Box::new(move |r| {
                 let m = &r.result.metrics;
