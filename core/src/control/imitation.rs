@@ -280,6 +280,8 @@ pub struct FootTarget {
     pub soft: [[f64; 3]; 2],
     /// Activation `h` of the x/z equality (1: on, 0: off).
     pub h: f64,
+    /// The foot is off the ground (swing or landing): it gets the floor row.
+    pub airborne: bool,
 }
 
 /// Everything the QP needs from the pattern, foot control and balance.
@@ -615,6 +617,21 @@ pub fn assemble(
             push_eq(p, &row_of(&fr.jac, r), fr.vel[r]);
         }
         let xz = [0, 2];
+        let airborne = t.airborne && mode == Mode::Conventional;
+        if (t.h < 1.0 || airborne) && p.mi < MI {
+            // a foot off its x/z task stays above the ground; so does the
+            // conventional swing foot, whose rows relaxation may free
+            let gap = fr.z - ground_height(reference);
+            let lower = if gap > 0.0 {
+                -libm::sqrt(2.0 * params.floor_acc_max * gap)
+            } else {
+                -params.k_foot * gap
+            };
+            p.a[p.mi] = row_of(&fr.jac, 2);
+            p.l[p.mi] = lower;
+            p.u[p.mi] = f64::INFINITY;
+            p.mi += 1;
+        }
         match mode {
             Mode::Conventional => {
                 for r in xz {
@@ -628,19 +645,6 @@ pub fn assemble(
                     jxz.set_row(0, &fr.jac.row(0));
                     jxz.set_row(1, &fr.jac.row(2));
                     add_cost_rows(p, params.w_foot, &jxz, &fr.soft_vel);
-                }
-                if t.h < 1.0 && p.mi < MI {
-                    // the foot stays above the ground
-                    let gap = fr.z - ground_height(reference);
-                    let lower = if gap > 0.0 {
-                        -libm::sqrt(2.0 * params.floor_acc_max * gap)
-                    } else {
-                        -params.k_foot * gap
-                    };
-                    p.a[p.mi] = row_of(&fr.jac, 2);
-                    p.l[p.mi] = lower;
-                    p.u[p.mi] = f64::INFINITY;
-                    p.mi += 1;
                 }
                 if t.h >= 1.0 {
                     for r in xz {

@@ -454,6 +454,7 @@ impl Tracker {
             task_yaw: 0.0,
             soft: [[0.0; 3]; 2],
             h: 1.0,
+            airborne: false,
         }; 2];
         for side in Side::BOTH {
             let i = side.index();
@@ -584,6 +585,7 @@ impl Tracker {
                 t.soft = [t.position, t.velocity];
             }
             t.h = foot.activation.value();
+            t.airborne = foot.phase != FootPhase::Contact;
             foot.activation.advance(dt);
         }
         Ok(targets)
