@@ -557,10 +557,19 @@ impl Tracker {
                     t.yaw_rate = db * dyaw / frame.phase_duration.max(dt);
                     t.task_yaw = fp.yaw;
                     if foot.phase == FootPhase::Swing && self.mode == Mode::Imitation {
-                        // the equality switches off from the hold target;
-                        // the soft cost follows the swing
-                        t.position = [foot.hold[0], foot.hold[1], foot.hold[2]];
-                        t.velocity = [0.0; 3];
+                        // the x/z equality switches off from the hold
+                        // target, the soft cost follows the swing; the y
+                        // row (always an equality) follows the swing too
+                        let (s, c) = (libm::sin(fp.yaw), libm::cos(fp.yaw));
+                        let [sp, sv] = frame.swing[i];
+                        // task x along the footprint heading, y across it
+                        let along = |v: [f64; 3]| c * v[0] + s * v[1];
+                        let across = |v: [f64; 3]| -s * v[0] + c * v[1];
+                        let hold = [foot.hold[0], foot.hold[1], foot.hold[2]];
+                        let (x, y) = (along(hold), across(sp));
+                        t.position = [c * x - s * y, s * x + c * y, foot.hold[2]];
+                        let vy = across(sv);
+                        t.velocity = [-s * vy, c * vy, 0.0];
                         t.soft = frame.swing[i];
                     } else if foot.phase == FootPhase::Swing {
                         // conventional: the swing is an equality throughout
