@@ -38,8 +38,9 @@ pub struct Args {
     /// or a recording (.mvnx, .bvh, .c3d) played in real time.
     #[arg(long, value_name = "udp://ADDR:PORT|FILE")]
     pub input: String,
-    /// The joint interface: `kinematic` (the kinematic plant), `mujoco`,
-    /// or `ethercat:IFACE`.
+    /// The joint interface: `kinematic` (the kinematic plant), `mujoco`
+    /// (MuJoCo physics; feature `mujoco`), or `ethercat:IFACE` (feature
+    /// `ethercat`).
     #[arg(long, default_value = "kinematic")]
     pub robot: String,
     /// Stop after S seconds.
@@ -104,8 +105,9 @@ pub struct Args {
     /// ring on a virtual machine needs far more than a real one).
     #[arg(long, value_name = "MS", default_value_t = 100.0)]
     pub pdu_timeout_ms: f64,
-    /// Kinematic robot: where it starts, as a fraction of the start pose's
-    /// joint angles (0 = all joints at zero, 1 = already at the start pose).
+    /// Kinematic and MuJoCo robots: where they start, as a fraction of the
+    /// start pose's joint angles (0 = all joints at zero, 1 = already at
+    /// the start pose).
     #[arg(long, value_name = "X", default_value_t = 0.5)]
     pub plant_start: f64,
 }
@@ -113,6 +115,8 @@ pub struct Args {
 /// The joint interface of a run.
 enum Backend {
     Kinematic,
+    #[cfg(feature = "mujoco")]
+    Mujoco,
     #[cfg(feature = "ethercat")]
     Ethercat(String, Box<crate::ethercat::EthercatConfig>),
 }
@@ -161,6 +165,17 @@ pub fn plant_at_fraction(
     fraction: f64,
     dt: f64,
 ) -> Result<KinematicPlant, Box<dyn std::error::Error + Send + Sync>> {
+    let (base, q) = start_at_fraction(controller, fraction)?;
+    Ok(KinematicPlant::new(base, q, dt, PlantNoise::default())?)
+}
+
+/// The robot's starting placement for `--plant-start`: joints at
+/// `fraction` of the controller's initial pose (clamped to the limits),
+/// the right sole where the initial pose has it.
+pub fn start_at_fraction(
+    controller: &Controller,
+    fraction: f64,
+) -> Result<(Pose, [f64; NQ]), Box<dyn std::error::Error + Send + Sync>> {
     let (base0, q0) = *controller.initial_pose();
     let mut q = [0.0; NQ];
     for j in 0..NQ {
@@ -174,8 +189,7 @@ pub fn plant_at_fraction(
     let world_from_sole = frame_placement(&MODEL, &data, sole)?;
     forward_kinematics(&MODEL, &mut data, &Pose::identity(), &SVector::from(q))?;
     let base_from_sole = frame_placement(&MODEL, &data, sole)?;
-    let base = world_from_sole * base_from_sole.inverse();
-    Ok(KinematicPlant::new(base, q, dt, PlantNoise::default())?)
+    Ok((world_from_sole * base_from_sole.inverse(), q))
 }
 
 fn parse_input(a: &Args) -> Result<(Option<SocketAddr>, Option<PathBuf>), String> {
@@ -255,8 +269,11 @@ pub fn execute(
     }
     let backend = match a.robot.as_str() {
         "kinematic" => Backend::Kinematic,
+        #[cfg(feature = "mujoco")]
+        "mujoco" => Backend::Mujoco,
+        #[cfg(not(feature = "mujoco"))]
         "mujoco" => {
-            return Err("--robot mujoco: the MuJoCo joint interface is not wired into `walkmimic run` yet (use --robot kinematic)".into());
+            return Err("--robot mujoco: this walkmimic was built without MuJoCo (run `bash host/mujoco-setup.sh`, then build with `--features mujoco`)".into());
         }
         r if r.starts_with("ethercat:") => ethercat_backend(r, &a)?,
         r => {
@@ -358,6 +375,21 @@ pub fn execute(
                 let report = run_live(&mut plant, &mut controller, input, &opts)
                     .map_err(|e| e.to_string())?;
                 let json = report_json(&report, plant.name(), &input_name);
+                (report, json)
+            }
+            #[cfg(feature = "mujoco")]
+            Backend::Mujoco => {
+                use crate::mujoco::{MujocoRobot, PhysicsParams, model};
+                let (base, q) =
+                    start_at_fraction(&controller, plant_start).map_err(|e| e.to_string())?;
+                let physics = PhysicsParams::default();
+                let mjcf = model::generate(&model::built_sidecar(), &physics)
+                    .map_err(|e| format!("--robot mujoco: {e}"))?;
+                let mut robot = MujocoRobot::new(mjcf, physics, &base, &q, dt)
+                    .map_err(|e| format!("--robot mujoco: {e}"))?;
+                let report = run_live(&mut robot, &mut controller, input, &opts)
+                    .map_err(|e| e.to_string())?;
+                let json = report_json(&report, robot.name(), &input_name);
                 (report, json)
             }
             #[cfg(feature = "ethercat")]
