@@ -14,7 +14,7 @@ use super::{
     ControlError, Footprint, Measurement, PatternFrame, Support, TickReport, Tracker, TrackerParams,
 };
 use crate::human::HumanSample;
-use crate::kinematics::{Pose, frame_placement};
+use crate::kinematics::Pose;
 use crate::model::Side;
 use crate::pattern::{Pattern, PatternError, PatternOutput, PatternParams, Stance, Swing};
 use crate::robot::{MODEL, NQ, NV, ROBOT};
@@ -410,8 +410,7 @@ fn make_align(po: &PatternOutput<NQ>, tracker: &Tracker) -> Result<Align, Contro
     ];
     let heading = r.yaw + super::wrap(l.yaw - r.yaw) / 2.0;
     let mut to = [0.0; 2];
-    for leg in &ROBOT.legs {
-        let s = frame_placement(&MODEL, tracker.data(), leg.sole_frame)?;
+    for s in &tracker.soles().pose {
         to[0] += s.translation.vector.x / 2.0;
         to[1] += s.translation.vector.y / 2.0;
     }
@@ -450,7 +449,7 @@ fn frame_from_pattern(
     for side in Side::BOTH {
         let i = side.index();
         // where the robot's sole is now (for a foot the pattern has no footprint of yet)
-        let s = frame_placement(&MODEL, tracker.data(), ROBOT.legs[i].sole_frame)?;
+        let s = tracker.soles().pose[i];
         let here = Footprint {
             position: [s.translation.vector.x, s.translation.vector.y],
             yaw: libm::atan2(s.rotation.matrix()[(1, 0)], s.rotation.matrix()[(0, 0)]),

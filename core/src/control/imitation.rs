@@ -307,12 +307,55 @@ pub struct TaskReference {
 pub struct Rows<'a> {
     /// Kinematics at the reference state (FK and COM Jacobian done).
     pub data: &'a Data<NQ, NV>,
+    /// Both soles at the reference state (world; index [`Side::index`]):
+    /// computed once per tick, shared by every QP of the tick.
+    pub soles: &'a SoleKinematics,
     /// Joint positions of the reference state.
     pub q: &'a [f64; NQ],
     /// The previous tick's commanded COM vertical velocity (eq. 12).
     pub com_z_velocity_prev: f64,
     /// The previous tick's commanded velocities ([`QpParams::w_smooth`]).
     pub v_prev: &'a [f64; NV],
+}
+
+/// Placement and world-aligned frame Jacobian of each sole frame
+/// (index [`Side::index`]) at one configuration.
+#[derive(Clone, Copy, Debug)]
+pub struct SoleKinematics {
+    /// Sole placements (world from sole).
+    pub pose: [crate::kinematics::Pose; 2],
+    /// Sole frame Jacobians (6 × NV, see [`crate::kinematics`]).
+    pub jacobian: [SMatrix<f64, 6, NV>; 2],
+}
+
+impl SoleKinematics {
+    /// Both soles at rest at the origin (before the first update).
+    pub fn new() -> Self {
+        SoleKinematics {
+            pose: [crate::kinematics::Pose::identity(); 2],
+            jacobian: [SMatrix::zeros(); 2],
+        }
+    }
+
+    /// Both soles of the configuration in `data` (after forward kinematics).
+    pub fn update(
+        &mut self,
+        data: &Data<NQ, NV>,
+    ) -> Result<(), crate::kinematics::KinematicsError> {
+        for side in Side::BOTH {
+            let i = side.index();
+            let frame = ROBOT.legs[i].sole_frame;
+            self.pose[i] = crate::kinematics::frame_placement(&MODEL, data, frame)?;
+            frame_jacobian(&MODEL, data, frame, &mut self.jacobian[i])?;
+        }
+        Ok(())
+    }
+}
+
+impl Default for SoleKinematics {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 fn rz(yaw: f64) -> Matrix3<f64> {
@@ -445,12 +488,8 @@ struct FootRows {
 }
 
 fn foot_rows(params: &QpParams, rows: &Rows<'_>, side: Side, t: &FootTarget) -> FootRows {
-    let leg = &ROBOT.legs[side.index()];
-    let mut j = SMatrix::<f64, 6, NV>::zeros();
-    // Frame index comes from the generated model: always valid.
-    let _ = frame_jacobian(&MODEL, rows.data, leg.sole_frame, &mut j);
-    let pose = crate::kinematics::frame_placement(&MODEL, rows.data, leg.sole_frame)
-        .unwrap_or_else(|_| crate::kinematics::Pose::identity());
+    let j = &rows.soles.jacobian[side.index()];
+    let pose = &rows.soles.pose[side.index()];
     let axes = rz(t.task_yaw);
     let mut jt = SMatrix::<f64, 6, NV>::zeros();
     let lin = axes.transpose() * j.fixed_rows::<3>(0);

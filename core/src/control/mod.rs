@@ -33,8 +33,8 @@ use crate::robot::{MODEL, NQ, NV, ROBOT};
 use balance::{Balance, BalanceGains, FootWrench, zmp_from_wrenches};
 use foot::{Activation, MonotoneCubic, cosine_blend};
 use imitation::{
-    Dynamic, FootTarget, ME, MI, Mode, Qp, QpParams, Rows, TaskReference, assemble, needs_cascade,
-    rotation_vector,
+    Dynamic, FootTarget, ME, MI, Mode, Qp, QpParams, Rows, SoleKinematics, TaskReference, assemble,
+    needs_cascade, rotation_vector,
 };
 use nalgebra::{Matrix3, Rotation3, SVector, Translation3, Vector3};
 
@@ -316,6 +316,8 @@ pub struct Tracker {
     zmp_prev: Option<[f64; 2]>,
     com_z_velocity_prev: f64,
     data: Data<NQ, NV>,
+    /// Both soles of `data`, once per tick.
+    soles: SoleKinematics,
     measured: Data<NQ, NV>,
     feet: [FootState; 2],
     qp: Qp,
@@ -399,6 +401,11 @@ impl Tracker {
             zmp_prev: None,
             com_z_velocity_prev: 0.0,
             measured: data.clone(),
+            soles: {
+                let mut s = SoleKinematics::new();
+                s.update(&data)?;
+                s
+            },
             data,
             feet,
             qp: Qp::new(),
@@ -427,6 +434,11 @@ impl Tracker {
     /// Kinematics of the reference state (after a tick).
     pub fn data(&self) -> &Data<NQ, NV> {
         &self.data
+    }
+
+    /// Both soles of [`Tracker::data`]'s configuration.
+    pub fn soles(&self) -> &SoleKinematics {
+        &self.soles
     }
 
     /// The foot states.
@@ -458,8 +470,7 @@ impl Tracker {
         }; 2];
         for side in Side::BOTH {
             let i = side.index();
-            let leg = &ROBOT.legs[i];
-            let pose = frame_placement(&MODEL, &self.data, leg.sole_frame)?;
+            let pose = self.soles.pose[i];
             let p = pose.translation.vector;
             let yaw_now = yaw_of(pose.rotation.matrix());
             let fp = frame.footprints[i];
@@ -475,7 +486,7 @@ impl Tracker {
                 && frame.phase_elapsed >= self.params.double_support_release
             {
                 let other = ROBOT.legs[side.other().index()];
-                let s = frame_placement(&MODEL, &self.data, other.sole_frame)?;
+                let s = self.soles.pose[side.other().index()];
                 let on_it = self.zmp_prev.is_some_and(|z| {
                     let local = s.inverse_transform_point(&nalgebra::Point3::new(
                         z[0],
@@ -521,7 +532,7 @@ impl Tracker {
                         let to_task =
                             |v: [f64; 3]| [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]];
                         let cur = to_task([p.x, p.y, p.z]);
-                        let v = to_task(sole_velocity(&self.data, &self.v_prev, side));
+                        let v = to_task(sole_velocity(&self.soles, &self.v_prev, side));
                         let goal = to_task([fp.position[0], fp.position[1], fp_ground()]);
                         let remaining = (frame.phase_duration - frame.phase_elapsed).max(dt);
                         for k in 0..3 {
@@ -615,8 +626,9 @@ impl Tracker {
         }
         let dt = self.params.qp.dt;
         forward_kinematics(&MODEL, &mut self.data, &self.base, &SVector::from(self.q))?;
-        // COM Jacobian and the centroidal momentum matrix
+        // COM Jacobian and the centroidal momentum matrix, both soles
         centroidal_map(&MODEL, &mut self.data);
+        self.soles.update(&self.data)?;
         let feet = self.update_feet(frame)?;
 
         // measured COM: encoders, base placed so the support foot sits at
@@ -633,8 +645,7 @@ impl Tracker {
             &SVector::from(m.q),
         )?;
         let base_from_sole = frame_placement(&MODEL, &self.measured, sole)?;
-        let world_from_sole = frame_placement(&MODEL, &self.data, sole)?;
-        let base_meas = world_from_sole * base_from_sole.inverse();
+        let base_meas = self.soles.pose[support_side.index()] * base_from_sole.inverse();
         // `measured` holds the encoders' kinematics relative to the base;
         // the base placement is a rigid motion of all of it
         crate::kinematics::center_of_mass(&MODEL, &mut self.measured);
@@ -686,6 +697,7 @@ impl Tracker {
         let rows = Rows {
             data: &self.data,
             q: &self.q,
+            soles: &self.soles,
             com_z_velocity_prev: self.com_z_velocity_prev,
             v_prev: &self.v_prev,
         };
@@ -842,17 +854,9 @@ impl Tracker {
                 * base_r.transpose()),
         )
         .norm();
-        let mut soles = [[0.0; 3]; 2];
-        let mut sole_yaw = [0.0; 2];
-        for side in Side::BOTH {
-            let s = frame_placement(&MODEL, &self.data, ROBOT.legs[side.index()].sole_frame)?;
-            soles[side.index()] = [
-                s.translation.vector.x,
-                s.translation.vector.y,
-                s.translation.vector.z,
-            ];
-            sole_yaw[side.index()] = yaw_of(s.rotation.matrix());
-        }
+        // the soles of the reference state the QPs were built at
+        let soles = self.soles.pose.map(|s| s.translation.vector.into());
+        let sole_yaw = self.soles.pose.map(|s| yaw_of(s.rotation.matrix()));
         let report = TickReport {
             status: solution.status,
             iterations,
@@ -876,15 +880,9 @@ impl Tracker {
 }
 
 /// Linear velocity (world) of `side`'s sole origin under the generalised
-/// velocity `v` (needed only when a landing trajectory starts).
-fn sole_velocity(data: &Data<NQ, NV>, v: &[f64; NV], side: Side) -> [f64; 3] {
-    let mut j = nalgebra::SMatrix::<f64, 6, NV>::zeros();
-    let _ = crate::kinematics::frame_jacobian(
-        &MODEL,
-        data,
-        ROBOT.legs[side.index()].sole_frame,
-        &mut j,
-    );
+/// velocity `v`.
+fn sole_velocity(soles: &SoleKinematics, v: &[f64; NV], side: Side) -> [f64; 3] {
+    let j = &soles.jacobian[side.index()];
     let lin = j.fixed_rows::<3>(0) * SVector::<f64, NV>::from(*v);
     [lin[0], lin[1], lin[2]]
 }
