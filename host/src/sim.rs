@@ -6,7 +6,7 @@ use crate::joint::{JointError, JointInterface};
 use crate::plant::{KinematicPlant, PlantNoise};
 use crate::recording::Recording;
 use std::time::Instant;
-use walkmimic_core::control::balance::SupportPolygon;
+use walkmimic_core::control::balance::{MIN_NORMAL_FORCE, SupportPolygon};
 use walkmimic_core::control::controller::{
     Controller, ControllerError, ControllerParams, ControllerState,
 };
@@ -39,6 +39,42 @@ impl SimOptions {
             noise: PlantNoise::default(),
             support_change_window: 0.02,
             tail: 2.1,
+        }
+    }
+}
+
+impl TickRecord {
+    /// A tick at `t` before the tracker reports anything: joints at zero,
+    /// both feet down and in full activation, NaN for every quantity not
+    /// known, nothing solved.
+    pub fn new(t: f64) -> Self {
+        TickRecord {
+            t,
+            t_pattern: f64::NAN,
+            walking: false,
+            q: [0.0; NQ],
+            qd: [0.0; NQ],
+            knee_ref: [f64::NAN; 2],
+            com: [f64::NAN; 3],
+            com_ref: [f64::NAN; 2],
+            zmp_ref: [f64::NAN; 2],
+            zmp_measured: [f64::NAN; 2],
+            zmp_true: [f64::NAN; 2],
+            soles: [[f64::NAN; 3]; 2],
+            sole_yaw: [f64::NAN; 2],
+            h: [1.0; 2],
+            contact: [true; 2],
+            support: 0,
+            body_rpy: [f64::NAN; 3],
+            body_error: f64::NAN,
+            zmp_margin: f64::NAN,
+            iterations: 0,
+            cascaded: false,
+            fallback: false,
+            relaxed: false,
+            com_height_released: false,
+            loaded: [false; 2],
+            tick_ns: 0,
         }
     }
 }
@@ -228,34 +264,15 @@ pub fn simulate_on<J: JointInterface>(
         let tick_ns = start.elapsed().as_nanos() as u64;
         robot.write(&out.q_cmd)?;
         let mut rec = TickRecord {
-            t,
-            t_pattern: f64::NAN,
             walking: out.state == ControllerState::Walking,
             q: out.q_cmd,
             qd: out.qd_cmd,
-            knee_ref: [f64::NAN; 2],
-            com: [f64::NAN; 3],
-            com_ref: [f64::NAN; 2],
-            zmp_ref: [f64::NAN; 2],
-            zmp_measured: [f64::NAN; 2],
             zmp_true: state.zmp.unwrap_or([f64::NAN; 2]),
-            soles: [[f64::NAN; 3]; 2],
-            sole_yaw: [f64::NAN; 2],
-            h: [1.0; 2],
-            contact: [true; 2],
-            support: 0,
-            body_rpy: [f64::NAN; 3],
-            body_error: f64::NAN,
-            zmp_margin: f64::NAN,
-            iterations: 0,
-            cascaded: false,
-            fallback: false,
-            relaxed: false,
-            com_height_released: false,
             loaded: state
                 .wrenches
-                .map_or([false; 2], |w| w.map(|f| f.force[2] > 10.0)),
+                .map_or([false; 2], |w| w.map(|f| f.force[2] >= MIN_NORMAL_FORCE)),
             tick_ns,
+            ..TickRecord::new(t)
         };
         if let (Some(r), Some(po), Some(frame)) = (out.report, out.pattern, out.frame) {
             tick_times.push(tick_ns);

@@ -548,32 +548,8 @@ mod tests {
 
     fn waiting(t: f64) -> TickRecord {
         TickRecord {
-            t,
-            t_pattern: f64::NAN,
-            walking: false,
-            q: [0.0; NQ],
-            qd: [0.0; NQ],
-            knee_ref: [f64::NAN; 2],
-            com: [f64::NAN; 3],
-            com_ref: [f64::NAN; 2],
-            zmp_ref: [f64::NAN; 2],
-            zmp_measured: [f64::NAN; 2],
-            zmp_true: [f64::NAN; 2],
-            soles: [[f64::NAN; 3]; 2],
-            sole_yaw: [f64::NAN; 2],
-            h: [1.0; 2],
-            contact: [true; 2],
-            support: 0,
-            body_rpy: [f64::NAN; 3],
-            body_error: f64::NAN,
-            zmp_margin: f64::NAN,
-            iterations: 0,
-            cascaded: false,
-            fallback: false,
-            relaxed: false,
-            com_height_released: false,
-            loaded: [false; 2],
             tick_ns: 10_000,
+            ..TickRecord::new(t)
         }
     }
 
