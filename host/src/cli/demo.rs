@@ -54,6 +54,6 @@ pub fn run(mut a: Args) -> super::CliResult {
         plant: a.plant,
         report: Some(a.report),
         json: a.json,
-        bvh: (None, None, false),
+        bvh: Default::default(),
     })
 }

@@ -10,6 +10,14 @@ pub struct Args {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub bvh: BvhArgs,
+}
+
+/// The BVH loading options of every command that reads a recording.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct BvhArgs {
     /// BVH: metres per file unit (default: detected from the leg length).
     #[arg(long)]
     pub units: Option<f64>,
@@ -21,50 +29,54 @@ pub struct Args {
     pub z_up: bool,
 }
 
-/// Loads a recording with the BVH options of the command line.
-pub fn load_with(
-    file: &std::path::Path,
-    units: Option<f64>,
-    map: Option<&std::path::Path>,
-    z_up: bool,
-) -> Result<recording::Recording, Box<dyn std::error::Error>> {
-    if file.as_os_str() == "builtin" && !file.exists() {
-        return Ok(crate::builtin::generate(
-            &crate::builtin::GaitParams::default(),
-        )?);
-    }
-    let is_bvh = file
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("bvh"));
-    if is_bvh {
-        let map = match map {
-            Some(p) => Some(bvh::JointMap::parse(
-                &p.display().to_string(),
-                &std::fs::read_to_string(p)?,
-            )?),
-            None => None,
-        };
-        let opts = bvh::BvhOptions {
-            metres_per_unit: units,
-            up: if z_up { bvh::UpAxis::Z } else { bvh::UpAxis::Y },
-            map,
-        };
-        Ok(bvh::load_bvh(file, &opts)?)
-    } else if file
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("c3d"))
-    {
-        Ok(c3d::load_c3d(file, &c3d::C3dOptions::default())?)
-    } else {
-        Ok(recording::load(file)?)
+impl BvhArgs {
+    /// Loads `file` (or the built-in human for `builtin`) with these options.
+    pub fn load(
+        &self,
+        file: &std::path::Path,
+    ) -> Result<recording::Recording, Box<dyn std::error::Error>> {
+        if file.as_os_str() == "builtin" && !file.exists() {
+            return Ok(crate::builtin::generate(
+                &crate::builtin::GaitParams::default(),
+            )?);
+        }
+        let is_bvh = file
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("bvh"));
+        if is_bvh {
+            let map = match &self.map {
+                Some(p) => Some(bvh::JointMap::parse(
+                    &p.display().to_string(),
+                    &std::fs::read_to_string(p)?,
+                )?),
+                None => None,
+            };
+            let opts = bvh::BvhOptions {
+                metres_per_unit: self.units,
+                up: if self.z_up {
+                    bvh::UpAxis::Z
+                } else {
+                    bvh::UpAxis::Y
+                },
+                map,
+            };
+            Ok(bvh::load_bvh(file, &opts)?)
+        } else if file
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("c3d"))
+        {
+            Ok(c3d::load_c3d(file, &c3d::C3dOptions::default())?)
+        } else {
+            Ok(recording::load(file)?)
+        }
     }
 }
 
 /// Runs it.
 pub fn run(a: Args) -> super::CliResult {
-    let rec = load_with(&a.file, a.units, a.map.as_deref(), a.z_up)?;
+    let rec = a.bvh.load(&a.file)?;
     let s = rec.summary();
     if a.json {
         let v = serde_json::json!({

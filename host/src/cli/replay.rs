@@ -1,5 +1,6 @@
 //! `walkmimic replay FILE --to HOST:PORT [--speed X] [--loop]`: a recording
 //! streamed as Xsens MVN datagrams (MXTP02, MXTP20, MXTP24), like a live suit.
+use super::inspect::BvhArgs;
 use crate::mvn_net::{ReplayOptions, replay};
 use std::net::{ToSocketAddrs, UdpSocket};
 use std::path::PathBuf;
@@ -29,20 +30,14 @@ pub struct Args {
     /// Print the replay report as JSON.
     #[arg(long)]
     pub json: bool,
-    /// BVH: metres per file unit (default: detected from the leg length).
-    #[arg(long)]
-    pub units: Option<f64>,
-    /// BVH: joint map file (`Segment = JointName` lines).
-    #[arg(long)]
-    pub map: Option<PathBuf>,
-    /// BVH: the file is Z-up (default Y-up).
-    #[arg(long)]
-    pub z_up: bool,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub bvh: BvhArgs,
 }
 
 /// Runs it.
 pub fn run(a: Args) -> super::CliResult {
-    let rec = super::inspect::load_with(&a.file, a.units, a.map.as_deref(), a.z_up)?;
+    let rec = a.bvh.load(&a.file)?;
     let target =
         a.to.to_socket_addrs()?
             .next()

@@ -6,6 +6,7 @@
 //! stand in double support, imitates, and stops safely on any fault, on a
 //! stale stream, at the end of a file, or on SIGINT/SIGTERM (see
 //! `walkmimic::lifecycle`).
+use super::inspect::BvhArgs;
 use crate::joint::JointInterface;
 use crate::lifecycle::runner::{Input, RunOptions, report_json, run as run_live};
 use crate::lifecycle::{LifecycleParams, StopReason, signals};
@@ -88,15 +89,9 @@ pub struct Args {
     /// UDP input: the character (suit) to follow.
     #[arg(long, default_value_t = 0)]
     pub character_id: u8,
-    /// BVH: metres per file unit (default: detected from the leg length).
-    #[arg(long)]
-    pub units: Option<f64>,
-    /// BVH: joint map file (`Segment = JointName` lines).
-    #[arg(long)]
-    pub map: Option<PathBuf>,
-    /// BVH: the file is Z-up (default Y-up).
-    #[arg(long)]
-    pub z_up: bool,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub bvh: BvhArgs,
     /// EtherCAT: the robot sidecar with the `[ethercat]` section (default:
     /// `$WALKMIMIC_ROBOT` or robots/toro.toml).
     #[arg(long, value_name = "FILE")]
@@ -323,7 +318,7 @@ pub fn execute(
             Input::Udp { receiver, reader }
         }
         (None, Some(path)) => {
-            let recording = super::inspect::load_with(path, a.units, a.map.as_deref(), a.z_up)?;
+            let recording = a.bvh.load(path)?;
             if recording.samples.is_empty() {
                 return Err(format!("{}: the recording has no samples", path.display()).into());
             }

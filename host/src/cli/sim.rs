@@ -1,6 +1,7 @@
 //! `walkmimic sim --input FILE|builtin [--controller imitation|conventional|both]
 //! [--report DIR] [--json]`: the whole pipeline at 1 kHz on the kinematic
 //! plant, with metrics, a CSV of the time series and plots.
+use super::inspect::BvhArgs;
 use crate::builtin::{self, GaitParams};
 use crate::plant::{KinematicPlant, MAX_DELAY, PlantNoise};
 use crate::recording::Recording;
@@ -146,15 +147,9 @@ pub struct Args {
     #[command(flatten)]
     #[allow(missing_docs)]
     pub plant: PlantArgs,
-    /// BVH: metres per file unit (default: detected from the leg length).
-    #[arg(long)]
-    pub units: Option<f64>,
-    /// BVH: joint map file (`Segment = JointName` lines).
-    #[arg(long)]
-    pub map: Option<PathBuf>,
-    /// BVH: the file is Z-up (default Y-up).
-    #[arg(long)]
-    pub z_up: bool,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub bvh: BvhArgs,
 }
 
 /// A simple progress bar on stderr (only drawn when stderr is a terminal).
@@ -279,8 +274,8 @@ pub struct Job {
     pub report: Option<PathBuf>,
     /// JSON on stdout instead of the table.
     pub json: bool,
-    /// BVH loading options: units, map, z-up.
-    pub bvh: (Option<f64>, Option<PathBuf>, bool),
+    /// BVH loading options.
+    pub bvh: BvhArgs,
 }
 
 /// The simulation options of `mode` with the command line's settings,
@@ -336,8 +331,9 @@ fn load(job: &Job) -> Result<(Recording, String), Box<dyn std::error::Error>> {
                 )
                 .into());
             }
-            let (units, map, z_up) = &job.bvh;
-            let rec = super::inspect::load_with(path, *units, map.as_deref(), *z_up)
+            let rec = job
+                .bvh
+                .load(path)
                 .map_err(|e| format!("--input {}: {e}", path.display()))?;
             if rec.samples.is_empty() {
                 return Err(
@@ -439,6 +435,6 @@ pub fn run(a: Args) -> super::CliResult {
         plant: a.plant,
         report: a.report,
         json: a.json,
-        bvh: (a.units, a.map, a.z_up),
+        bvh: a.bvh,
     })
 }
