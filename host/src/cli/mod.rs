@@ -79,3 +79,39 @@ pub fn main() -> ExitCode {
 
 /// The error every subcommand returns: a message for the user.
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;
+
+/// The real-time options of the commands that spawn a real-time thread
+/// (`run`, `rt-check`).
+#[derive(clap::Args, Clone, Debug)]
+pub struct RtArgs {
+    /// SCHED_FIFO priority of the real-time thread (1-99; 0: normal
+    /// scheduler).
+    #[arg(long, default_value_t = crate::rt::thread::DEFAULT_PRIORITY)]
+    pub priority: i32,
+    /// CPU to pin the real-time thread to (default: the last one).
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Do not lock memory (mlockall).
+    #[arg(long)]
+    pub no_mlock: bool,
+    /// Fail instead of running without real-time privileges.
+    #[arg(long)]
+    pub require_rt: bool,
+}
+
+impl RtArgs {
+    /// The thread configuration named `name`, checked.
+    pub fn config(&self, name: &str) -> Result<crate::rt::RtConfig, String> {
+        if !(0..=99).contains(&self.priority) {
+            return Err(format!("--priority {} is outside 0..=99", self.priority));
+        }
+        let mut cfg = crate::rt::RtConfig::new(name);
+        cfg.priority = (self.priority > 0).then_some(self.priority);
+        if self.cpu.is_some() {
+            cfg.cpu = self.cpu;
+        }
+        cfg.lock_memory = !self.no_mlock;
+        cfg.require_rt = self.require_rt;
+        Ok(cfg)
+    }
+}

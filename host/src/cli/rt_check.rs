@@ -3,7 +3,7 @@
 //! exactly like the control thread of `walkmimic run` (mlockall, CPU
 //! affinity, SCHED_FIFO, 1 ns timer slack, absolute `clock_nanosleep`
 //! deadlines); prints a histogram.
-use crate::rt::{Periodic, RtBuilder, RtConfig, TickStats, monotonic_ns};
+use crate::rt::{Periodic, RtBuilder, TickStats, monotonic_ns};
 
 /// Arguments.
 #[derive(clap::Args, Debug)]
@@ -14,18 +14,9 @@ pub struct Args {
     /// Period (µs).
     #[arg(long, value_name = "US", default_value_t = 1000)]
     pub period_us: u64,
-    /// SCHED_FIFO priority (1-99; 0: normal scheduler).
-    #[arg(long, default_value_t = crate::rt::thread::DEFAULT_PRIORITY)]
-    pub priority: i32,
-    /// CPU to pin to (default: the last one).
-    #[arg(long)]
-    pub cpu: Option<usize>,
-    /// Do not lock memory.
-    #[arg(long)]
-    pub no_mlock: bool,
-    /// Fail instead of measuring without real-time privileges.
-    #[arg(long)]
-    pub require_rt: bool,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub rt: super::RtArgs,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
@@ -59,16 +50,7 @@ pub fn run(a: Args) -> super::CliResult {
     if !(10..=1_000_000).contains(&a.period_us) {
         return Err(format!("--period-us {} is not in 10..=1000000", a.period_us).into());
     }
-    if !(0..=99).contains(&a.priority) {
-        return Err(format!("--priority {} is outside 0..=99", a.priority).into());
-    }
-    let mut cfg = RtConfig::new("walkmimic-rtchk");
-    cfg.priority = (a.priority > 0).then_some(a.priority);
-    if a.cpu.is_some() {
-        cfg.cpu = a.cpu;
-    }
-    cfg.lock_memory = !a.no_mlock;
-    cfg.require_rt = a.require_rt;
+    let cfg = a.rt.config("walkmimic-rtchk")?;
     let period_ns = a.period_us as i64 * 1000;
     let n = (a.duration * 1e9 / period_ns as f64).ceil() as u64;
     let handle = RtBuilder::new(cfg).spawn(move |setup| {

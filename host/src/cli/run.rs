@@ -12,7 +12,6 @@ use crate::lifecycle::runner::{Input, RunOptions, report_json, run as run_live};
 use crate::lifecycle::{LifecycleParams, StopReason, signals};
 use crate::mvn_net::{Receiver, ReceiverConfig};
 use crate::plant::{KinematicPlant, PlantNoise};
-use crate::rt::RtConfig;
 use crate::safety::{DEFAULT_ACCELERATION, SafetyLimits};
 use crate::sim::{SIM_STACK, run_in_thread};
 use nalgebra::SVector;
@@ -59,18 +58,9 @@ pub struct Args {
     /// Control period (ms).
     #[arg(long, value_name = "MS", default_value_t = 1.0)]
     pub period_ms: f64,
-    /// SCHED_FIFO priority of the control thread (1-99; 0: normal scheduler).
-    #[arg(long, default_value_t = crate::rt::thread::DEFAULT_PRIORITY)]
-    pub priority: i32,
-    /// CPU for the control thread (default: the last one).
-    #[arg(long)]
-    pub cpu: Option<usize>,
-    /// Do not lock memory (mlockall).
-    #[arg(long)]
-    pub no_mlock: bool,
-    /// Fail instead of running without real-time privileges.
-    #[arg(long)]
-    pub require_rt: bool,
+    /// The control thread.
+    #[command(flatten)]
+    pub rt: super::RtArgs,
     /// The human stream is stale after this long without a new sample (ms).
     #[arg(long, value_name = "MS", default_value_t = 100.0)]
     pub stale_ms: f64,
@@ -254,9 +244,7 @@ pub fn execute(
     if !(0.0..=1.0).contains(&a.plant_start) {
         return Err(format!("--plant-start {} is not in [0, 1]", a.plant_start).into());
     }
-    if !(0..=99).contains(&a.priority) {
-        return Err(format!("--priority {} is outside 0..=99", a.priority).into());
-    }
+    let mut rt = a.rt.config("walkmimic-rt")?;
     if let Some(d) = a.duration
         && !(d > 0.0 && d.is_finite())
     {
@@ -297,7 +285,7 @@ pub fn execute(
                 None => None,
             };
             // the receiver feeds the control thread: real-time too, below it
-            let priority = (a.priority > 1).then(|| (a.priority - 10).max(1));
+            let priority = (a.rt.priority > 1).then(|| (a.rt.priority - 10).max(1));
             let (receiver, reader) = Receiver::spawn(ReceiverConfig {
                 bind,
                 sender,
@@ -328,13 +316,6 @@ pub fn execute(
         (None, None) => unreachable!("parse_input gives one"),
     };
     let stop = signals::install()?;
-    let mut rt = RtConfig::new("walkmimic-rt");
-    rt.priority = (a.priority > 0).then_some(a.priority);
-    if a.cpu.is_some() {
-        rt.cpu = a.cpu;
-    }
-    rt.lock_memory = !a.no_mlock;
-    rt.require_rt = a.require_rt;
     rt.stack_size = SIM_STACK;
     rt.prefault_stack = 1 << 20;
     let opts = RunOptions {
@@ -357,7 +338,7 @@ pub fn execute(
     let plant_start = a.plant_start;
     let input_name = a.input.clone();
     #[cfg_attr(not(feature = "ethercat"), allow(unused_variables))]
-    let rt_priority = a.priority;
+    let rt_priority = a.rt.priority;
     let result = run_in_thread(move || -> Result<serde_json::Value, String> {
         let mut controller = Box::new(Controller::EMPTY);
         controller
