@@ -47,6 +47,7 @@ fn config() -> EthercatConfig {
         // the emulator on a virtual machine answers within ~100 ms at worst
         pdu_timeout: Duration::from_secs(1),
         state_timeout: Duration::from_secs(20),
+        io_priority: None,
     }
 }
 

@@ -371,20 +371,13 @@ pub fn execute(
             #[cfg(feature = "ethercat")]
             Backend::Ethercat(iface, cfg) => {
                 use crate::ethercat::{EthercatRobot, Transport};
-                let mut robot = EthercatRobot::connect(*cfg, Transport::Interface(iface.clone()))
-                    .map_err(|e| format!("--robot ethercat:{iface}: {e}"))?;
                 // the frame I/O thread serves the control thread: real-time too
-                if rt_priority > 1 {
-                    let prio = (rt_priority - 5).max(1);
-                    match crate::rt::thread::set_priority_by_name("ethercat-io", prio) {
-                        Ok(n) if n > 0 => {}
-                        Ok(_) => eprintln!(
-                            "walkmimic run: warning: EtherCAT I/O thread not found for SCHED_FIFO"
-                        ),
-                        Err(e) => eprintln!(
-                            "walkmimic run: warning: SCHED_FIFO {prio} for the EtherCAT I/O thread failed: {e}"
-                        ),
-                    }
+                let mut cfg = *cfg;
+                cfg.io_priority = (rt_priority > 1).then(|| (rt_priority - 5).max(1));
+                let mut robot = EthercatRobot::connect(cfg, Transport::Interface(iface.clone()))
+                    .map_err(|e| format!("--robot ethercat:{iface}: {e}"))?;
+                if let Some(Err(e)) = robot.io_priority() {
+                    eprintln!("walkmimic run: warning: the EtherCAT I/O thread: {e}");
                 }
                 let run = run_live(&mut robot, &mut controller, input, &opts);
                 // the orderly shutdown whatever happened

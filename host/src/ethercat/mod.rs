@@ -86,6 +86,11 @@ pub struct EthercatConfig {
     pub pdu_timeout: Duration,
     /// How long a state change (e.g. SAFE-OP to OP) may take.
     pub state_timeout: Duration,
+    /// Run the frame I/O thread under `SCHED_FIFO` at this priority (it
+    /// serves the control thread, so it should be real-time, below it).
+    /// The thread sets it on itself before its first frame;
+    /// [`EthercatRobot::io_priority`] tells how that went.
+    pub io_priority: Option<i32>,
 }
 
 impl EthercatConfig {
@@ -123,6 +128,7 @@ impl EthercatConfig {
             enable_cycles: 3000,
             pdu_timeout: Duration::from_millis(100),
             state_timeout: Duration::from_secs(5),
+            io_priority: None,
         })
     }
 }
@@ -179,6 +185,7 @@ pub struct EthercatRobot {
     fault_reported: bool,
     replay_done: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     io: Option<std::thread::JoinHandle<()>>,
+    io_priority: Option<Result<i32, String>>,
 }
 
 fn block_on<F: std::future::Future>(f: F) -> F::Output {
@@ -208,16 +215,21 @@ impl EthercatRobot {
             MainDeviceConfig::default(),
         )));
         let mut replay_done = None;
+        let mut io_priority = None;
         let io = match transport {
             Transport::Interface(iface) => {
                 let task = ethercrab::std::tx_rx_task(&iface, tx, rx)
                     .map_err(|e| backend(format!("EtherCAT on {iface}: {e}")))?;
-                std::thread::Builder::new()
-                    .name("ethercat-io".into())
-                    .spawn(move || {
+                let (h, set) = crate::rt::thread::spawn_with_priority(
+                    "ethercat-io",
+                    cfg.io_priority,
+                    move || {
                         let _ = block_on(task);
-                    })
-                    .map_err(backend)?
+                    },
+                )
+                .map_err(backend)?;
+                io_priority = set;
+                h
             }
             Transport::Replay(capture) => {
                 let (h, done) = replay::spawn(capture, tx, rx).map_err(backend)?;
@@ -374,6 +386,7 @@ impl EthercatRobot {
             fault_reported: false,
             replay_done,
             io: Some(io),
+            io_priority,
         };
         // enable every drive, holding the measured position
         let mut first = true;
@@ -390,6 +403,13 @@ impl EthercatRobot {
             robot.cfg.enable_cycles,
             robot.drives.map(|d| d.state())
         )))
+    }
+
+    /// The outcome of [`EthercatConfig::io_priority`]: `None` when none was
+    /// asked for (or the transport is a replay), else the priority the I/O
+    /// thread runs at or why it could not.
+    pub fn io_priority(&self) -> Option<&Result<i32, String>> {
+        self.io_priority.as_ref()
     }
 
     /// The exchange counters.

@@ -196,16 +196,8 @@ impl Receiver {
         let counters = Arc::new(Counters::default());
         let mut state = State::new(cfg.clone(), writer, counters.clone());
         let stop2 = stop.clone();
-        let (told, priority_set) = std::sync::mpsc::sync_channel(1);
-        let thread = std::thread::Builder::new()
-            .name(cfg.thread_name.clone())
-            .spawn(move || {
-                if let Some(prio) = cfg.priority {
-                    let r = crate::rt::thread::set_current_priority(prio)
-                        .map(|()| prio)
-                        .map_err(|e| format!("SCHED_FIFO {prio}: {e}"));
-                    let _ = told.send(r);
-                }
+        let (thread, priority) =
+            crate::rt::thread::spawn_with_priority(&cfg.thread_name, cfg.priority, move || {
                 // Allocated once, before the loop.
                 let mut buf = vec![0u8; 65_536];
                 while !stop2.load(Ordering::Relaxed) {
@@ -220,12 +212,6 @@ impl Receiver {
                     }
                 }
             })?;
-        // wait for the thread's own report (it sends one only when asked)
-        let priority = cfg.priority.map(|_| {
-            priority_set
-                .recv()
-                .unwrap_or_else(|_| Err("the receiver thread ended before setting it".into()))
-        });
         Ok((
             Receiver {
                 local_addr,

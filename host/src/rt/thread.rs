@@ -251,30 +251,41 @@ pub fn set_current_priority(priority: i32) -> std::io::Result<()> {
     os_result(unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) })
 }
 
-/// Puts every thread of this process named `name` (as the kernel shows
-/// it, at most 15 bytes) under `SCHED_FIFO` at `priority`, e.g. the
-/// network receiver that feeds the control thread. Returns how many
-/// threads were changed; the first failure is an error.
-pub fn set_priority_by_name(name: &str, priority: i32) -> std::io::Result<usize> {
-    let want: String = name.chars().take(15).collect();
-    let mut n = 0;
-    for entry in std::fs::read_dir("/proc/self/task")? {
-        let entry = entry?;
-        let comm = std::fs::read_to_string(entry.path().join("comm")).unwrap_or_default();
-        if comm.trim_end() != want {
-            continue;
-        }
-        let Ok(tid) = entry.file_name().to_string_lossy().parse::<libc::pid_t>() else {
-            continue;
-        };
-        let param = libc::sched_param {
-            sched_priority: priority,
-        };
-        // SAFETY: `param` is valid; `tid` is a thread of this process.
-        os_result(unsafe { libc::sched_setscheduler(tid, libc::SCHED_FIFO, &param) })?;
-        n += 1;
-    }
-    Ok(n)
+/// What a thread's own attempt at `SCHED_FIFO` gave: the priority it runs
+/// at, or why it could not.
+pub type PriorityOutcome = Result<i32, String>;
+
+/// Spawns a helper thread named `name` (one that feeds a real-time
+/// thread: a network receiver, a frame I/O loop) that first puts itself
+/// under `SCHED_FIFO` at `priority` when one is given, then runs `f`.
+/// Returns once the priority is set, with its outcome: `None` when none
+/// was asked for, else the priority or why it could not be set.
+pub fn spawn_with_priority<F>(
+    name: &str,
+    priority: Option<i32>,
+    f: F,
+) -> std::io::Result<(JoinHandle<()>, Option<PriorityOutcome>)>
+where
+    F: FnOnce() + Send + 'static,
+{
+    let (told, outcome) = std::sync::mpsc::sync_channel(1);
+    let handle = std::thread::Builder::new()
+        .name(name.to_string())
+        .spawn(move || {
+            if let Some(p) = priority {
+                let r = set_current_priority(p)
+                    .map(|()| p)
+                    .map_err(|e| format!("SCHED_FIFO {p}: {e}"));
+                let _ = told.send(r);
+            }
+            f();
+        })?;
+    let set = priority.map(|_| {
+        outcome
+            .recv()
+            .unwrap_or_else(|_| Err("the thread ended before setting it".into()))
+    });
+    Ok((handle, set))
 }
 
 /// Spawns real-time threads (see the [module docs](self)).
