@@ -781,22 +781,7 @@ impl Tracker {
             let mut s = self.ws_static.solve(&self.qp, &self.params.solver);
             iterations += s.iterations;
             if s.status != Status::Optimal && keep != [(0, 0); 2] {
-                let dynamic = if cascaded {
-                    Dynamic::Blended(&self.v_static)
-                } else {
-                    Dynamic::StaticOnly
-                };
-                assemble(
-                    self.mode,
-                    &self.params.qp,
-                    &rows,
-                    &reference,
-                    dynamic,
-                    &mut self.qp,
-                );
-                if com_height_released {
-                    imitation::release_com_height(self.mode, &self.params.qp, &mut self.qp);
-                }
+                // the kept rows are the only equalities left: relax them too
                 imitation::relax_equalities(&mut self.qp, self.params.relaxation_weight);
                 s = self.ws_static.solve(&self.qp, &self.params.solver);
                 iterations += s.iterations;
