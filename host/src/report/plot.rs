@@ -20,6 +20,7 @@
 //! pattern) leave gaps in the lines. Text is drawn with a font embedded
 //! from `epaint_default_fonts` (no system font library).
 use super::{ReportError, Run, support_extent};
+use crate::sim::TickRecord;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::ops::Range;
@@ -460,47 +461,57 @@ fn time_range(runs: &[Run]) -> Option<Range<f64>> {
     (end > 0.0).then_some(0.0..end)
 }
 
+/// A panel against time with one line per run (the imitation drawn last,
+/// on top): `y` of every tick.
+fn time_panel(
+    title: impl Into<String>,
+    y_label: &str,
+    runs: &[Run],
+    y: impl Fn(&TickRecord) -> f64,
+) -> Panel {
+    let mut p = Panel::new(title, "time (s)", y_label);
+    p.x_range = time_range(runs);
+    for r in runs.iter().rev() {
+        p.lines.push(Line {
+            label: Some(r.name().into()),
+            color: color_of(r),
+            width: width_of(r),
+            sets_range: true,
+            points: r.result.ticks.iter().map(|t| (t.t, y(t))).collect(),
+        });
+    }
+    p
+}
+
 /// `knees.png`: \[P\] Fig. 6.
 pub fn knees(path: &Path, runs: &[Run]) -> Result<(), ReportError> {
     let mut panels = Vec::new();
     for (side, name) in [(0usize, "Right knee"), (1, "Left knee")] {
         let knee = ROBOT.legs[side].knee;
-        let mut p = Panel::new(name, "time (s)", "knee angle (deg)");
-        p.x_range = time_range(runs);
-        // the human reference of the first run that has one
+        let mut p = time_panel(name, "knee angle (deg)", runs, |t| {
+            let y = if t.walking { t.q[knee] } else { f64::NAN };
+            y.to_degrees()
+        });
+        // the human reference of the first run that has one, under the runs
         if let Some(r) = runs
             .iter()
             .find(|r| r.result.ticks.iter().any(|t| t.knee_ref[side].is_finite()))
         {
-            p.lines.push(Line {
-                label: Some("human (adapted, delayed)".into()),
-                color: HUMAN,
-                width: 3,
-                sets_range: true,
-                points: r
-                    .result
-                    .ticks
-                    .iter()
-                    .map(|t| (t.t, t.knee_ref[side].to_degrees()))
-                    .collect(),
-            });
-        }
-        for r in runs.iter().rev() {
-            p.lines.push(Line {
-                label: Some(r.name().into()),
-                color: color_of(r),
-                width: width_of(r),
-                sets_range: true,
-                points: r
-                    .result
-                    .ticks
-                    .iter()
-                    .map(|t| {
-                        let y = if t.walking { t.q[knee] } else { f64::NAN };
-                        (t.t, y.to_degrees())
-                    })
-                    .collect(),
-            });
+            p.lines.insert(
+                0,
+                Line {
+                    label: Some("human (adapted, delayed)".into()),
+                    color: HUMAN,
+                    width: 3,
+                    sets_range: true,
+                    points: r
+                        .result
+                        .ticks
+                        .iter()
+                        .map(|t| (t.t, t.knee_ref[side].to_degrees()))
+                        .collect(),
+                },
+            );
         }
         panels.push(p);
     }
@@ -509,85 +520,33 @@ pub fn knees(path: &Path, runs: &[Run]) -> Result<(), ReportError> {
 
 /// `foot.png`: \[P\] Fig. 7.
 pub fn foot(path: &Path, runs: &[Run]) -> Result<(), ReportError> {
-    let mut rel = Panel::new(
+    let mut panels = vec![time_panel(
         "Right sole height relative to the left sole",
-        "time (s)",
         "z_right - z_left (cm)",
-    );
-    rel.x_range = time_range(runs);
-    for r in runs.iter().rev() {
-        rel.lines.push(Line {
-            label: Some(r.name().into()),
-            color: color_of(r),
-            width: width_of(r),
-            sets_range: true,
-            points: r
-                .result
-                .ticks
-                .iter()
-                .map(|t| (t.t, 100.0 * (t.soles[0][2] - t.soles[1][2])))
-                .collect(),
-        });
-    }
-    let mut panels = vec![rel];
+        runs,
+        |t| 100.0 * (t.soles[0][2] - t.soles[1][2]),
+    )];
     for (side, name) in [(0usize, "right"), (1, "left")] {
-        let mut p = Panel::new(
+        panels.push(time_panel(
             format!("Activation h of the {name} foot's x/z targets"),
-            "time (s)",
             "h",
-        );
-        p.x_range = time_range(runs);
-        for r in runs.iter().rev() {
-            p.lines.push(Line {
-                label: Some(r.name().into()),
-                color: color_of(r),
-                width: width_of(r),
-                sets_range: true,
-                points: r
-                    .result
-                    .ticks
-                    .iter()
-                    .map(|t| (t.t, if t.walking { t.h[side] } else { f64::NAN }))
-                    .collect(),
-            });
-        }
-        panels.push(p);
+            runs,
+            |t| if t.walking { t.h[side] } else { f64::NAN },
+        ));
     }
     draw_file(path, 1050, 3, &panels)
 }
 
 /// `com_body.png`: \[P\] Fig. 8.
 pub fn com_body(path: &Path, runs: &[Run]) -> Result<(), ReportError> {
-    let mut com = Panel::new("COM height", "time (s)", "COM z (m)");
-    com.x_range = time_range(runs);
-    for r in runs.iter().rev() {
-        com.lines.push(Line {
-            label: Some(r.name().into()),
-            color: color_of(r),
-            width: width_of(r),
-            sets_range: true,
-            points: r.result.ticks.iter().map(|t| (t.t, t.com[2])).collect(),
-        });
-    }
-    let mut panels = vec![com];
+    let mut panels = vec![time_panel("COM height", "COM z (m)", runs, |t| t.com[2])];
     for (axis, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
-        let mut p = Panel::new(format!("Body {name}"), "time (s)", &format!("{name} (deg)"));
-        p.x_range = time_range(runs);
-        for r in runs.iter().rev() {
-            p.lines.push(Line {
-                label: Some(r.name().into()),
-                color: color_of(r),
-                width: width_of(r),
-                sets_range: true,
-                points: r
-                    .result
-                    .ticks
-                    .iter()
-                    .map(|t| (t.t, t.body_rpy[axis].to_degrees()))
-                    .collect(),
-            });
-        }
-        panels.push(p);
+        panels.push(time_panel(
+            format!("Body {name}"),
+            &format!("{name} (deg)"),
+            runs,
+            |t| t.body_rpy[axis].to_degrees(),
+        ));
     }
     draw_file(path, 1300, 4, &panels)
 }
