@@ -357,74 +357,68 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
     (r, t.elapsed().as_secs_f64() * 1e6)
 }
 
-/// Reference objectives of ours (cold) per problem, for the deviation.
+/// Our solver along the controller sequence with `settings`, one workspace
+/// throughout; the objectives' deviation from `reference` when given.
+/// Returns the samples and the objectives.
+fn ours(
+    ws: &mut CtrlWs,
+    name: &'static str,
+    seq: &[Box<CtrlQp>],
+    settings: &Settings,
+    reference: Option<&[f64]>,
+) -> (Samples, Vec<f64>) {
+    let mut s = Samples {
+        solver: name,
+        set: "controller",
+        us: vec![],
+        iters: vec![],
+        obj_dev: 0.0,
+        failures: 0,
+    };
+    let mut objectives = Vec::with_capacity(seq.len());
+    for (k, p) in seq.iter().enumerate() {
+        let (sol, us) = timed(|| ws.solve(black_box(p), settings));
+        s.failures += usize::from(sol.status != Status::Optimal);
+        if let Some(r) = reference {
+            s.obj_dev = s
+                .obj_dev
+                .max((sol.objective - r[k]).abs() / r[k].abs().max(1.0));
+        }
+        s.us.push(us);
+        s.iters.push(sol.iterations);
+        objectives.push(sol.objective);
+    }
+    (s, objectives)
+}
+
+/// The comparison table on the controller sequence and the benchmark set.
 fn summary() {
     let seq = controller_sequence(2000);
     let mut all: Vec<Samples> = vec![];
     // Ours, warm and cold, along the sequence.
     let mut ws = Box::new(CtrlWs::new());
-    let mut ref_obj = vec![];
-    let mut s = Samples {
-        solver: "ours (warm)",
-        set: "controller",
-        us: vec![],
-        iters: vec![],
-        obj_dev: 0.0,
-        failures: 0,
-    };
-    let st = Settings::default();
-    for p in &seq {
-        let (sol, us) = timed(|| ws.solve(black_box(p), &st));
-        s.failures += usize::from(sol.status != Status::Optimal);
-        s.us.push(us);
-        s.iters.push(sol.iterations);
-        ref_obj.push(sol.objective);
-    }
-    all.push(s);
+    let warm = ours(&mut ws, "ours (warm)", &seq, &Settings::default(), None);
+    let ref_obj = warm.1;
+    all.push(warm.0);
     let refine = Settings {
         refine: true,
         ..Settings::default()
     };
-    let mut s = Samples {
-        solver: "ours (warm, refine)",
-        set: "controller",
-        us: vec![],
-        iters: vec![],
-        obj_dev: 0.0,
-        failures: 0,
-    };
-    for (k, p) in seq.iter().enumerate() {
-        let (sol, us) = timed(|| ws.solve(black_box(p), &refine));
-        s.failures += usize::from(sol.status != Status::Optimal);
-        s.obj_dev = s
-            .obj_dev
-            .max((sol.objective - ref_obj[k]).abs() / ref_obj[k].abs().max(1.0));
-        s.us.push(us);
-        s.iters.push(sol.iterations);
-    }
-    all.push(s);
+    all.push(
+        ours(
+            &mut ws,
+            "ours (warm, refine)",
+            &seq,
+            &refine,
+            Some(&ref_obj),
+        )
+        .0,
+    );
     let cold = Settings {
         warm_start: false,
         ..Settings::default()
     };
-    let mut s = Samples {
-        solver: "ours (cold)",
-        set: "controller",
-        us: vec![],
-        iters: vec![],
-        obj_dev: 0.0,
-        failures: 0,
-    };
-    for (k, p) in seq.iter().enumerate() {
-        let (sol, us) = timed(|| ws.solve(black_box(p), &cold));
-        s.failures += usize::from(sol.status != Status::Optimal);
-        s.obj_dev = s
-            .obj_dev
-            .max((sol.objective - ref_obj[k]).abs() / ref_obj[k].abs().max(1.0));
-        s.us.push(us);
-        s.iters.push(sol.iterations);
-    }
-    all.push(s);
+    all.push(ours(&mut ws, "ours (cold)", &seq, &cold, Some(&ref_obj)).0);
     // OSQP: set up once, then update the data in place every tick (warm).
     let d0 = dense(&seq[0]);
     let mut prob = osqp::Problem::new(
