@@ -238,8 +238,6 @@ pub fn simulate_on<J: JointInterface>(
     let mut next = 0usize;
     let mut current: &HumanSample = first;
     let mut prev_qd = [0.0; NQ];
-    let mut prev_support: Option<Support> = None;
-    let mut last_change_t = f64::NEG_INFINITY;
     let mut contact_prev = [true; 2];
     let mut steps = [0u32; 2];
     let mut tick_times = Vec::with_capacity(n_ticks);
@@ -298,12 +296,6 @@ pub fn simulate_on<J: JointInterface>(
             rec.fallback = r.fallback;
             rec.relaxed = r.relaxed;
             rec.com_height_released = r.com_height_released;
-            if prev_support != Some(frame.support) {
-                if prev_support.is_some() {
-                    last_change_t = t;
-                }
-                prev_support = Some(frame.support);
-            }
             for (i, (&c, &cp)) in rec.contact.iter().zip(&contact_prev).enumerate() {
                 if c && !cp {
                     steps[i] += 1;
@@ -323,7 +315,6 @@ pub fn simulate_on<J: JointInterface>(
             // the feet in contact in the same world
             rec.zmp_margin = poly.margin(rec.zmp_measured);
             margins.push((t, rec.zmp_margin, false));
-            let _ = last_change_t;
             // metrics
             let knees = [ROBOT.legs[0].knee, ROBOT.legs[1].knee];
             metrics.record_knee_errors(
