@@ -280,8 +280,10 @@ pub struct FootTarget {
     pub soft: [[f64; 3]; 2],
     /// Activation `h` of the x/z equality (1: on, 0: off).
     pub h: f64,
-    /// The foot is off the ground (swing or landing): it gets the floor row.
-    pub airborne: bool,
+    /// The foot gets the floor row: its x/z task is off or switching
+    /// (`h < 1`), or, in the conventional QP, it is off the ground at all
+    /// (its rows are equalities, but relaxation may free them).
+    pub floor: bool,
 }
 
 /// Everything the QP needs from the pattern, foot control and balance.
@@ -656,10 +658,8 @@ pub fn assemble(
             push_eq(p, &row_of(&fr.jac, r), fr.vel[r]);
         }
         let xz = [0, 2];
-        let airborne = t.airborne && mode == Mode::Conventional;
-        if (t.h < 1.0 || airborne) && p.mi < MI {
-            // a foot off its x/z task stays above the ground; so does the
-            // conventional swing foot, whose rows relaxation may free
+        if t.floor && p.mi < MI {
+            // the foot stays above the ground
             let gap = fr.z - ground_height(reference);
             let lower = if gap > 0.0 {
                 -libm::sqrt(2.0 * params.floor_acc_max * gap)

@@ -466,7 +466,7 @@ impl Tracker {
             task_yaw: 0.0,
             soft: [[0.0; 3]; 2],
             h: 1.0,
-            airborne: false,
+            floor: false,
         }; 2];
         for side in Side::BOTH {
             let i = side.index();
@@ -605,7 +605,8 @@ impl Tracker {
                 t.soft = [t.position, t.velocity];
             }
             t.h = foot.activation.value();
-            t.airborne = foot.phase != FootPhase::Contact;
+            let airborne = foot.phase != FootPhase::Contact;
+            t.floor = t.h < 1.0 || (airborne && self.mode == Mode::Conventional);
             foot.activation.advance(dt);
         }
         Ok(targets)
