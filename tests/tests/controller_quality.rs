@@ -108,7 +108,7 @@ fn balanced_share(r: &SimResult) -> f64 {
 }
 
 #[test]
-#[ignore = "not met yet: ZMP 1 cm inside the support polygon on 92 % of the built-in walk's steady ticks (imitation), 2-10 % on the recordings"]
+#[ignore = "not met yet: ZMP 1 cm inside the support polygon on 91.9 % of the built-in walk's steady ticks (imitation; conventional 79.4 %), 1-14 % on the recordings"]
 fn the_robot_never_leaves_balance() {
     let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
     walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
@@ -126,7 +126,7 @@ fn the_robot_never_leaves_balance() {
 }
 
 #[test]
-#[ignore = "not met yet: COM height range 5.9 cm and body orientation error 2.15 deg (1.7 deg before the stopping step) on the built-in walk (imitation)"]
+#[ignore = "not met yet: COM height range 5.9 cm and body orientation error 2.14 deg (1.65 deg before the stopping step) on the built-in walk (imitation)"]
 fn table_one_com_height_and_body_orientation() {
     let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
     let m = &r.metrics;
@@ -140,7 +140,7 @@ fn table_one_com_height_and_body_orientation() {
 }
 
 #[test]
-#[ignore = "not met yet: the largest jump is 2.2 rad/s with the buffer (a relaxed landing, not a switch) and 1.6 rad/s without; at the foot releases themselves 0.3 vs 2.2 rad/s"]
+#[ignore = "not met yet: the largest jump is 3.0 rad/s with the buffer (a relaxed landing of the stopping step, not a switch) and 1.6 rad/s without; at the foot releases themselves 0.3 vs 2.2 rad/s"]
 fn the_activation_buffer_removes_the_joint_velocity_jumps() {
     let rec = builtin_walk();
     let with = sim(&rec, SimOptions::new(Mode::Imitation));
