@@ -9,7 +9,7 @@ use walkmimic_core::human::{HumanSample, Segment, rot};
 use walkmimic_core::kinematics::{Data, Pose, forward_kinematics};
 use walkmimic_core::model::Side;
 use walkmimic_core::pattern::stance::{StanceEstimator, StanceParams};
-use walkmimic_core::pattern::{MarionetteAngles, PatternParams, Stance};
+use walkmimic_core::pattern::{MarionetteAngles, PatternParams, Stance, VIA_POINTS};
 use walkmimic_core::robot::{MODEL, NQ, NV, ROBOT};
 
 const BVH: [&str; 5] = [
@@ -537,5 +537,81 @@ fn source_rate_does_not_change_the_strikes() {
             worst * 1e3
         );
         assert!(worst <= 0.020, "{rate} Hz: {worst}");
+    }
+}
+
+#[test]
+fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints() {
+    // TORO at its URDF velocity limits cannot step the recordings' 0.7 m
+    // steps at 110 steps/min ([P] V: 20 cm on the real robot). With the
+    // robot's step limit every footprint lies at most v_swing T_swing / 2
+    // ahead of (or behind) the support foot, T_swing the single support
+    // that ends at its strike, and the swing's last via point is the
+    // (limited) footprint.
+    use walkmimic_core::kinematics::Data;
+    use walkmimic_core::pattern::StepLimit;
+    let mut data = Data::<NQ, NV>::new(&MODEL);
+    let limit = StepLimit::for_robot(&MODEL, &ROBOT, &mut data, 1.0).expect("TORO has hips");
+    assert!(
+        (0.5..1.5).contains(&limit.swing_speed),
+        "TORO swing speed {:.3} m/s",
+        limit.swing_speed
+    );
+    let params = PatternParams {
+        step_limit: limit,
+        ..PatternParams::DEFAULT
+    };
+    for name in BVH.iter().copied().chain([C3D]) {
+        let rec = load(name);
+        let limited = run(&rec, &params).expect("runs");
+        let free = run(&rec, &PatternParams::DEFAULT).expect("runs");
+        let (mut n, mut clamped, mut longest) = (0, 0, 0.0_f64);
+        for (k, ph) in limited.phases.iter().enumerate() {
+            let Some(f) = ph.strike else { continue };
+            let Some(prev) = k.checked_sub(1).and_then(|i| limited.phases.get(i)) else {
+                continue;
+            };
+            if prev.state.swing() != Some(f) {
+                continue;
+            }
+            let (Some(fp), Some(sp)) = (ph.feet[f.index()], ph.feet[f.other().index()]) else {
+                continue;
+            };
+            let t_swing = ph.t_start - prev.t_start;
+            let reach = 0.5 * limit.swing_speed * t_swing;
+            let (c, s) = (sp.yaw.cos(), sp.yaw.sin());
+            let fwd = (fp.position[0] - sp.position[0]) * c + (fp.position[1] - sp.position[1]) * s;
+            assert!(
+                fwd.abs() <= reach + 1e-9,
+                "{name}: step {fwd:.3} m ahead of the support foot, reach {reach:.3} m"
+            );
+            if fwd.abs() >= reach - 1e-9 {
+                clamped += 1;
+            }
+            longest = longest.max(fwd.abs());
+            n += 1;
+            if let Some(sw) = prev.swing {
+                let last = sw.via[VIA_POINTS - 1];
+                let d =
+                    (last.position[0] - fp.position[0]).hypot(last.position[1] - fp.position[1]);
+                assert!(d < 1e-9, "{name}: swing ends {d:.2e} m from its footprint");
+            }
+        }
+        assert!(n >= 4, "{name}: {n} limited steps");
+        assert!(clamped > 0, "{name}: no step was limited");
+        // unlimited, the same recording steps further
+        let free_longest = free
+            .footprints()
+            .windows(2)
+            .filter(|w| w[0].side != w[1].side)
+            .map(|w| {
+                (w[1].position[0] - w[0].position[0]).hypot(w[1].position[1] - w[0].position[1])
+            })
+            .fold(0.0_f64, f64::max);
+        println!(
+            "{name}: {n} steps, {clamped} limited, longest {longest:.3} m ahead (unlimited: feet up to {free_longest:.3} m apart), v_swing {:.3} m/s",
+            limit.swing_speed
+        );
+        assert!(free_longest > longest, "{name}: the limit changed nothing");
     }
 }

@@ -14,7 +14,17 @@
 //!   f_F = f_S + (m_F(t_s) − m_S(t_s))_xy,      yaw_F = ψ_F(t_s)
 //! ```
 //!
-//! (yaw unwrapped to stay continuous with the previous yaw of that foot).
+//! (yaw unwrapped to stay continuous with the previous yaw of that foot),
+//! then limited to what the robot can step ([`StepLimit`]): with `a` the
+//! support foot's forward axis, the forward offset `s = a · (f_F − f_S)`
+//! is clamped to `|s| ≤ v_swing T_swing / 2` (`T_swing` the single support
+//! that ends at the strike): a foot that starts as far behind the support
+//! foot as it lands in front travels at most `v_swing T_swing`. (Clamping
+//! the travel from the foot's previous footprint instead lets a short step
+//! make room for a long one, and the steps alternate long and short.) The
+//! lateral offset stays the human's. Unlimited by default
+//! ([`StepLimit::NONE`]): the footprints are then the human's scaled to the
+//! robot.
 //! The first footprints (at the first sample) are the marionette's soles
 //! with its base placed at the human pelvis, so the footprints lie in the
 //! human's world frame near the human's own feet.
@@ -25,7 +35,8 @@
 //! trajectory `r(t) = m_F(t) − m_S(t)`:
 //!
 //! ```text
-//!   xy_i = f_S + r_xy(t_i) + (1 − u_i) (f_F,prev − f_S − r_xy(t_0)),    u_i = i/(K − 1)
+//!   xy_i = f_S + r_xy(t_i) + (1 − u_i) (f_F,prev − f_S − r_xy(t_0))
+//!              + u_i (f_F − f_S − r_xy(t_1)),                             u_i = i/(K − 1)
 //!   z_i  = max(0, r_z(t_i) − ((1 − u_i) r_z(t_0) + u_i r_z(t_1)))
 //!   yaw_i = yaw_F,prev + u_i (yaw_F − yaw_F,prev)
 //! ```
@@ -37,6 +48,79 @@
 use super::ring::Ring;
 use super::stance::Stance;
 use crate::model::Side;
+
+/// How far the robot can step (see the [module docs](self)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepLimit {
+    /// Largest mean forward speed `v_swing` of a swinging foot relative to
+    /// the support foot (m/s; `f64::INFINITY`: unlimited).
+    pub swing_speed: f64,
+}
+
+impl StepLimit {
+    /// No limit: the human's footprints, scaled to the robot.
+    pub const NONE: StepLimit = StepLimit {
+        swing_speed: f64::INFINITY,
+    };
+
+    /// Peak-to-mean ratio of a swing's forward speed assumed by
+    /// [`StepLimit::for_robot`] (3; a minimum-jerk profile has 1.875, but
+    /// the swing follows the human's knee, and the landing and the balance
+    /// need headroom). Chosen from a sweep over 2, 2.5, 3 and 4 on the
+    /// built-in walk and the six recordings (balanced share of the
+    /// imitation on the built-in walk 94 %, 96 %, 97 %, 98 % before the ZMP
+    /// rows; the recordings gained little beyond 3).
+    pub const PEAK_TO_MEAN: f64 = 3.0;
+
+    /// The limit of a robot whose swing leg pivots at its hip-flexion joint:
+    /// `v_swing = ω_hip L / PEAK_TO_MEAN` with `ω_hip` the smaller hip-flexion
+    /// velocity limit of the two legs (times `velocity_scale`) and `L` the
+    /// hip-flexion axis height above the sole at zero angles. For TORO:
+    /// 2.74 rad/s, L = 0.919 m, `v_swing` = 0.84 m/s, i.e. steps of at most
+    /// 0.17 m at 0.4 s single supports and 0.27 m at 0.64 s (\[P\] V: "the
+    /// mapped step length can currently achieve 20 cm on the robot"). `None` when no leg joint
+    /// is mapped to hip flexion or the geometry is degenerate.
+    pub fn for_robot<const NQ: usize, const NV: usize>(
+        model: &crate::model::Model<NQ>,
+        robot: &crate::model::RobotInfo<NQ>,
+        data: &mut crate::kinematics::Data<NQ, NV>,
+        velocity_scale: f64,
+    ) -> Option<StepLimit> {
+        use crate::model::HumanDof;
+        let base = crate::kinematics::Pose::identity();
+        let q = nalgebra::SVector::<f64, NQ>::zeros();
+        crate::kinematics::forward_kinematics(model, data, &base, &q).ok()?;
+        let mut omega = f64::INFINITY;
+        let mut lever = f64::INFINITY;
+        for leg in &robot.legs {
+            let j = *leg.joints.iter().find(|&&j| {
+                robot
+                    .human_map
+                    .get(j)
+                    .is_some_and(|m| m.human == HumanDof::HipFlexion)
+            })?;
+            let joint = model.joints.get(j)?;
+            omega = omega.min(joint.limits.velocity * velocity_scale);
+            let hip = data.world_from_body.get(j)?.translation.vector;
+            let sole = crate::kinematics::frame_placement(model, data, leg.sole_frame)
+                .ok()?
+                .translation
+                .vector;
+            lever = lever.min(hip[2] - sole[2]);
+        }
+        let v = omega * lever / Self::PEAK_TO_MEAN;
+        (v.is_finite() && v > 0.0).then_some(StepLimit { swing_speed: v })
+    }
+
+    /// Whether the parameter is valid (positive, possibly infinite).
+    pub fn check(&self) -> Result<(), (&'static str, f64)> {
+        if self.swing_speed > 0.0 && !self.swing_speed.is_nan() {
+            Ok(())
+        } else {
+            Err(("step_limit.swing_speed", self.swing_speed))
+        }
+    }
+}
 
 /// Number of swing via points.
 pub const VIA_POINTS: usize = 8;
@@ -206,17 +290,31 @@ pub fn unwrap_near(a: f64, near: f64) -> f64 {
 }
 
 /// The footprint of foot `f` striking at `t` while `support` stands
-/// (see the [module docs](self)); `prev_yaw` is `f`'s previous yaw, if any.
+/// (see the [module docs](self)); `prev` is `f`'s previous footprint, if
+/// any (for its yaw), and `swing_time` the single support that ends at `t`, if known
+/// (the step limit applies only with both).
 pub fn next_footprint(
     h: &History,
     f: Side,
     t: f64,
     support: &Footprint,
-    prev_yaw: Option<f64>,
+    prev: Option<&Footprint>,
+    swing_time: Option<f64>,
+    limit: &StepLimit,
 ) -> Option<Footprint> {
     let m = marionette_at(h, t)?;
     let (i, j) = (f.index(), support.side.index());
-    let d = [m.sole[i][0] - m.sole[j][0], m.sole[i][1] - m.sole[j][1]];
+    let mut d = [m.sole[i][0] - m.sole[j][0], m.sole[i][1] - m.sole[j][1]];
+    if let Some(ts) = swing_time {
+        let reach = 0.5 * limit.swing_speed * ts.max(0.0);
+        if reach.is_finite() {
+            let a = [libm::cos(support.yaw), libm::sin(support.yaw)];
+            let fwd = a[0] * d[0] + a[1] * d[1];
+            let clamped = fwd.clamp(-reach, reach);
+            d = [d[0] + (clamped - fwd) * a[0], d[1] + (clamped - fwd) * a[1]];
+        }
+    }
+    let prev_yaw = prev.map(|p| p.yaw);
     Some(Footprint {
         side: f,
         position: [support.position[0] + d[0], support.position[1] + d[1]],
@@ -267,6 +365,11 @@ pub fn swing(
         ],
         None => [0.0; 2],
     };
+    // Zero unless the step limit moved the footprint.
+    let corr1 = [
+        to.position[0] - support.position[0] - r1[0],
+        to.position[1] - support.position[1] - r1[1],
+    ];
     let yaw0 = from.map_or(to.yaw, |p| p.yaw);
     let mut via = [ViaPoint {
         time: t0,
@@ -281,8 +384,8 @@ pub fn swing(
         *v = ViaPoint {
             time: t,
             position: [
-                support.position[0] + r[0] + (1.0 - u) * corr[0],
-                support.position[1] + r[1] + (1.0 - u) * corr[1],
+                support.position[0] + r[0] + (1.0 - u) * corr[0] + u * corr1[0],
+                support.position[1] + r[1] + (1.0 - u) * corr[1] + u * corr1[1],
                 // never below the ground the foot lifts from and lands on
                 (r[2] - ((1.0 - u) * r0[2] + u * r1[2])).max(0.0),
             ],

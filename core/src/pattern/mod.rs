@@ -74,7 +74,7 @@ pub mod stance;
 pub mod zmp;
 
 pub use adapt::{AdaptParams, AdaptReport, Adapter};
-pub use footprints::{Footprint, Phase, Swing, VIA_POINTS, ViaPoint};
+pub use footprints::{Footprint, Phase, StepLimit, Swing, VIA_POINTS, ViaPoint};
 pub use preview::{PREVIEW, PreviewParams};
 pub use stance::{Stance, StanceChange, StanceParams};
 pub use zmp::ZmpParams;
@@ -109,6 +109,10 @@ pub struct PatternParams {
     pub marionette_period: f64,
     /// Which joint angles drive the marionette.
     pub marionette: MarionetteAngles,
+    /// How far the robot can step (default [`StepLimit::NONE`]: the human's
+    /// footprints scaled to the robot; the controller sets
+    /// [`StepLimit::for_robot`]).
+    pub step_limit: StepLimit,
 }
 
 /// The joint angles the marionette ([`footprints`]) is driven with.
@@ -140,6 +144,7 @@ impl PatternParams {
         preview: PreviewParams::DEFAULT,
         marionette_period: 0.01,
         marionette: MarionetteAngles::Limited,
+        step_limit: StepLimit::NONE,
     };
 }
 
@@ -494,6 +499,10 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             .zmp
             .check()
             .map_err(|(name, value)| PatternError::BadParameter { name, value })?;
+        params
+            .step_limit
+            .check()
+            .map_err(|(name, value)| PatternError::BadParameter { name, value })?;
         self.adapter
             .init(model, robot, &params.adapt, params.dt)
             .map_err(PatternError::Adapt)?;
@@ -812,8 +821,19 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             let prev_f = feet[f.index()];
             let fp = match feet[s_side.index()] {
                 Some(support) => {
-                    let fp =
-                        footprints::next_footprint(h, f, c.time, &support, prev_f.map(|p| p.yaw));
+                    // The single support of the other foot that ends here.
+                    let swing_time = last
+                        .filter(|ph| ph.state.swing() == Some(f))
+                        .map(|ph| c.time - ph.t_start);
+                    let fp = footprints::next_footprint(
+                        h,
+                        f,
+                        c.time,
+                        &support,
+                        prev_f.as_ref(),
+                        swing_time,
+                        &self.params.step_limit,
+                    );
                     // The swing of `f` during the single support that ends here.
                     if let (Some(fp), Some(ph)) = (fp, last)
                         && ph.state.swing() == Some(f)
