@@ -14,8 +14,9 @@ pub struct JointState {
     pub q: [f64; NQ],
     /// Joint velocities (rad/s).
     pub qd: [f64; NQ],
-    /// Foot force/torque sensors, reduced to the sole origins, world axes
-    /// (`None` when the robot has none).
+    /// Foot force/torque sensors, reduced to the sole origins, each in its
+    /// sole's own axes, as a sensor in the foot measures (`None` when the
+    /// robot has none).
     pub wrenches: Option<[FootWrench; 2]>,
     /// A ZMP the backend computes itself (the kinematic plant's multibody
     /// ZMP), when it has one.

@@ -18,11 +18,12 @@
 //!
 //! The plant reports this as a robot's foot sensors would: the ground
 //! reaction wrench on the anchor foot (force `f`, torque `(p − s) × f`
-//! about its sole origin `s`), the other foot unloaded. A controller then
-//! finds the ZMP from the wrench and its *own* estimate of where the soles
-//! are, exactly as from TORO's force/torque sensors, so a difference
-//! between the plant's world and the controller's (the base is integrated
-//! differently) does not leak into the balance feedback.
+//! about its sole origin `s`, in the sole's own axes), the other foot
+//! unloaded. A controller then finds the ZMP from the wrench and its *own*
+//! estimate of where the soles are and how they are turned, exactly as from
+//! TORO's force/torque sensors, so a difference between the plant's world
+//! and the controller's (the base is integrated differently, and on a turn
+//! the two headings drift apart) does not leak into the balance feedback.
 use crate::joint::{JointError, JointInterface, JointState, check_command};
 use nalgebra::{SVector, Vector3};
 use walkmimic_core::control::balance::{FootWrench, GRAVITY};
@@ -57,11 +58,19 @@ impl Default for PlantNoise {
 /// Longest ZMP delay (ticks).
 pub const MAX_DELAY: usize = 64;
 
+/// The rotation of `pose` as rows of a 3 × 3 array.
+fn axes_of(pose: &Pose) -> [[f64; 3]; 3] {
+    let r = pose.rotation.matrix();
+    [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]])
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Sensed {
     zmp: [f64; 2],
     force: [f64; 3],
     sole: [f64; 3],
+    /// The anchor sole's rotation (world from sole).
+    sole_axes: [[f64; 3]; 3],
     anchor: usize,
 }
 
@@ -114,6 +123,7 @@ impl KinematicPlant {
             zmp,
             force: weight,
             sole: [s0.x, s0.y, s0.z],
+            sole_axes: axes_of(&world_from_anchor),
             anchor,
         };
         Ok(KinematicPlant {
@@ -204,8 +214,11 @@ impl JointInterface for KinematicPlant {
             r[2] * f[0] - r[0] * f[2],
             r[0] * f[1] - r[1] * f[0],
         ];
+        // in the sole's own axes, as the foot's sensor measures it
+        let r = sensed.sole_axes;
+        let rt = [0, 1, 2].map(|i| [r[0][i], r[1][i], r[2][i]]);
         let mut wrenches = [FootWrench::ZERO; 2];
-        wrenches[sensed.anchor.min(1)] = FootWrench { force: f, torque };
+        wrenches[sensed.anchor.min(1)] = FootWrench { force: f, torque }.rotated(&rt);
         Ok(JointState {
             q: self.q,
             qd: self.qd,
@@ -281,6 +294,7 @@ impl JointInterface for KinematicPlant {
             zmp: self.zmp_true,
             force: self.force,
             sole: [s0.x, s0.y, s0.z],
+            sole_axes: axes_of(&self.world_from_anchor),
             anchor: self.anchor,
         };
         self.ticks += 1;

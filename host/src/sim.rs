@@ -59,6 +59,7 @@ impl TickRecord {
             com_ref: [f64::NAN; 2],
             zmp_ref: [f64::NAN; 2],
             zmp_measured: [f64::NAN; 2],
+            zmp_command: [f64::NAN; 2],
             zmp_true: [f64::NAN; 2],
             soles: [[f64::NAN; 3]; 2],
             sole_yaw: [f64::NAN; 2],
@@ -73,6 +74,7 @@ impl TickRecord {
             fallback: false,
             relaxed: false,
             com_height_released: false,
+            zmp_released: false,
             loaded: [false; 2],
             tick_ns: 0,
         }
@@ -102,6 +104,8 @@ pub struct TickRecord {
     pub zmp_ref: [f64; 2],
     /// ZMP the balance controller measured.
     pub zmp_measured: [f64; 2],
+    /// Multibody ZMP of the command (what the ZMP rows bound).
+    pub zmp_command: [f64; 2],
     /// The ZMP the robot reported (the plant's multibody ZMP, with its
     /// sensor noise and delay), in the robot's own world.
     pub zmp_true: [f64; 2],
@@ -131,6 +135,8 @@ pub struct TickRecord {
     pub relaxed: bool,
     /// Whether the COM-height row was lifted this tick.
     pub com_height_released: bool,
+    /// Whether the ZMP rows were lifted this tick.
+    pub zmp_released: bool,
     /// Which feet the robot's sensors find loaded (normal force above
     /// 10 N; both `false` without force sensing).
     pub loaded: [bool; 2],
@@ -154,6 +160,9 @@ pub struct SimResult {
     pub steps: [u32; 2],
     /// The joint velocity limit scale used.
     pub velocity_limit_scale: f64,
+    /// The step limit's largest mean swing speed (m/s; infinite: the
+    /// human's footprints unlimited).
+    pub step_limit_swing_speed: f64,
 }
 
 /// Why a run failed.
@@ -280,6 +289,7 @@ pub fn simulate_on<J: JointInterface>(
             rec.com_ref = po.com;
             rec.zmp_ref = po.zmp_ref;
             rec.zmp_measured = r.zmp_measured;
+            rec.zmp_command = r.zmp_command;
             rec.soles = r.soles;
             rec.sole_yaw = r.sole_yaw;
             rec.h = r.h;
@@ -296,6 +306,7 @@ pub fn simulate_on<J: JointInterface>(
             rec.fallback = r.fallback;
             rec.relaxed = r.relaxed;
             rec.com_height_released = r.com_height_released;
+            rec.zmp_released = r.zmp_released;
             for (i, (&c, &cp)) in rec.contact.iter().zip(&contact_prev).enumerate() {
                 if c && !cp {
                     steps[i] += 1;
@@ -393,6 +404,7 @@ pub fn simulate_on<J: JointInterface>(
         tick_ns: [pct(0.5), pct(0.99), tick_times.last().copied().unwrap_or(0)],
         steps,
         velocity_limit_scale: options.controller.tracker.qp.velocity_limit_scale,
+        step_limit_swing_speed: controller.params().pattern.step_limit.swing_speed,
     })
 }
 

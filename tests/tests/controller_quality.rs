@@ -108,7 +108,80 @@ fn balanced_share(r: &SimResult) -> f64 {
 }
 
 #[test]
-#[ignore = "not met yet: ZMP 1 cm inside the support polygon on 91.9 % of the built-in walk's steady ticks (imitation; conventional 79.4 %), 1-14 % on the recordings"]
+fn the_commanded_zmp_keeps_its_margin_whenever_the_zmp_rows_hold() {
+    // The imitation QP bounds the multibody ZMP of its own command to the
+    // polygon of the feet in contact (QpParams::zmp_margin); only an
+    // infeasible QP lifts the rows, and the tick says so.
+    use walkmimic_core::control::balance::SupportPolygon;
+    use walkmimic_core::control::imitation::QpParams;
+    use walkmimic_core::robot::ROBOT;
+    let margin = QpParams::default().zmp_margin.expect("on by default");
+    for (name, rec) in [
+        ("built-in walk".to_string(), builtin_walk()),
+        (RECORDINGS[0].to_string(), load(RECORDINGS[0])),
+    ] {
+        let r = sim(&rec, SimOptions::new(Mode::Imitation));
+        let (mut held, mut lifted, mut worst) = (0, 0, f64::INFINITY);
+        for t in r.ticks.iter().filter(|t| t.walking) {
+            if t.zmp_released || t.relaxed || t.fallback {
+                lifted += 1;
+                continue;
+            }
+            let soles: Vec<_> = ROBOT
+                .legs
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| t.contact[*i])
+                .map(|(i, leg)| (leg.sole, [t.soles[i][0], t.soles[i][1]], t.sole_yaw[i]))
+                .collect();
+            let m = SupportPolygon::from_soles(&soles).margin(t.zmp_command);
+            worst = worst.min(m);
+            held += 1;
+            assert!(
+                m >= margin - 1e-6,
+                "{name}: commanded ZMP {:?} only {m:.4} m inside at {:.3} s",
+                t.zmp_command,
+                t.t
+            );
+        }
+        println!(
+            "{name}: {held} ticks with the ZMP rows (worst margin {worst:.4} m), {lifted} without"
+        );
+        assert!(
+            lifted * 50 < held,
+            "{name}: the rows were lifted on {lifted} of {held} ticks"
+        );
+    }
+}
+
+#[test]
+fn balance_holds_on_most_ticks_of_the_steady_walks() {
+    // Not yet the whole requirement (the ignored test below), but what the
+    // ZMP rows and the step limit reach now, held as a floor: the measured
+    // ZMP of the kinematic plant is at least 1 cm inside the support
+    // polygon on this share of the steady walking ticks (imitation).
+    for (name, rec, floor) in [
+        ("built-in walk".to_string(), builtin_walk(), 0.985),
+        (RECORDINGS[0].to_string(), load(RECORDINGS[0]), 0.95),
+        (RECORDINGS[1].to_string(), load(RECORDINGS[1]), 0.85),
+        (RECORDINGS[5].to_string(), load(RECORDINGS[5]), 0.80),
+        // the 180° turn: the foot sensors' wrenches come in sole axes, so
+        // the plant's heading, which drifts from the controller's on a
+        // turn, does not leak into the measured ZMP (38 % with world axes)
+        (RECORDINGS[3].to_string(), load(RECORDINGS[3]), 0.55),
+    ] {
+        let r = sim(&rec, SimOptions::new(Mode::Imitation));
+        let share = balanced_share(&r);
+        println!(
+            "{name}: {:.1} % of the steady ticks balanced",
+            100.0 * share
+        );
+        assert!(share >= floor, "{name}: {:.1} % balanced", 100.0 * share);
+    }
+}
+
+#[test]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.2 % (the stopping step), dataset-1 98.0 %, dataset-2 walk 1 89.9 %, walk 2 65.8 %, turn left 62.1 %, turn right 72.5 %, C3D 87.6 %; conventional 21-95 %"]
 fn the_robot_never_leaves_balance() {
     let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
     walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
@@ -126,7 +199,7 @@ fn the_robot_never_leaves_balance() {
 }
 
 #[test]
-#[ignore = "not met yet: COM height range 5.9 cm and body orientation error 2.14 deg (1.65 deg before the stopping step) on the built-in walk (imitation)"]
+#[ignore = "not met yet: COM height range 3.5 cm on the built-in walk (imitation; body orientation error 1.5 deg, within the 2 deg)"]
 fn table_one_com_height_and_body_orientation() {
     let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
     let m = &r.metrics;
@@ -140,7 +213,7 @@ fn table_one_com_height_and_body_orientation() {
 }
 
 #[test]
-#[ignore = "not met yet: the largest jump is 3.0 rad/s with the buffer (a relaxed landing of the stopping step, not a switch) and 1.6 rad/s without; at the foot releases themselves 0.3 vs 2.2 rad/s"]
+#[ignore = "not met yet: the largest jump is 2.9 rad/s with the buffer (the relaxed landing of the stopping step, not a switch) and 3.3 rad/s without"]
 fn the_activation_buffer_removes_the_joint_velocity_jumps() {
     let rec = builtin_walk();
     let with = sim(&rec, SimOptions::new(Mode::Imitation));

@@ -130,8 +130,25 @@ fn sensor_wrenches_agree_with_the_contact_forces_while_standing() {
         "ZMP {zmp:?} vs COM {:?}",
         c.com
     );
-    // the read() the controller gets carries the same wrenches
+    // the read() the controller gets carries the same wrenches, in each
+    // sole's own axes as a foot sensor measures them (the soles stand flat:
+    // nearly the world's)
     let state = robot.read().unwrap();
-    assert_eq!(state.wrenches, Some(sensed));
+    let local = robot.sensor_wrenches_sole_axes();
+    assert_eq!(state.wrenches, Some(local));
+    for (l, w) in local.iter().zip(&sensed) {
+        let (nl, nw) = (
+            l.force.iter().map(|x| x * x).sum::<f64>().sqrt(),
+            w.force.iter().map(|x| x * x).sum::<f64>().sqrt(),
+        );
+        assert!(
+            (nl - nw).abs() < 1e-9 * nw,
+            "a rotation keeps |f|: {nl} vs {nw}"
+        );
+        assert!(
+            (l.force[2] - w.force[2]).abs() < 0.01 * w.force[2],
+            "{l:?} vs {w:?}"
+        );
+    }
     assert!(robot.fall().is_none(), "{:?}", robot.fall());
 }

@@ -89,7 +89,15 @@ struct E2e {
     sim_zmp_within: f64,
 }
 
+/// The live runs go one at a time: each asserts its ticks' CPU time, and
+/// on a two-core machine several 1 kHz runs side by side (each with its
+/// replay sender and receiver threads) measure each other's contention.
+static ONE_RUN_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn e2e(name: &str) -> E2e {
+    let _one = ONE_RUN_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     let rec = load(name);
     let stream = stream_of(&rec);
     let last = stream.samples.last().unwrap().time;

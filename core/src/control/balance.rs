@@ -239,6 +239,16 @@ impl FootWrench {
         force: [0.0; 3],
         torque: [0.0; 3],
     };
+
+    /// The same wrench in other axes: `r` maps its axes into the new ones
+    /// (`r f`, `r τ`; e.g. the sole's rotation, for sole axes to world).
+    pub fn rotated(&self, r: &[[f64; 3]; 3]) -> FootWrench {
+        let m = |v: &[f64; 3]| [0, 1, 2].map(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2]);
+        FootWrench {
+            force: m(&self.force),
+            torque: m(&self.torque),
+        }
+    }
 }
 
 /// Vertical force below which a foot counts as unloaded in

@@ -14,9 +14,11 @@ use super::{
     ControlError, Footprint, Measurement, PatternFrame, Support, TickReport, Tracker, TrackerParams,
 };
 use crate::human::HumanSample;
-use crate::kinematics::Pose;
+use crate::kinematics::{Data, Pose};
 use crate::model::Side;
-use crate::pattern::{Pattern, PatternError, PatternOutput, PatternParams, Stance, Swing};
+use crate::pattern::{
+    Pattern, PatternError, PatternOutput, PatternParams, Stance, StepLimit, Swing,
+};
 use crate::robot::{MODEL, NQ, NV, ROBOT};
 
 /// Everything that configures a [`Controller`].
@@ -29,8 +31,14 @@ pub struct ControllerParams {
     /// keeps it fixed.
     pub com_height: f64,
     /// The pattern generator's parameters (its `dt` and cart-table height
-    /// are set from the tracker's and `com_height`).
+    /// are set from the tracker's and `com_height`; its step limit too,
+    /// when `limit_steps`).
     pub pattern: PatternParams,
+    /// Whether the footprints are limited to what the robot can step
+    /// (default true): [`StepLimit::for_robot`] at the tracker's velocity
+    /// limit scale replaces `pattern.step_limit`. With `false` the pattern's
+    /// own `step_limit` is used (default: none, the human's footprints).
+    pub limit_steps: bool,
     /// The tracker's parameters.
     pub tracker: TrackerParams,
 }
@@ -48,6 +56,7 @@ impl ControllerParams {
             mode,
             com_height,
             pattern: PatternParams::DEFAULT,
+            limit_steps: true,
             tracker: TrackerParams::new(com_height),
         }
     }
@@ -228,6 +237,7 @@ impl Controller {
             mode: Mode::Imitation,
             com_height: IMITATION_COM_HEIGHT,
             pattern: PatternParams::DEFAULT,
+            limit_steps: true,
             tracker: TrackerParams {
                 qp: super::imitation::QpParams {
                     w_body: 0.0,
@@ -249,6 +259,8 @@ impl Controller {
                     velocity_limit_scale: 0.0,
                     dt: 0.0,
                     com_height_constraint: true,
+                    zmp_margin: None,
+                    body_tilt_max: None,
                 },
                 balance: super::balance::BalanceGains {
                     k_p: 0.0,
@@ -286,6 +298,19 @@ impl Controller {
         let mut pp = params.pattern;
         pp.dt = params.tracker.qp.dt;
         pp.preview.com_height = params.com_height;
+        if params.limit_steps {
+            let mut data = Data::<NQ, NV>::new(&MODEL);
+            pp.step_limit = StepLimit::for_robot(
+                &MODEL,
+                &ROBOT,
+                &mut data,
+                params.tracker.qp.velocity_limit_scale,
+            )
+            .ok_or(ControllerError::Pattern(PatternError::BadParameter {
+                name: "step_limit (no hip-flexion joint in the robot's human map)",
+                value: params.tracker.qp.velocity_limit_scale,
+            }))?;
+        }
         self.pattern.init(&MODEL, &ROBOT, &pp)?;
         let mut tp = params.tracker;
         tp.com_height = params.com_height;

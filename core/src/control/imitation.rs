@@ -15,7 +15,10 @@
 //!                                               (dynamic, [P] eq. 14)
 //!        z̈_min Δt + ż_prev ≤ J_com,z v ≤ z̈_max Δt + ż_prev   ([P] eq. 11, 13)
 //!        J_foot,z v ≥ −√(2 a_f (z − z_ground))  (each foot with h < 1)
-//!        lb ≤ v ≤ ub  (joint velocity and position limits, knee [P] eq. 7)
+//!        n_e · p_ZMP(v) ≥ n_e · a_e + m,  f_z(v) ≥ 0.2 M g
+//!                                               (each support polygon edge e; not in [P])
+//!        lb ≤ v ≤ ub  (joint velocity and position limits, knee [P] eq. 7,
+//!                      body roll/pitch within ±θ_max; not in [P])
 //! ```
 //! Every velocity reference carries a position feedback term so the tasks
 //! do not drift: `ẋ_ref = ẋ_d + K (x_d − x)` (for orientations the error
@@ -49,10 +52,22 @@
 //!   previous tick's, which softens what a lifted row or a relaxation does
 //!   to the command (balanced share 91.2 % → 92.1 %, largest jump 3.07 →
 //!   3.02 rad/s on the built-in walk).
+//! - **ZMP rows.** The multibody ZMP of the command itself, from the rate
+//!   of `A_G v` over the tick, stays [`QpParams::zmp_margin`] inside the
+//!   polygon of the feet in contact (see `zmp_rows`: the condition times
+//!   `f_z` is linear in `v`). The momentum cost only discourages what these
+//!   rows forbid. With them (and the pattern's step limit) the share of
+//!   steady ticks balanced on the built-in walk went from 97.2 % to 99.2 %,
+//!   and on the recordings from 29–59 % to 62–98 %.
+//! - **Body tilt.** With the ZMP rows hard, the trunk's angular momentum
+//!   is the cheapest way to move the ZMP, and the trunk tipped up to 84°
+//!   on the recordings; [`QpParams::body_tilt_max`] (1.5°) bounds roll and
+//!   pitch as velocity bounds on the base.
 //!
 //! When a QP is infeasible, the COM-height row is lifted first
-//! ([`release_com_height`]); if that does not help, the equalities except
-//! those of the feet in contact become weighted costs
+//! ([`release_com_height`]), then the ZMP rows ([`release_zmp`]); if that
+//! does not help, the equalities except those of the feet in contact
+//! become weighted costs
 //! ([`relax_equalities_except`]), and only then all of them
 //! ([`relax_equalities`]), which can let a stance foot move. Keeping the
 //! contact feet hard took the largest stance slip on the recordings from
@@ -68,7 +83,7 @@
 //! COM height fixed, the body orientation fixed, no knee tracking, and all
 //! tasks as equalities (COM x, y, z; body orientation; both feet's six
 //! coordinates): 18 equalities for 18 variables.
-use super::balance::GRAVITY;
+use super::balance::{GRAVITY, SupportPolygon};
 use crate::kinematics::{Data, frame_jacobian};
 use crate::model::Side;
 use crate::qp::Problem;
@@ -77,8 +92,15 @@ use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// Capacity of equality rows (the conventional QP needs `NV`).
 pub const ME: usize = NV;
-/// Capacity of general rows (the COM-height row and a floor row per foot).
-pub const MI: usize = 3;
+/// Capacity of general rows (the COM-height row, a floor row per foot, the
+/// normal-force row and one row per edge of the support polygon, at most 8).
+pub const MI: usize = 12;
+
+/// The smallest ground reaction the ZMP rows allow, as a share of the
+/// weight (`f_z ≥ 0.2 M g`, i.e. the COM falls at most at 0.8 g): the
+/// rows are the ZMP condition multiplied by `f_z`, which holds only while
+/// `f_z > 0` (and feet cannot pull on the ground).
+pub const MIN_NORMAL_FORCE_SHARE: f64 = 0.2;
 /// The QP type of the controller.
 pub type Qp = Problem<NV, ME, MI>;
 
@@ -152,6 +174,16 @@ pub struct QpParams {
     /// Whether the COM-height acceleration row (\[P\] eq. 13) is in the
     /// imitation QP (default true; off only for ablation studies).
     pub com_height_constraint: bool,
+    /// Margin (m) the multibody ZMP of the commanded motion keeps inside
+    /// the support polygon of the feet in contact (imitation only; default
+    /// 0.015; `None`: no ZMP rows). See [`assemble`].
+    pub zmp_margin: Option<f64>,
+    /// Largest body roll/pitch error (rad; imitation only; default 1.5°;
+    /// `None`: none): bounds on the base angular velocity,
+    /// `k_body (−θ_max − θ) ≤ ω ≤ k_body (θ_max − θ)` per horizontal axis
+    /// (`θ` the current error), so the ZMP rows cannot buy balance with an
+    /// ever-growing trunk tilt.
+    pub body_tilt_max: Option<f64>,
 }
 
 impl Default for QpParams {
@@ -177,6 +209,8 @@ impl Default for QpParams {
             velocity_limit_scale: 1.0,
             dt: 0.001,
             com_height_constraint: true,
+            zmp_margin: Some(0.015),
+            body_tilt_max: Some(1.5_f64.to_radians()),
         }
     }
 }
@@ -303,6 +337,8 @@ pub struct TaskReference {
     pub body_yaw_rate: f64,
     /// Knee references `(q, q̇)` per side (robot joint coordinates).
     pub knee: [[f64; 2]; 2],
+    /// Support polygon of the feet in contact (world x, y).
+    pub support: SupportPolygon,
 }
 
 /// The current (reference-state) quantities the rows are built from.
@@ -318,6 +354,9 @@ pub struct Rows<'a> {
     pub com_z_velocity_prev: f64,
     /// The previous tick's commanded velocities ([`QpParams::w_smooth`]).
     pub v_prev: &'a [f64; NV],
+    /// The centroidal momentum `h = A_G v` of the previous tick's command
+    /// (linear, then angular about the COM; world axes).
+    pub momentum_prev: &'a [f64; 6],
 }
 
 /// Placement and world-aligned frame Jacobian of each sole frame
@@ -535,8 +574,17 @@ pub enum Dynamic<'a> {
 /// The equality rows `start..end` of each foot (index [`Side::index`]).
 pub type FootEqualityRows = [(usize, usize); 2];
 
+/// Where [`assemble`] put the rows a fallback may give up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Assembled {
+    /// Each foot's equality rows.
+    pub feet: FootEqualityRows,
+    /// The ZMP rows `start..end` (general rows, the last ones).
+    pub zmp: (usize, usize),
+}
+
 /// Fills `p` with the QP of `mode` for this tick; returns where each
-/// foot's equality rows are.
+/// foot's equality rows and the ZMP rows are.
 pub fn assemble(
     mode: Mode,
     params: &QpParams,
@@ -544,7 +592,7 @@ pub fn assemble(
     reference: &TaskReference,
     dynamic: Dynamic<'_>,
     p: &mut Qp,
-) -> FootEqualityRows {
+) -> Assembled {
     p.n = NV;
     p.me = 0;
     p.mi = 0;
@@ -588,6 +636,13 @@ pub fn assemble(
 
     match mode {
         Mode::Imitation => {
+            if let Some(tilt) = params.body_tilt_max {
+                // body_err rotates the body onto the upright: θ = −body_err
+                for k in 0..2 {
+                    p.lb[3 + k] = params.k_body * (-tilt + body_err[k]);
+                    p.ub[3 + k] = params.k_body * (tilt + body_err[k]);
+                }
+            }
             let mut jb = SMatrix::<f64, 3, NV>::zeros();
             for k in 0..3 {
                 jb[(k, 3 + k)] = 1.0;
@@ -702,7 +757,114 @@ pub fn assemble(
         }
         ranges[side.index()] = (first, p.me);
     }
-    ranges
+    let zmp_start = p.mi;
+    if mode == Mode::Imitation
+        && let Some(margin) = params.zmp_margin
+    {
+        zmp_rows(
+            params,
+            rows,
+            &reference.support,
+            margin,
+            ground_height(reference),
+            p,
+        );
+    }
+    Assembled {
+        feet: ranges,
+        zmp: (zmp_start, p.mi),
+    }
+}
+
+/// Lifts the ZMP rows (the fallback when even the QP with every equality
+/// but the contact feet relaxed is infeasible).
+pub fn release_zmp(p: &mut Qp, zmp: (usize, usize)) -> bool {
+    let (s, e) = (zmp.0.min(MI), zmp.1.min(MI));
+    for r in s..e {
+        p.l[r] = f64::NEG_INFINITY;
+        p.u[r] = f64::INFINITY;
+    }
+    e > s
+}
+
+/// The ZMP rows of an imitation QP: the multibody ZMP of the commanded
+/// motion stays `margin` inside every edge of `support`, and the ground
+/// reaction stays positive ([`MIN_NORMAL_FORCE_SHARE`]).
+///
+/// With `h = A_G v` (linear `l`, angular `k` about the COM `c`), its rate
+/// over the tick `ḣ = (A_G v − h_prev)/Δt` and the ground reaction
+/// `f = l̇ + M g e_z`, the ZMP is `p = c − (c_z f_xy + (k̇_y, −k̇_x)) / f_z`
+/// (`c_z` above the ground), the same formula the kinematic plant measures
+/// with. For an edge through `a` with inner unit normal `n`, `n·(p − a) ≥ m`
+/// multiplied by `f_z > 0` is linear in `v`:
+/// ```text
+/// (n·(c − a) − m) f_z − c_z (n_x f_x + n_y f_y) − n_x k̇_y + n_y k̇_x ≥ 0.
+/// ```
+/// The COM velocity is an equality (balance), so these rows bound the
+/// angular-momentum rate the swing leg and the trunk may produce: the
+/// ZMP shift `k̇ / f_z` that [`QpParams::w_momentum`] only discourages.
+/// (`A_G` is taken at this tick's state for both ticks: the `Ȧ_G v` term
+/// is dropped.)
+fn zmp_rows(
+    params: &QpParams,
+    rows: &Rows<'_>,
+    support: &SupportPolygon,
+    margin: f64,
+    ground: f64,
+    p: &mut Qp,
+) {
+    let data = rows.data;
+    let c = data.com;
+    let cz = c.z - ground;
+    let mg = data.mass * GRAVITY;
+    let dt = params.dt;
+    let hp = rows.momentum_prev;
+    let n = support.len.min(support.vertices.len());
+    if n < 3 || p.mi >= MI {
+        return;
+    }
+    // f_z ≥ share · M g, in the same scale (Δt / (M g)):
+    // A_z v / (M g) ≥ (share − 1) Δt + l_z,prev / (M g)
+    let mut row = [0.0; NV];
+    for (i, r) in row.iter_mut().enumerate() {
+        *r = data.a_g[(2, i)] / mg;
+    }
+    p.a[p.mi] = row;
+    p.l[p.mi] = (MIN_NORMAL_FORCE_SHARE - 1.0) * dt + hp[2] / mg;
+    p.u[p.mi] = f64::INFINITY;
+    p.mi += 1;
+    for e in 0..n {
+        if p.mi >= MI {
+            break;
+        }
+        let a = support.vertices[e];
+        let b = support.vertices[(e + 1) % n];
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        let len = libm::sqrt(ex * ex + ey * ey);
+        if len.is_nan() || len <= 1e-9 {
+            continue;
+        }
+        let (nx, ny) = (-ey / len, ex / len);
+        let s = nx * (c.x - a[0]) + ny * (c.y - a[1]) - margin;
+        // g(v) = s f_z − c_z (n_x f_x + n_y f_y) − n_x k̇_y + n_y k̇_x
+        // with f = (A_lin v − l_prev)/Δt + M g e_z, k̇ = (A_ang v − k_prev)/Δt
+        let mut row = [0.0; NV];
+        for (i, r) in row.iter_mut().enumerate() {
+            let a_g = |k: usize| data.a_g[(k, i)];
+            *r = (s * a_g(2) - cz * (nx * a_g(0) + ny * a_g(1)) - nx * a_g(4) + ny * a_g(3)) / mg;
+        }
+        // g0 · Δt / (M g): the row in metres of ZMP margin, like its
+        // coefficients (scaled by Δt / (M g) for the solver's conditioning)
+        let g0 = s * (dt - hp[2] / mg) + cz * (nx * hp[0] + ny * hp[1]) / mg + nx * hp[4] / mg
+            - ny * hp[3] / mg;
+        if !g0.is_finite() || row.iter().any(|x| !x.is_finite()) {
+            continue;
+        }
+        p.a[p.mi] = row;
+        p.l[p.mi] = -g0;
+        p.u[p.mi] = f64::INFINITY;
+        p.mi += 1;
+    }
 }
 
 /// The general row of the COM-height acceleration constraint (\[P\] eq.

@@ -30,7 +30,7 @@ use crate::kinematics::{
 use crate::model::Side;
 use crate::qp::{Settings, Status, Workspace};
 use crate::robot::{MODEL, NQ, NV, ROBOT};
-use balance::{Balance, BalanceGains, FootWrench, zmp_from_wrenches};
+use balance::{Balance, BalanceGains, FootWrench, SupportPolygon, zmp_from_wrenches};
 use foot::{Activation, MonotoneCubic, cosine_blend};
 use imitation::{
     Dynamic, FootTarget, ME, MI, Mode, Qp, QpParams, Rows, SoleKinematics, TaskReference, assemble,
@@ -255,7 +255,9 @@ pub struct Measurement {
 /// Where the measured ZMP comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ZmpSource {
-    /// Foot force/torque sensors, reduced to the sole origins, world axes.
+    /// Foot force/torque sensors, reduced to the sole origins, each in its
+    /// sole's own axes (as a sensor in the foot measures; the tracker turns
+    /// them into its world with its own estimate of the soles).
     Wrenches([FootWrench; 2]),
     /// A ZMP computed elsewhere (e.g. the kinematic plant's multibody ZMP).
     Point([f64; 2]),
@@ -281,12 +283,18 @@ pub struct TickReport {
     /// Whether the COM-height acceleration row was lifted to make the QP
     /// feasible.
     pub com_height_released: bool,
+    /// Whether the ZMP rows were lifted to make the QP feasible (after the
+    /// COM-height row, before any equality).
+    pub zmp_released: bool,
     /// Activation `h` per foot.
     pub h: [f64; 2],
     /// Phase per foot.
     pub phases: [FootPhase; 2],
     /// Measured ZMP used by the balance controller (or the reference).
     pub zmp_measured: [f64; 2],
+    /// The multibody ZMP of the command (the formula of the ZMP rows, for
+    /// the velocities chosen; NaN without a ground reaction).
+    pub zmp_command: [f64; 2],
     /// Measured COM (x, y, z).
     pub com_measured: [f64; 3],
     /// Reference-state COM (x, y, z).
@@ -312,6 +320,8 @@ pub struct Tracker {
     q: [f64; NQ],
     base: Pose,
     v_prev: [f64; NV],
+    /// Centroidal momentum of the previous command (`A_G v_prev`).
+    momentum_prev: [f64; 6],
     /// The previous tick's measured ZMP (controller world).
     zmp_prev: Option<[f64; 2]>,
     com_z_velocity_prev: f64,
@@ -398,6 +408,7 @@ impl Tracker {
             q,
             base,
             v_prev: [0.0; NV],
+            momentum_prev: [0.0; 6],
             zmp_prev: None,
             com_z_velocity_prev: 0.0,
             measured: data.clone(),
@@ -612,6 +623,27 @@ impl Tracker {
         Ok(targets)
     }
 
+    /// The support polygon of the feet in contact, at the soles of the
+    /// reference state.
+    fn contact_polygon(&self) -> SupportPolygon {
+        let mut soles = [(ROBOT.legs[0].sole, [0.0; 2], 0.0); 2];
+        let mut n = 0;
+        for side in Side::BOTH {
+            let i = side.index();
+            if self.feet[i].phase == FootPhase::Contact {
+                let pose = &self.soles.pose[i];
+                let t = pose.translation.vector;
+                soles[n] = (
+                    ROBOT.legs[i].sole,
+                    [t.x, t.y],
+                    yaw_of(pose.rotation.matrix()),
+                );
+                n += 1;
+            }
+        }
+        SupportPolygon::from_soles(&soles[..n])
+    }
+
     /// One control tick: references from `frame`, measurement `m`; returns
     /// the commanded joint positions and the diagnostics.
     pub fn step(
@@ -653,8 +685,9 @@ impl Tracker {
         let c_r = base_meas.transform_point(&self.measured.com.into()).coords;
         let p_r = match m.zmp {
             ZmpSource::Point(p) => p,
-            ZmpSource::Wrenches(w) => {
+            ZmpSource::Wrenches(w_sole) => {
                 let mut soles = [[0.0; 3]; 2];
+                let mut w = [FootWrench::ZERO; 2];
                 for side in Side::BOTH {
                     let s = base_meas
                         * frame_placement(
@@ -667,6 +700,9 @@ impl Tracker {
                         s.translation.vector.y,
                         s.translation.vector.z,
                     ];
+                    let r = s.rotation.matrix();
+                    let r = [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]);
+                    w[side.index()] = w_sole[side.index()].rotated(&r);
                 }
                 zmp_from_wrenches(soles, w, fp_ground()).unwrap_or(frame.zmp)
             }
@@ -694,6 +730,7 @@ impl Tracker {
             body_yaw,
             body_yaw_rate: (feet[0].yaw_rate + feet[1].yaw_rate) / 2.0,
             knee: frame.knee,
+            support: self.contact_polygon(),
         };
         let rows = Rows {
             data: &self.data,
@@ -701,16 +738,18 @@ impl Tracker {
             soles: &self.soles,
             com_z_velocity_prev: self.com_z_velocity_prev,
             v_prev: &self.v_prev,
+            momentum_prev: &self.momentum_prev,
         };
         let cascaded = needs_cascade(self.mode, &reference);
         let mut iterations = 0;
         // The COM-height row (eq. 13) is the first thing given up when a
         // QP is infeasible; the equalities only after it.
         let mut com_height_released = false;
+        let mut zmp_released = false;
         let foot_rows;
         let mut ok;
         if cascaded {
-            assemble(
+            let static_rows = assemble(
                 self.mode,
                 &self.params.qp,
                 &rows,
@@ -724,6 +763,12 @@ impl Tracker {
                 && imitation::release_com_height(self.mode, &self.params.qp, &mut self.qp)
             {
                 com_height_released = true;
+                s = self.ws_static.solve(&self.qp, &self.params.solver);
+                iterations += s.iterations;
+            }
+            if s.status != Status::Optimal && imitation::release_zmp(&mut self.qp, static_rows.zmp)
+            {
+                zmp_released = true;
                 s = self.ws_static.solve(&self.qp, &self.params.solver);
                 iterations += s.iterations;
             }
@@ -753,6 +798,9 @@ impl Tracker {
         if com_height_released {
             imitation::release_com_height(self.mode, &self.params.qp, &mut self.qp);
         }
+        if zmp_released {
+            imitation::release_zmp(&mut self.qp, foot_rows.zmp);
+        }
         let mut solution = self.ws_blend.solve(&self.qp, &self.params.solver);
         iterations += solution.iterations;
         if solution.status != Status::Optimal
@@ -760,6 +808,15 @@ impl Tracker {
             && imitation::release_com_height(self.mode, &self.params.qp, &mut self.qp)
         {
             com_height_released = true;
+            solution = self.ws_blend.solve(&self.qp, &self.params.solver);
+            iterations += solution.iterations;
+        }
+        // then the ZMP rows, before any equality
+        if solution.status != Status::Optimal
+            && !zmp_released
+            && imitation::release_zmp(&mut self.qp, foot_rows.zmp)
+        {
+            zmp_released = true;
             solution = self.ws_blend.solve(&self.qp, &self.params.solver);
             iterations += solution.iterations;
         }
@@ -775,7 +832,7 @@ impl Tracker {
             let mut keep = [(0, 0); 2];
             for (k, f) in keep.iter_mut().zip(Side::BOTH) {
                 if self.feet[f.index()].phase == FootPhase::Contact {
-                    *k = foot_rows[f.index()];
+                    *k = foot_rows.feet[f.index()];
                 }
             }
             imitation::relax_equalities_except(&mut self.qp, self.params.relaxation_weight, &keep);
@@ -833,6 +890,25 @@ impl Tracker {
         }
         self.com_z_velocity_prev = com_z_rate;
         self.v_prev = v;
+        let mut hd = [0.0; 6];
+        for (k, h) in self.momentum_prev.iter_mut().enumerate() {
+            let hk: f64 = (0..NV).map(|i| self.data.a_g[(k, i)] * v[i]).sum();
+            hd[k] = (hk - *h) / dt;
+            *h = hk;
+        }
+        let zmp_command = {
+            let c = self.data.com;
+            let cz = c.z - reference.feet[0].position[2].min(reference.feet[1].position[2]);
+            let fz = hd[2] + self.data.mass * balance::GRAVITY;
+            if fz > 1e-6 {
+                [
+                    c.x - (cz * hd[0] + hd[4]) / fz,
+                    c.y - (cz * hd[1] - hd[3]) / fz,
+                ]
+            } else {
+                [f64::NAN; 2]
+            }
+        };
 
         let base_r = self.data.world_from_base.rotation.matrix();
         let body_err = rotation_vector(
@@ -850,9 +926,11 @@ impl Tracker {
             fallback,
             relaxed,
             com_height_released,
+            zmp_released,
             h: [reference.feet[0].h, reference.feet[1].h],
             phases: [self.feet[0].phase, self.feet[1].phase],
             zmp_measured: p_r,
+            zmp_command,
             com_measured: [c_r.x, c_r.y, c_r.z],
             com: [self.data.com.x, self.data.com.y, self.data.com.z],
             u,

@@ -508,6 +508,20 @@ impl MujocoRobot {
         out
     }
 
+    /// [`Self::sensor_wrenches`] in each sole's own axes (what
+    /// [`JointState::wrenches`] carries).
+    pub fn sensor_wrenches_sole_axes(&self) -> [FootWrench; 2] {
+        let site_xmat = self.data.site_xmat();
+        let mut out = self.sensor_wrenches();
+        for (i, w) in out.iter_mut().enumerate() {
+            // world from sole, transposed: sole from world
+            let r = mat(&site_xmat[self.ix.sole_site[i]]);
+            let rt = [0, 1, 2].map(|a| [r[0][a], r[1][a], r[2][a]]);
+            *w = w.rotated(&rt);
+        }
+        out
+    }
+
     fn update_contact(&mut self) {
         let site_xpos = self.data.site_xpos();
         let site_xmat = self.data.site_xmat();
@@ -654,7 +668,7 @@ impl JointInterface for MujocoRobot {
             )));
         }
         let (wrenches, zmp) = if self.zmp_feedback {
-            (Some(self.sensor_wrenches()), self.contact.cop)
+            (Some(self.sensor_wrenches_sole_axes()), self.contact.cop)
         } else {
             (None, None)
         };

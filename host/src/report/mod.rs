@@ -174,6 +174,7 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
         "tick_us_max": us(r.tick_ns[2]),
         "steps": {"right": r.steps[0], "left": r.steps[1]},
         "velocity_limit_scale": num(r.velocity_limit_scale),
+        "step_limit_swing_speed_m_s": num(r.step_limit_swing_speed),
         "ticks": r.ticks.len(),
         "walking_ticks": walking,
         "duration_s": num(r.ticks.len() as f64 * dt),
@@ -228,6 +229,8 @@ pub fn csv_header() -> String {
         "zmp_ref_y",
         "zmp_measured_x",
         "zmp_measured_y",
+        "zmp_command_x",
+        "zmp_command_y",
         "zmp_true_x",
         "zmp_true_y",
         "sole_r_x",
@@ -252,6 +255,7 @@ pub fn csv_header() -> String {
         "fallback",
         "relaxed",
         "com_height_released",
+        "zmp_released",
         "loaded_r",
         "loaded_l",
         "tick_ns",
@@ -272,7 +276,7 @@ pub fn csv_header() -> String {
 
 /// Number of columns of [`csv_header`].
 pub fn csv_columns() -> usize {
-    5 + 2 * NQ + 47
+    5 + 2 * NQ + 50
 }
 
 /// The axis-aligned extent `[x_min, x_max, y_min, y_max]` of the support
@@ -352,6 +356,7 @@ pub fn write_csv_to(out: &mut impl Write, runs: &[Run]) -> std::io::Result<usize
             t.com_ref.iter().for_each(|&x| put(x));
             t.zmp_ref.iter().for_each(|&x| put(x));
             t.zmp_measured.iter().for_each(|&x| put(x));
+            t.zmp_command.iter().for_each(|&x| put(x));
             t.zmp_true.iter().for_each(|&x| put(x));
             t.soles.iter().flatten().for_each(|&x| put(x));
             t.sole_yaw.iter().for_each(|&x| put(x));
@@ -365,6 +370,7 @@ pub fn write_csv_to(out: &mut impl Write, runs: &[Run]) -> std::io::Result<usize
             put(f64::from(u8::from(t.fallback)));
             put(f64::from(u8::from(t.relaxed)));
             put(f64::from(u8::from(t.com_height_released)));
+            put(f64::from(u8::from(t.zmp_released)));
             put(f64::from(u8::from(t.loaded[0])));
             put(f64::from(u8::from(t.loaded[1])));
             put(t.tick_ns as f64);
@@ -596,6 +602,7 @@ mod tests {
                 tick_ns: [10_000, 20_000, 30_000],
                 steps: [0, 0],
                 velocity_limit_scale: 1.0,
+                step_limit_swing_speed: 0.84,
             },
             zmp_plant: vec![[f64::NAN; 2]; n],
             com_plant: Vec::new(),
