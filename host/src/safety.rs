@@ -6,9 +6,18 @@
 //!
 //! Per joint, with the shaper's own state `(q, v)` (the last command and
 //! its velocity), the period `Δt`, the limits `q_min ≤ q ≤ q_max`,
-//! `|v| ≤ v_max`, `|a| ≤ a_max`, and a target `q*`: choose the next
-//! velocity `v⁺` (the command is `q⁺ = q + v⁺ Δt`) as the desired velocity
-//! `(q* − q)/Δt` clamped to
+//! `|v| ≤ v_max`, `|a| ≤ a_max`, and a target `q*` (the previous one
+//! `q*₋`, or `q` after a start or a brake): choose the next velocity `v⁺`
+//! (the command is `q⁺ = q + v⁺ Δt`) as the desired velocity
+//!
+//! ```text
+//!   v_des = (q* − q*₋)/Δt + sign(e) min(|e|/Δt, √(a_max |e|)),    e = q*₋ − q
+//! ```
+//!
+//! (the target's own velocity, plus the lag closed as fast as the joint can
+//! still stop at `a_max / 2`: a deadbeat `(q* − q)/Δt` once it lags behind a
+//! moving target chatters at `±a_max` around it, which on the kinematic
+//! plant moved the ZMP out of the feet on 90 % of the ticks), clamped to
 //!
 //! ```text
 //!   max(−v_max, v − a_max Δt, −V(q − q_min))  ≤  v⁺  ≤  min(v_max, v + a_max Δt, V(q_max − q))
@@ -27,8 +36,9 @@
 //! `a_max`) and is reported.
 //!
 //! Within the limits the shaper is transparent: a reachable target is the
-//! command. It does not plan towards a target (a step in the target is
-//! followed at the acceleration limit and may overshoot); smooth paths (the
+//! command (`q = q*₋` gives `v_des = (q* − q)/Δt`). It does not plan
+//! towards a target (a step in the target is followed at about the
+//! acceleration limit); smooth paths (the
 //! move to the start pose, the stop) are planned by the
 //! [`lifecycle`](crate::lifecycle) and pass through unchanged.
 //!
@@ -196,6 +206,8 @@ pub struct CommandShaper {
     dt: f64,
     q: [f64; NQ],
     v: [f64; NQ],
+    /// The previous target (None after a start or a brake).
+    target_prev: Option<[f64; NQ]>,
 }
 
 impl CommandShaper {
@@ -216,6 +228,7 @@ impl CommandShaper {
             dt,
             q: *q,
             v: [0.0; NQ],
+            target_prev: None,
         })
     }
 
@@ -248,9 +261,20 @@ impl CommandShaper {
     pub fn step(&mut self, target: &[f64; NQ]) -> ([f64; NQ], Shaped) {
         let mut v_des = [0.0; NQ];
         let mut bad = 0u32;
+        let dt = self.dt;
         for j in 0..NQ {
             if target[j].is_finite() {
-                v_des[j] = (target[j] - self.q[j]) / self.dt;
+                // the target's own velocity, plus a correction of the lag
+                // behind the previous target that the joint closes
+                // decelerating at half its limit (so the acceleration clamp
+                // never cuts the approach short; deadbeat for lags under
+                // a Δt²): a shaper that fell behind does not chatter at
+                // ±a_max around a moving target
+                let prev = self.target_prev.map_or(self.q[j], |t| t[j]);
+                let lag = prev - self.q[j];
+                let a = self.limits.joints[j].acceleration;
+                let catch_up = (lag.abs() / dt).min((a * lag.abs()).sqrt());
+                v_des[j] = (target[j] - prev) / dt + catch_up.copysign(lag);
             } else {
                 bad |= 1 << j;
             }
@@ -261,11 +285,19 @@ impl CommandShaper {
         }
         let (q, mut s) = self.advance(&v_des, Some(target));
         s.not_finite = bad;
+        let mut prev = *target;
+        for j in 0..NQ {
+            if bad & (1 << j) != 0 {
+                prev[j] = q[j];
+            }
+        }
+        self.target_prev = Some(prev);
         (q, s)
     }
 
     /// Decelerates every joint at its acceleration limit (the stop).
     pub fn brake(&mut self) -> [f64; NQ] {
+        self.target_prev = None;
         self.advance(&[0.0; NQ], None).0
     }
 
@@ -313,12 +345,13 @@ impl CommandShaper {
                 s.position |= 1 << j;
             }
             let mut qn = q + vn * dt;
-            // exact target when it was reachable (no rounding drift)
+            // exact target when this step reached it (no rounding drift)
             if let Some(t) = target
                 && s.velocity & (1 << j) == 0
                 && s.acceleration & (1 << j) == 0
                 && s.position & (1 << j) == 0
                 && t[j].is_finite()
+                && (qn - t[j]).abs() <= 1e-12 * (1.0 + t[j].abs())
             {
                 qn = t[j];
             }
@@ -351,6 +384,39 @@ mod tests {
         assert_eq!(stopping_velocity(-1.0, a, dt), 0.0);
         // one period: v dt
         assert!((stopping_velocity(5e-5, a, dt) - 0.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_shaper_that_fell_behind_catches_up_without_chattering() {
+        // A target moving at constant speed, 0.2 rad ahead of the shaper:
+        // the lag is closed, the acceleration never flips sign more than
+        // once, and the target is then followed exactly.
+        let mut q0 = [0.0; NQ];
+        for (q, l) in q0.iter_mut().zip(limits().joints.iter()) {
+            *q = 0.5 * (l.lower + l.upper);
+        }
+        let mut s = CommandShaper::new(limits(), 1e-3, &q0).unwrap();
+        let speed = 0.5;
+        let (mut flips, mut last_a, mut v_prev) = (0, 0.0_f64, 0.0);
+        let mut caught = None;
+        for k in 0..2000 {
+            let t = q0.map(|q| q + 0.2 + speed * k as f64 * 1e-3);
+            let (q, _) = s.step(&t);
+            let a = (s.v()[0] - v_prev) / 1e-3;
+            v_prev = s.v()[0];
+            if a.abs() > 1.0 && last_a.abs() > 1.0 && a.signum() != last_a.signum() {
+                flips += 1;
+            }
+            if a.abs() > 1.0 {
+                last_a = a;
+            }
+            if caught.is_none() && q == t {
+                caught = Some(k);
+            }
+        }
+        let k = caught.expect("the shaper catches up");
+        assert!(flips <= 1, "{flips} sign flips of the acceleration");
+        assert!(k < 500, "caught up after {k} ticks");
     }
 
     #[test]

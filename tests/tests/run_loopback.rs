@@ -150,6 +150,13 @@ fn e2e(name: &str) -> E2e {
         r["cpu_us"]["max"],
     );
     assert_walked_until_the_stream_ended(&out.run, last);
+    // the run keeps the balance metric from the ZMP its controller measured
+    // (the kinematic robot has foot sensors)
+    assert!(
+        out.run["zmp_ticks"].as_u64().unwrap_or(0) > 0,
+        "{}: no walking tick had a measured ZMP",
+        out.name
+    );
     assert_within_limits(&out.run, DEFAULT_ACCELERATION);
     // the ticks' own CPU time stays well below the 1 ms period (in this
     // test build, at opt-level 1; the release build's p99 is ~40 µs, see

@@ -514,7 +514,11 @@ pub fn run<J: JointInterface + Send>(
                             dt,
                         );
                         metrics.record_com_height(r.com[2]);
-                        if let (None, Some(p)) = zmp {
+                        // the ZMP the controller measured (from the foot
+                        // sensors, in its own world), as `walkmimic sim`
+                        // keeps it; none without a ZMP source
+                        if zmp != (None, None) {
+                            let p = r.zmp_measured;
                             let mut soles = [(ROBOT.legs[0].sole, [0.0; 2], 0.0); 2];
                             let mut n = 0;
                             for (i, leg) in ROBOT.legs.iter().enumerate() {
