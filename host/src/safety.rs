@@ -17,7 +17,8 @@
 //! (the target's own velocity, plus the lag closed as fast as the joint can
 //! still stop at `a_max / 2`: a deadbeat `(q* − q)/Δt` once it lags behind a
 //! moving target chatters at `±a_max` around it, which on the kinematic
-//! plant moved the ZMP out of the feet on 90 % of the ticks), clamped to
+//! plant put the ZMP more than 2 cm outside the feet on 95 % of the walking
+//! ticks of a live run), clamped to
 //!
 //! ```text
 //!   max(−v_max, v − a_max Δt, −V(q − q_min))  ≤  v⁺  ≤  min(v_max, v + a_max Δt, V(q_max − q))
