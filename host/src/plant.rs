@@ -25,8 +25,8 @@
 //! and the controller's (the base is integrated differently, and on a turn
 //! the two headings drift apart) does not leak into the balance feedback.
 use crate::joint::{JointError, JointInterface, JointState, check_command};
-use nalgebra::{SVector, Vector3};
-use walkmimic_core::control::balance::{FootWrench, GRAVITY};
+use nalgebra::{Matrix3, SVector, Vector3};
+use walkmimic_core::control::balance::{FootWrench, GRAVITY, multibody_zmp};
 use walkmimic_core::control::imitation::rotation_vector;
 use walkmimic_core::kinematics::{Data, Pose, centroidal_map, forward_kinematics, frame_placement};
 use walkmimic_core::robot::{MODEL, NQ, NV, ROBOT};
@@ -58,19 +58,13 @@ impl Default for PlantNoise {
 /// Longest ZMP delay (ticks).
 pub const MAX_DELAY: usize = 64;
 
-/// The rotation of `pose` as rows of a 3 × 3 array.
-fn axes_of(pose: &Pose) -> [[f64; 3]; 3] {
-    let r = pose.rotation.matrix();
-    [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]])
-}
-
 #[derive(Clone, Copy, Debug)]
 struct Sensed {
     zmp: [f64; 2],
     force: [f64; 3],
     sole: [f64; 3],
     /// The anchor sole's rotation (world from sole).
-    sole_axes: [[f64; 3]; 3],
+    sole_axes: Matrix3<f64>,
     anchor: usize,
 }
 
@@ -123,7 +117,7 @@ impl KinematicPlant {
             zmp,
             force: weight,
             sole: [s0.x, s0.y, s0.z],
-            sole_axes: axes_of(&world_from_anchor),
+            sole_axes: *world_from_anchor.rotation.matrix(),
             anchor,
         };
         Ok(KinematicPlant {
@@ -215,10 +209,9 @@ impl JointInterface for KinematicPlant {
             r[0] * f[1] - r[1] * f[0],
         ];
         // in the sole's own axes, as the foot's sensor measures it
-        let r = sensed.sole_axes;
-        let rt = [0, 1, 2].map(|i| [r[0][i], r[1][i], r[2][i]]);
         let mut wrenches = [FootWrench::ZERO; 2];
-        wrenches[sensed.anchor.min(1)] = FootWrench { force: f, torque }.rotated(&rt);
+        wrenches[sensed.anchor.min(1)] =
+            FootWrench { force: f, torque }.rotated(&sensed.sole_axes.transpose());
         Ok(JointState {
             q: self.q,
             qd: self.qd,
@@ -275,16 +268,11 @@ impl JointInterface for KinematicPlant {
         centroidal_map(&MODEL, &mut self.data);
         let h = self.data.a_g * v;
         if let Some(h_prev) = self.h_prev {
-            let hd = (h - h_prev) / self.dt;
-            let m = self.data.mass;
-            let c = self.data.com;
-            let f = Vector3::new(hd[0], hd[1], hd[2] + m * GRAVITY);
-            if f.z > 1e-6 {
-                self.force = [f.x, f.y, f.z];
-                self.zmp_true = [
-                    c.x - (c.z * f.x + hd[4]) / f.z,
-                    c.y - (c.z * f.y - hd[3]) / f.z,
-                ];
+            let hd: [f64; 6] = ((h - h_prev) / self.dt).into();
+            // ground at z = 0
+            if let Some((f, p)) = multibody_zmp(self.data.mass, self.data.com.into(), 0.0, &hd) {
+                self.force = f;
+                self.zmp_true = p;
             }
         }
         self.h_prev = Some(h);
@@ -294,7 +282,7 @@ impl JointInterface for KinematicPlant {
             zmp: self.zmp_true,
             force: self.force,
             sole: [s0.x, s0.y, s0.z],
-            sole_axes: axes_of(&self.world_from_anchor),
+            sole_axes: *self.world_from_anchor.rotation.matrix(),
             anchor: self.anchor,
         };
         self.ticks += 1;

@@ -6,7 +6,7 @@ use crate::joint::{JointError, JointInterface};
 use crate::plant::{KinematicPlant, PlantNoise};
 use crate::recording::Recording;
 use std::time::Instant;
-use walkmimic_core::control::balance::{MIN_NORMAL_FORCE, SupportPolygon};
+use walkmimic_core::control::balance::MIN_NORMAL_FORCE;
 use walkmimic_core::control::controller::{
     Controller, ControllerError, ControllerParams, ControllerState,
 };
@@ -313,18 +313,10 @@ pub fn simulate_on<J: JointInterface>(
                 }
             }
             contact_prev = rec.contact;
-            // support polygon of the feet in contact
-            let mut soles = Vec::with_capacity(2);
-            for (i, leg) in ROBOT.legs.iter().enumerate() {
-                if rec.contact[i] {
-                    soles.push((leg.sole, [r.soles[i][0], r.soles[i][1]], r.sole_yaw[i]));
-                }
-            }
-            let poly = SupportPolygon::from_soles(&soles);
             // the measured ZMP as the controller sees it (from the foot
             // sensors and its own sole estimate), against the polygon of
             // the feet in contact in the same world
-            rec.zmp_margin = poly.margin(rec.zmp_measured);
+            rec.zmp_margin = r.support.margin(rec.zmp_measured);
             margins.push((t, rec.zmp_margin, false));
             // metrics
             let knees = [ROBOT.legs[0].knee, ROBOT.legs[1].knee];

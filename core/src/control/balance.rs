@@ -48,6 +48,7 @@
 //! `T_f = 0.05 s`; at `c_z = 0.92 m` (`ω = 3.27/s`) the poles are
 //! `−4.9 ± 6.4 i`.
 use crate::model::SoleRect;
+use nalgebra::Matrix3;
 
 /// Gravity (m/s²).
 pub const GRAVITY: f64 = 9.81;
@@ -241,14 +242,41 @@ impl FootWrench {
     };
 
     /// The same wrench in other axes: `r` maps its axes into the new ones
-    /// (`r f`, `r τ`; e.g. the sole's rotation, for sole axes to world).
-    pub fn rotated(&self, r: &[[f64; 3]; 3]) -> FootWrench {
-        let m = |v: &[f64; 3]| [0, 1, 2].map(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2]);
+    /// (`r f`, `r τ`; e.g. the sole's rotation, for sole axes to world,
+    /// and its transpose the other way).
+    pub fn rotated(&self, r: &Matrix3<f64>) -> FootWrench {
+        let m = |v: &[f64; 3]| (r * nalgebra::Vector3::from(*v)).into();
         FootWrench {
             force: m(&self.force),
             torque: m(&self.torque),
         }
     }
+}
+
+/// The ground reaction `f` and the ZMP of a motion whose centroidal
+/// momentum `h` (linear `l`, then angular `k` about the COM `c`; world
+/// axes) changes at `ḣ`: `f = l̇ + M g e_z` and
+/// `p_x = c_x − (c_z f_x + k̇_y) / f_z`, `p_y = c_y − (c_z f_y − k̇_x) / f_z`,
+/// `c_z` the COM's height above the ground. `None` while `f_z ≤ 0` (no ZMP
+/// in the air). The kinematic plant measures with it, and the tracker
+/// reports its command's ZMP with it.
+pub fn multibody_zmp(
+    mass: f64,
+    com: [f64; 3],
+    ground_z: f64,
+    h_dot: &[f64; 6],
+) -> Option<([f64; 3], [f64; 2])> {
+    let f = [h_dot[0], h_dot[1], h_dot[2] + mass * GRAVITY];
+    let cz = com[2] - ground_z;
+    (f[2] > 1e-6).then(|| {
+        (
+            f,
+            [
+                com[0] - (cz * f[0] + h_dot[4]) / f[2],
+                com[1] - (cz * f[1] - h_dot[3]) / f[2],
+            ],
+        )
+    })
 }
 
 /// Vertical force below which a foot counts as unloaded in

@@ -915,7 +915,7 @@ pub fn relax_equalities_except(p: &mut Qp, w: f64, keep: &[(usize, usize)]) {
 }
 
 /// Ground height under the robot: the lower of the two foot targets.
-fn ground_height(reference: &TaskReference) -> f64 {
+pub(crate) fn ground_height(reference: &TaskReference) -> f64 {
     reference.feet[0].position[2].min(reference.feet[1].position[2])
 }
 

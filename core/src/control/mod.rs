@@ -295,6 +295,9 @@ pub struct TickReport {
     /// The multibody ZMP of the command (the formula of the ZMP rows, for
     /// the velocities chosen; NaN without a ground reaction).
     pub zmp_command: [f64; 2],
+    /// The support polygon of the feet in contact at `soles` (what the ZMP
+    /// rows bound, and what the ZMP is judged against).
+    pub support: SupportPolygon,
     /// Measured COM (x, y, z).
     pub com_measured: [f64; 3],
     /// Reference-state COM (x, y, z).
@@ -670,15 +673,19 @@ impl Tracker {
             Support::Single(s) => s,
             Support::Double => Side::Right,
         };
-        let sole = ROBOT.legs[support_side.index()].sole_frame;
         forward_kinematics(
             &MODEL,
             &mut self.measured,
             &Pose::identity(),
             &SVector::from(m.q),
         )?;
-        let base_from_sole = frame_placement(&MODEL, &self.measured, sole)?;
-        let base_meas = self.soles.pose[support_side.index()] * base_from_sole.inverse();
+        // both soles relative to the base, by the encoders
+        let base_from_sole = [
+            frame_placement(&MODEL, &self.measured, ROBOT.legs[0].sole_frame)?,
+            frame_placement(&MODEL, &self.measured, ROBOT.legs[1].sole_frame)?,
+        ];
+        let i = support_side.index();
+        let base_meas = self.soles.pose[i] * base_from_sole[i].inverse();
         // `measured` holds the encoders' kinematics relative to the base;
         // the base placement is a rigid motion of all of it
         crate::kinematics::center_of_mass(&MODEL, &mut self.measured);
@@ -689,20 +696,13 @@ impl Tracker {
                 let mut soles = [[0.0; 3]; 2];
                 let mut w = [FootWrench::ZERO; 2];
                 for side in Side::BOTH {
-                    let s = base_meas
-                        * frame_placement(
-                            &MODEL,
-                            &self.measured,
-                            ROBOT.legs[side.index()].sole_frame,
-                        )?;
+                    let s = base_meas * base_from_sole[side.index()];
                     soles[side.index()] = [
                         s.translation.vector.x,
                         s.translation.vector.y,
                         s.translation.vector.z,
                     ];
-                    let r = s.rotation.matrix();
-                    let r = [0, 1, 2].map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]);
-                    w[side.index()] = w_sole[side.index()].rotated(&r);
+                    w[side.index()] = w_sole[side.index()].rotated(s.rotation.matrix());
                 }
                 zmp_from_wrenches(soles, w, fp_ground()).unwrap_or(frame.zmp)
             }
@@ -718,6 +718,7 @@ impl Tracker {
             [c_r.x, c_r.y],
         );
 
+        let support = self.contact_polygon();
         let body_yaw = {
             let y0 = feet[0].yaw;
             y0 + wrap(feet[1].yaw - y0) / 2.0
@@ -730,7 +731,7 @@ impl Tracker {
             body_yaw,
             body_yaw_rate: (feet[0].yaw_rate + feet[1].yaw_rate) / 2.0,
             knee: frame.knee,
-            support: self.contact_polygon(),
+            support,
         };
         let rows = Rows {
             data: &self.data,
@@ -742,10 +743,9 @@ impl Tracker {
         };
         let cascaded = needs_cascade(self.mode, &reference);
         let mut iterations = 0;
-        // The COM-height row (eq. 13) is the first thing given up when a
-        // QP is infeasible; the equalities only after it.
-        let mut com_height_released = false;
-        let mut zmp_released = false;
+        // The COM-height row (eq. 13), then the ZMP rows, are what an
+        // infeasible QP gives up first; the equalities only after them.
+        let mut lifted = Lifted::default();
         let foot_rows;
         let mut ok;
         if cascaded {
@@ -757,21 +757,15 @@ impl Tracker {
                 Dynamic::StaticOnly,
                 &mut self.qp,
             );
-            let mut s = self.ws_static.solve(&self.qp, &self.params.solver);
-            iterations += s.iterations;
-            if s.status != Status::Optimal
-                && imitation::release_com_height(self.mode, &self.params.qp, &mut self.qp)
-            {
-                com_height_released = true;
-                s = self.ws_static.solve(&self.qp, &self.params.solver);
-                iterations += s.iterations;
-            }
-            if s.status != Status::Optimal && imitation::release_zmp(&mut self.qp, static_rows.zmp)
-            {
-                zmp_released = true;
-                s = self.ws_static.solve(&self.qp, &self.params.solver);
-                iterations += s.iterations;
-            }
+            let s = solve_lifting(
+                &mut self.ws_static,
+                &mut self.qp,
+                &self.params,
+                self.mode,
+                static_rows.zmp,
+                &mut lifted,
+                &mut iterations,
+            );
             ok = s.status == Status::Optimal;
             if ok {
                 self.v_static.copy_from_slice(&self.ws_static.x()[..NV]);
@@ -795,31 +789,15 @@ impl Tracker {
                 &mut self.qp,
             );
         }
-        if com_height_released {
-            imitation::release_com_height(self.mode, &self.params.qp, &mut self.qp);
-        }
-        if zmp_released {
-            imitation::release_zmp(&mut self.qp, foot_rows.zmp);
-        }
-        let mut solution = self.ws_blend.solve(&self.qp, &self.params.solver);
-        iterations += solution.iterations;
-        if solution.status != Status::Optimal
-            && !com_height_released
-            && imitation::release_com_height(self.mode, &self.params.qp, &mut self.qp)
-        {
-            com_height_released = true;
-            solution = self.ws_blend.solve(&self.qp, &self.params.solver);
-            iterations += solution.iterations;
-        }
-        // then the ZMP rows, before any equality
-        if solution.status != Status::Optimal
-            && !zmp_released
-            && imitation::release_zmp(&mut self.qp, foot_rows.zmp)
-        {
-            zmp_released = true;
-            solution = self.ws_blend.solve(&self.qp, &self.params.solver);
-            iterations += solution.iterations;
-        }
+        let mut solution = solve_lifting(
+            &mut self.ws_blend,
+            &mut self.qp,
+            &self.params,
+            self.mode,
+            foot_rows.zmp,
+            &mut lifted,
+            &mut iterations,
+        );
         ok &= solution.status == Status::Optimal;
         let mut relaxed = false;
         let mut use_static_ws = false;
@@ -890,25 +868,16 @@ impl Tracker {
         }
         self.com_z_velocity_prev = com_z_rate;
         self.v_prev = v;
-        let mut hd = [0.0; 6];
-        for (k, h) in self.momentum_prev.iter_mut().enumerate() {
-            let hk: f64 = (0..NV).map(|i| self.data.a_g[(k, i)] * v[i]).sum();
-            hd[k] = (hk - *h) / dt;
-            *h = hk;
-        }
-        let zmp_command = {
-            let c = self.data.com;
-            let cz = c.z - reference.feet[0].position[2].min(reference.feet[1].position[2]);
-            let fz = hd[2] + self.data.mass * balance::GRAVITY;
-            if fz > 1e-6 {
-                [
-                    c.x - (cz * hd[0] + hd[4]) / fz,
-                    c.y - (cz * hd[1] - hd[3]) / fz,
-                ]
-            } else {
-                [f64::NAN; 2]
-            }
-        };
+        let h: [f64; 6] = (self.data.a_g * SVector::from(v)).into();
+        let hd = [0, 1, 2, 3, 4, 5].map(|k| (h[k] - self.momentum_prev[k]) / dt);
+        self.momentum_prev = h;
+        let zmp_command = balance::multibody_zmp(
+            self.data.mass,
+            self.data.com.into(),
+            imitation::ground_height(&reference),
+            &hd,
+        )
+        .map_or([f64::NAN; 2], |(_, p)| p);
 
         let base_r = self.data.world_from_base.rotation.matrix();
         let body_err = rotation_vector(
@@ -925,12 +894,13 @@ impl Tracker {
             cascaded,
             fallback,
             relaxed,
-            com_height_released,
-            zmp_released,
+            com_height_released: lifted.com_height,
+            zmp_released: lifted.zmp,
             h: [reference.feet[0].h, reference.feet[1].h],
             phases: [self.feet[0].phase, self.feet[1].phase],
             zmp_measured: p_r,
             zmp_command,
+            support,
             com_measured: [c_r.x, c_r.y, c_r.z],
             com: [self.data.com.x, self.data.com.y, self.data.com.z],
             u,
@@ -941,6 +911,50 @@ impl Tracker {
         };
         Ok((self.q, report))
     }
+}
+
+/// The rows an infeasible QP of this tick has given up (see
+/// [`solve_lifting`]).
+#[derive(Clone, Copy, Debug, Default)]
+struct Lifted {
+    com_height: bool,
+    zmp: bool,
+}
+
+/// Solves `qp` with the rows already lifted this tick lifted again (a QP
+/// assembled afresh has them), then, while it is infeasible, lifts the
+/// COM-height row and then the ZMP rows (`zmp`), solving after each.
+fn solve_lifting(
+    ws: &mut Workspace<NV, ME, MI>,
+    qp: &mut Qp,
+    params: &TrackerParams,
+    mode: Mode,
+    zmp: (usize, usize),
+    lifted: &mut Lifted,
+    iterations: &mut u32,
+) -> crate::qp::Solution {
+    if lifted.com_height {
+        imitation::release_com_height(mode, &params.qp, qp);
+    }
+    if lifted.zmp {
+        imitation::release_zmp(qp, zmp);
+    }
+    let mut s = ws.solve(qp, &params.solver);
+    *iterations += s.iterations;
+    if s.status != Status::Optimal
+        && !lifted.com_height
+        && imitation::release_com_height(mode, &params.qp, qp)
+    {
+        lifted.com_height = true;
+        s = ws.solve(qp, &params.solver);
+        *iterations += s.iterations;
+    }
+    if s.status != Status::Optimal && !lifted.zmp && imitation::release_zmp(qp, zmp) {
+        lifted.zmp = true;
+        s = ws.solve(qp, &params.solver);
+        *iterations += s.iterations;
+    }
+    s
 }
 
 /// Linear velocity (world) of `side`'s sole origin under the generalised

@@ -290,15 +290,15 @@ pub fn unwrap_near(a: f64, near: f64) -> f64 {
 }
 
 /// The footprint of foot `f` striking at `t` while `support` stands
-/// (see the [module docs](self)); `prev` is `f`'s previous footprint, if
-/// any (for its yaw), and `swing_time` the single support that ends at `t`, if known
-/// (the step limit applies only with both).
+/// (see the [module docs](self)); `prev_yaw` is `f`'s previous yaw, if
+/// any, and `swing_time` the single support that ends at `t`, if known
+/// (the step limit applies only with it).
 pub fn next_footprint(
     h: &History,
     f: Side,
     t: f64,
     support: &Footprint,
-    prev: Option<&Footprint>,
+    prev_yaw: Option<f64>,
     swing_time: Option<f64>,
     limit: &StepLimit,
 ) -> Option<Footprint> {
@@ -314,7 +314,6 @@ pub fn next_footprint(
             d = [d[0] + (clamped - fwd) * a[0], d[1] + (clamped - fwd) * a[1]];
         }
     }
-    let prev_yaw = prev.map(|p| p.yaw);
     Some(Footprint {
         side: f,
         position: [support.position[0] + d[0], support.position[1] + d[1]],

@@ -821,23 +821,19 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             let prev_f = feet[f.index()];
             let fp = match feet[s_side.index()] {
                 Some(support) => {
-                    // The single support of the other foot that ends here.
-                    let swing_time = last
-                        .filter(|ph| ph.state.swing() == Some(f))
-                        .map(|ph| c.time - ph.t_start);
+                    // The single support of the other foot that ends here,
+                    // in which `f` swung.
+                    let swung = last.filter(|ph| ph.state.swing() == Some(f));
                     let fp = footprints::next_footprint(
                         h,
                         f,
                         c.time,
                         &support,
-                        prev_f.as_ref(),
-                        swing_time,
+                        prev_f.map(|p| p.yaw),
+                        swung.map(|ph| c.time - ph.t_start),
                         &self.params.step_limit,
                     );
-                    // The swing of `f` during the single support that ends here.
-                    if let (Some(fp), Some(ph)) = (fp, last)
-                        && ph.state.swing() == Some(f)
-                    {
+                    if let (Some(fp), Some(ph)) = (fp, swung) {
                         prev_swing = footprints::swing(h, &support, prev_f, fp, ph.t_start);
                     }
                     fp

@@ -185,7 +185,7 @@ pub struct EthercatRobot {
     fault_reported: bool,
     replay_done: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     io: Option<std::thread::JoinHandle<()>>,
-    io_priority: Option<Result<i32, String>>,
+    io_priority: Option<crate::rt::thread::PriorityOutcome>,
 }
 
 fn block_on<F: std::future::Future>(f: F) -> F::Output {
@@ -408,7 +408,7 @@ impl EthercatRobot {
     /// The outcome of [`EthercatConfig::io_priority`]: `None` when none was
     /// asked for (or the transport is a replay), else the priority the I/O
     /// thread runs at or why it could not.
-    pub fn io_priority(&self) -> Option<&Result<i32, String>> {
+    pub fn io_priority(&self) -> Option<&crate::rt::thread::PriorityOutcome> {
         self.io_priority.as_ref()
     }
 

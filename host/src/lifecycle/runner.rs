@@ -25,7 +25,6 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicI32, Ordering};
 use std::time::Instant;
-use walkmimic_core::control::balance::SupportPolygon;
 use walkmimic_core::control::controller::Controller;
 use walkmimic_core::control::{Measurement, ZmpSource};
 use walkmimic_core::human::HumanSample;
@@ -518,16 +517,7 @@ pub fn run<J: JointInterface + Send>(
                         // sensors, in its own world), as `walkmimic sim`
                         // keeps it; none without a ZMP source
                         if zmp != (None, None) {
-                            let p = r.zmp_measured;
-                            let mut soles = [(ROBOT.legs[0].sole, [0.0; 2], 0.0); 2];
-                            let mut n = 0;
-                            for (i, leg) in ROBOT.legs.iter().enumerate() {
-                                if r.phases[i] == walkmimic_core::control::FootPhase::Contact {
-                                    soles[n] = (leg.sole, [r.soles[i][0], r.soles[i][1]], r.sole_yaw[i]);
-                                    n += 1;
-                                }
-                            }
-                            let margin = SupportPolygon::from_soles(&soles[..n]).margin(p);
+                            let margin = r.support.margin(r.zmp_measured);
                             zmp_ticks[0] += 1;
                             if margin >= -0.02 {
                                 zmp_ticks[1] += 1;

@@ -514,10 +514,10 @@ impl MujocoRobot {
         let site_xmat = self.data.site_xmat();
         let mut out = self.sensor_wrenches();
         for (i, w) in out.iter_mut().enumerate() {
-            // world from sole, transposed: sole from world
-            let r = mat(&site_xmat[self.ix.sole_site[i]]);
-            let rt = [0, 1, 2].map(|a| [r[0][a], r[1][a], r[2][a]]);
-            *w = w.rotated(&rt);
+            // MuJoCo's row-major world-from-sole, transposed: sole from world
+            let world_from_sole =
+                nalgebra::Matrix3::from_row_slice(&site_xmat[self.ix.sole_site[i]]);
+            *w = w.rotated(&world_from_sole.transpose());
         }
         out
     }
