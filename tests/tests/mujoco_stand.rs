@@ -1,6 +1,6 @@
 //! TORO stands still on MuJoCo for 10 s, balanced by its own foot sensors,
-//! with both controllers: no fall, and the whole-body COM and the soles
-//! drift less than 1 cm. (The pelvis moves too when the imitation
+//! with both controllers: no fall, the whole-body COM and the soles
+//! drift less than 1 cm, and the pelvis tilts less than 1 degree. (The pelvis moves too when the imitation
 //! controller takes over and straightens the knees — a posture change, not
 //! a drift; it is printed with the other physics metrics.)
 //!
@@ -35,6 +35,16 @@ fn stands_still_for_10_s_without_drifting() {
                 "{}: the COM drifted {:.4} m",
                 name(mode),
                 m.com_drift_max
+            ));
+        }
+        // the body stays upright (the IMU): a sole rolling onto its edge
+        // would tilt the whole robot
+        let tilt = m.pelvis_tilt_max[0].max(m.pelvis_tilt_max[1]);
+        if tilt >= 1f64.to_radians() {
+            failures.push(format!(
+                "{}: the pelvis tilted {:.2} deg",
+                name(mode),
+                tilt.to_degrees()
             ));
         }
         if m.sole_drift_max >= 0.01 {

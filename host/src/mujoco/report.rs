@@ -3,10 +3,12 @@
 //! * `physics.json`: per controller the physics metrics of
 //!   [`super::run::PhysicsMetrics`] (fall, ZMP against the support polygon,
 //!   ZMP error, contact forces, friction use, foot slip, measured knee μ,
-//!   drift, physics cost per tick) and the physics settings;
+//!   drift, largest pelvis roll/pitch, physics cost per tick) and the
+//!   physics settings;
 //! * `physics.csv`: per tick and controller the sensor ZMP, the centre of
 //!   pressure, the reference ZMP, the margins, the normal force per sole,
-//!   the sole positions, pelvis, COM and measured knees;
+//!   the sole positions, pelvis position and roll/pitch (IMU), COM and
+//!   measured knees;
 //! * `snapshots_<controller>.png`: a strip of offscreen snapshots of the
 //!   walking robot (\[P\] Fig. 5), when an OpenGL context can be had;
 //! * `model.xml`: the generated MJCF.
@@ -131,6 +133,7 @@ pub fn physics_json(r: &PhysicsReport) -> Value {
         "knee_mu_commanded": num(r.knee_mu_commanded),
         "com_drift_max_m": num(m.com_drift_max),
         "pelvis_drift_max_m": num(m.pelvis_drift_max),
+        "pelvis_roll_pitch_max_rad": [num(m.pelvis_tilt_max[0]), num(m.pelvis_tilt_max[1])],
         "sole_drift_max_m": num(m.sole_drift_max),
         "physics_us_per_tick": {
             "p50": m.step_ns[0] as f64 / 1e3,
@@ -185,8 +188,8 @@ pub fn write(dir: &Path, runs: &[PhysicsReport]) -> Result<Vec<PathBuf>, String>
         w,
         "controller,t,zmp_sensor_x,zmp_sensor_y,cop_x,cop_y,zmp_ref_x,zmp_ref_y,margin_planned,\
          margin_loaded,fz_right,fz_left,sole_right_x,sole_right_y,sole_right_z,sole_left_x,\
-         sole_left_y,sole_left_z,pelvis_x,pelvis_y,pelvis_z,com_x,com_y,com_z,knee_right,knee_left,\
-         physics_ns"
+         sole_left_y,sole_left_z,pelvis_x,pelvis_y,pelvis_z,pelvis_roll,pelvis_pitch,com_x,com_y,com_z,\
+         knee_right,knee_left,physics_ns"
     )
     .map_err(io)?;
     for r in runs {
@@ -194,7 +197,7 @@ pub fn write(dir: &Path, runs: &[PhysicsReport]) -> Result<Vec<PathBuf>, String>
         for t in &r.ticks {
             writeln!(
                 w,
-                "{name},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{name},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 t.t,
                 t.zmp_sensor[0],
                 t.zmp_sensor[1],
@@ -215,6 +218,8 @@ pub fn write(dir: &Path, runs: &[PhysicsReport]) -> Result<Vec<PathBuf>, String>
                 t.pelvis[0],
                 t.pelvis[1],
                 t.pelvis[2],
+                t.pelvis_tilt[0],
+                t.pelvis_tilt[1],
                 t.com[0],
                 t.com[1],
                 t.com[2],

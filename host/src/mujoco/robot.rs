@@ -467,6 +467,15 @@ impl MujocoRobot {
         }
     }
 
+    /// The pelvis roll and pitch against gravity (rad, `R = R_z R_y R_x`),
+    /// from the IMU's orientation.
+    pub fn pelvis_tilt(&self) -> [f64; 2] {
+        let [w, x, y, z] = self.imu().quat;
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+        let (roll, pitch, _) = q.euler_angles();
+        [roll, pitch]
+    }
+
     /// The joint torques the servos apply (N m, controller order).
     pub fn servo_torques(&self) -> [f64; NQ] {
         let f = self.data.actuator_force();

@@ -89,6 +89,8 @@ pub struct PhysicsTick {
     pub sole: [[f64; 3]; 2],
     /// Pelvis (world).
     pub pelvis: [f64; 3],
+    /// Pelvis roll and pitch against gravity (rad, from the IMU).
+    pub pelvis_tilt: [f64; 2],
     /// COM (world).
     pub com: [f64; 3],
     /// Measured knee angles (rad).
@@ -128,6 +130,8 @@ pub struct PhysicsMetrics {
     pub knee: Metrics,
     /// Largest horizontal displacement of the pelvis from its start (m).
     pub pelvis_drift_max: f64,
+    /// Largest pelvis roll and pitch magnitude against gravity (rad, IMU).
+    pub pelvis_tilt_max: [f64; 2],
     /// Largest horizontal displacement of a sole from its start (m).
     pub sole_drift_max: f64,
     /// Largest horizontal displacement of the whole-body COM from its
@@ -218,6 +222,7 @@ impl Tracker {
                 slip_max: [0.0; 2],
                 knee: Metrics::new(),
                 pelvis_drift_max: 0.0,
+                pelvis_tilt_max: [0.0; 2],
                 sole_drift_max: 0.0,
                 com_drift_max: 0.0,
                 step_ns: [0; 3],
@@ -265,6 +270,7 @@ impl Tracker {
             f64::NAN
         };
         let (q, _) = robot.joints();
+        let tilt = robot.pelvis_tilt();
         let knees = [q[ROBOT.legs[0].knee], q[ROBOT.legs[1].knee]];
         self.ticks.push(PhysicsTick {
             t: rec.t,
@@ -276,6 +282,7 @@ impl Tracker {
             normal_force: fz,
             sole: c.sole,
             pelvis: c.pelvis,
+            pelvis_tilt: tilt,
             com: c.com,
             knee: knees,
             step_ns,
@@ -325,6 +332,9 @@ impl Tracker {
         m.pelvis_drift_max = m
             .pelvis_drift_max
             .max(horizontal([c.pelvis[0], c.pelvis[1]], self.start_pelvis));
+        for (max, t) in m.pelvis_tilt_max.iter_mut().zip(tilt) {
+            *max = max.max(t.abs());
+        }
         if rec.walking && rec.knee_ref.iter().all(|k| k.is_finite()) {
             m.knee
                 .record_knee_errors([knees[0] - rec.knee_ref[0], knees[1] - rec.knee_ref[1]], dt);

@@ -44,7 +44,7 @@ pub fn summary(run: &PhysicsRun) -> String {
         "fall {}; ZMP margin steady {:.4} m (at {:.2} s, {} ticks outside), all {:.4} m, loaded soles {:.4} m; \
          ZMP error rms {:.4} m max {:.4} m; slip {:.4} / {:.4} m; normal force max {:.0} / {:.0} N; \
          friction use {:.2} / {:.2}; knee mu (measured) {:.4} rad; drift COM {:.4} pelvis {:.4} soles {:.4} m; \
-         physics per tick p50 {:.1} us",
+         pelvis roll/pitch max {:.2} / {:.2} deg; physics per tick p50 {:.1} us",
         m.fall
             .as_ref()
             .map(|f| format!("at {:.3} s ({})", f.time, f.reason))
@@ -66,6 +66,8 @@ pub fn summary(run: &PhysicsRun) -> String {
         m.com_drift_max,
         m.pelvis_drift_max,
         m.sole_drift_max,
+        m.pelvis_tilt_max[0].to_degrees(),
+        m.pelvis_tilt_max[1].to_degrees(),
         m.step_ns[0] as f64 / 1e3,
     )
 }
