@@ -6,7 +6,7 @@ use crate::joint::{JointError, JointInterface};
 use crate::plant::{KinematicPlant, PlantNoise};
 use crate::recording::Recording;
 use std::time::Instant;
-use walkmimic_core::control::balance::MIN_NORMAL_FORCE;
+use walkmimic_core::control::balance::{MIN_NORMAL_FORCE, SupportPolygon};
 use walkmimic_core::control::controller::{
     Controller, ControllerError, ControllerParams, ControllerState,
 };
@@ -63,6 +63,7 @@ impl TickRecord {
             zmp_true: [f64::NAN; 2],
             soles: [[f64::NAN; 3]; 2],
             sole_yaw: [f64::NAN; 2],
+            support_polygon: SupportPolygon::from_soles(&[]),
             h: [1.0; 2],
             contact: [true; 2],
             support: 0,
@@ -117,6 +118,9 @@ pub struct TickRecord {
     pub h: [f64; 2],
     /// Whether each foot is in contact (tracker phase).
     pub contact: [bool; 2],
+    /// The support polygon of the feet in contact (the controller's, at
+    /// `soles`; empty before it reports).
+    pub support_polygon: SupportPolygon,
     /// Support state of the pattern (0 double, 1 right single, 2 left single).
     pub support: u8,
     /// Body roll, pitch, yaw.
@@ -292,6 +296,7 @@ pub fn simulate_on<J: JointInterface>(
             rec.zmp_command = r.zmp_command;
             rec.soles = r.soles;
             rec.sole_yaw = r.sole_yaw;
+            rec.support_polygon = r.support;
             rec.h = r.h;
             rec.contact = r.phases.map(|p| p == FootPhase::Contact);
             rec.support = match frame.support {
@@ -316,7 +321,7 @@ pub fn simulate_on<J: JointInterface>(
             // the measured ZMP as the controller sees it (from the foot
             // sensors and its own sole estimate), against the polygon of
             // the feet in contact in the same world
-            rec.zmp_margin = r.support.margin(rec.zmp_measured);
+            rec.zmp_margin = rec.support_polygon.margin(rec.zmp_measured);
             margins.push((t, rec.zmp_margin, false));
             // metrics
             let knees = [ROBOT.legs[0].knee, ROBOT.legs[1].knee];

@@ -112,9 +112,7 @@ fn the_commanded_zmp_keeps_its_margin_whenever_the_zmp_rows_hold() {
     // The imitation QP bounds the multibody ZMP of its own command to the
     // polygon of the feet in contact (QpParams::zmp_margin); only an
     // infeasible QP lifts the rows, and the tick says so.
-    use walkmimic_core::control::balance::SupportPolygon;
     use walkmimic_core::control::imitation::QpParams;
-    use walkmimic_core::robot::ROBOT;
     let margin = QpParams::default().zmp_margin.expect("on by default");
     for (name, rec) in [
         ("built-in walk".to_string(), builtin_walk()),
@@ -127,14 +125,7 @@ fn the_commanded_zmp_keeps_its_margin_whenever_the_zmp_rows_hold() {
                 lifted += 1;
                 continue;
             }
-            let soles: Vec<_> = ROBOT
-                .legs
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| t.contact[*i])
-                .map(|(i, leg)| (leg.sole, [t.soles[i][0], t.soles[i][1]], t.sole_yaw[i]))
-                .collect();
-            let m = SupportPolygon::from_soles(&soles).margin(t.zmp_command);
+            let m = t.support_polygon.margin(t.zmp_command);
             worst = worst.min(m);
             held += 1;
             assert!(

@@ -313,6 +313,20 @@ pub fn zmp_from_wrenches(
     Some([nx / fz, ny / fz])
 }
 
+/// One edge of a [`SupportPolygon`], from vertex `a` to the next.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Edge {
+    /// Its first vertex.
+    pub a: [f64; 2],
+    /// The vector to the next vertex.
+    pub e: [f64; 2],
+    /// Its length (> 0).
+    pub len: f64,
+    /// The inner unit normal (the polygon is counter-clockwise: `e` turned
+    /// left).
+    pub normal: [f64; 2],
+}
+
 /// A convex support polygon in the ground plane (the convex hull of the
 /// loaded soles' corners), at most 8 vertices, counter-clockwise.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -376,6 +390,28 @@ impl SupportPolygon {
         SupportPolygon { vertices, len }
     }
 
+    /// The edges of non-zero length, counter-clockwise (none below three
+    /// vertices).
+    pub fn edges(&self) -> impl Iterator<Item = Edge> + '_ {
+        let n = if self.len < 3 {
+            0
+        } else {
+            self.len.min(self.vertices.len())
+        };
+        (0..n).filter_map(move |i| {
+            let a = self.vertices[i];
+            let b = self.vertices[(i + 1) % n];
+            let e = [b[0] - a[0], b[1] - a[1]];
+            let len = libm::sqrt(e[0] * e[0] + e[1] * e[1]);
+            (len > 0.0).then_some(Edge {
+                a,
+                e,
+                len,
+                normal: [-e[1] / len, e[0] / len],
+            })
+        })
+    }
+
     /// Signed distance of `p` to the polygon's boundary: positive inside
     /// (the margin to the nearest edge), negative outside.
     pub fn margin(&self, p: [f64; 2]) -> f64 {
@@ -385,14 +421,8 @@ impl SupportPolygon {
         let mut inside = f64::INFINITY;
         let mut outside: f64 = 0.0;
         let mut is_inside = true;
-        for i in 0..self.len {
-            let a = self.vertices[i];
-            let b = self.vertices[(i + 1) % self.len];
-            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-            let l = libm::sqrt(ex * ex + ey * ey);
-            if l <= 0.0 {
-                continue;
-            }
+        for Edge { a, e, len: l, .. } in self.edges() {
+            let [ex, ey] = e;
             // distance to the edge's line, positive on the inner (left) side
             let d = (ex * (p[1] - a[1]) - ey * (p[0] - a[0])) / l;
             inside = inside.min(d);

@@ -819,8 +819,7 @@ fn zmp_rows(
     let mg = data.mass * GRAVITY;
     let dt = params.dt;
     let hp = rows.momentum_prev;
-    let n = support.len.min(support.vertices.len());
-    if n < 3 || p.mi >= MI {
+    if support.len < 3 || p.mi >= MI {
         return;
     }
     // f_z ≥ share · M g, in the same scale (Δt / (M g)):
@@ -833,18 +832,12 @@ fn zmp_rows(
     p.l[p.mi] = (MIN_NORMAL_FORCE_SHARE - 1.0) * dt + hp[2] / mg;
     p.u[p.mi] = f64::INFINITY;
     p.mi += 1;
-    for e in 0..n {
+    // edges of a micrometre and less give no usable normal
+    for edge in support.edges().filter(|e| e.len > 1e-9) {
         if p.mi >= MI {
             break;
         }
-        let a = support.vertices[e];
-        let b = support.vertices[(e + 1) % n];
-        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-        let len = libm::sqrt(ex * ex + ey * ey);
-        if len.is_nan() || len <= 1e-9 {
-            continue;
-        }
-        let (nx, ny) = (-ey / len, ex / len);
+        let (a, [nx, ny]) = (edge.a, edge.normal);
         let s = nx * (c.x - a[0]) + ny * (c.y - a[1]) - margin;
         // g(v) = s f_z − c_z (n_x f_x + n_y f_y) − n_x k̇_y + n_y k̇_x
         // with f = (A_lin v − l_prev)/Δt + M g e_z, k̇ = (A_ang v − k_prev)/Δt

@@ -14,7 +14,6 @@ use crate::sim::{SimResult, TickRecord};
 use serde_json::{Map, Value, json};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use walkmimic_core::control::balance::SupportPolygon;
 use walkmimic_core::control::imitation::Mode;
 use walkmimic_core::robot::{MODEL, NQ, ROBOT};
 
@@ -283,17 +282,7 @@ pub fn csv_columns() -> usize {
 /// polygon of the feet in contact at a tick (NaN when the soles are not
 /// known or no foot is in contact).
 pub fn support_extent(t: &TickRecord) -> [f64; 4] {
-    let mut soles = Vec::with_capacity(2);
-    for (i, leg) in ROBOT.legs.iter().enumerate() {
-        let p = t.soles[i];
-        if t.contact[i] && p[0].is_finite() && p[1].is_finite() && t.sole_yaw[i].is_finite() {
-            soles.push((leg.sole, [p[0], p[1]], t.sole_yaw[i]));
-        }
-    }
-    if soles.is_empty() {
-        return [f64::NAN; 4];
-    }
-    let poly = SupportPolygon::from_soles(&soles);
+    let poly = &t.support_polygon;
     let mut e = [
         f64::INFINITY,
         f64::NEG_INFINITY,
@@ -550,6 +539,7 @@ pub fn summary_table(runs: &[Run]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use walkmimic_core::control::balance::SupportPolygon;
     use walkmimic_core::metrics::Metrics;
 
     fn waiting(t: f64) -> TickRecord {
@@ -582,6 +572,15 @@ mod tests {
             sole_yaw: [0.0, 0.0],
             h: [s.abs(), 1.0],
             contact: [s < 0.5, true],
+            support_polygon: {
+                let (r, l) = (ROBOT.legs[0].sole, ROBOT.legs[1].sole);
+                let left = (l, [0.1 * t, 0.1], 0.0);
+                if s < 0.5 {
+                    SupportPolygon::from_soles(&[(r, [0.1 * t, -0.1], 0.0), left])
+                } else {
+                    SupportPolygon::from_soles(&[left])
+                }
+            },
             support: u8::from(s > 0.5) * 2,
             body_rpy: [0.01 * s, 0.0, 0.0],
             body_error: 0.01,
