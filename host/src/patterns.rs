@@ -47,6 +47,21 @@ impl PatternRun {
             .collect()
     }
 
+    /// The foot-offs (single supports begun by the other foot lifting; the
+    /// initial phase is not one).
+    pub fn foot_offs(&self) -> Vec<Strike> {
+        self.phases
+            .iter()
+            .filter(|p| !p.initial)
+            .filter_map(|p| {
+                p.state.swing().map(|side| Strike {
+                    side,
+                    time: p.t_start,
+                })
+            })
+            .collect()
+    }
+
     /// The footprints in the order they were placed: the initial ones, then
     /// one per strike.
     pub fn footprints(&self) -> Vec<Footprint> {

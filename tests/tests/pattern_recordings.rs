@@ -1,5 +1,5 @@
 //! The walking pattern on the recordings in `$WALKMIMIC_DATA`: strikes
-//! against the gait lab's events (C3D), alternation, turning and step
+//! and foot-offs against the gait lab's events (C3D), alternation, turning and step
 //! lengths (BVH), robustness to velocity noise, ZMP tracking of preview
 //! control. Each test prints its figures (`--nocapture`).
 use std::path::PathBuf;
@@ -89,6 +89,48 @@ fn c3d_strikes_match_the_gait_lab_events() {
         "C3D: {} events, {} strikes, worst |error| {:.1} ms",
         events.len(),
         strikes.len(),
+        worst * 1e3
+    );
+}
+
+#[test]
+fn c3d_foot_offs_match_the_gait_lab_events() {
+    let rec = load(C3D);
+    let run = run_default(&rec);
+    let offs = run.foot_offs();
+    let events: Vec<_> = rec
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::FootOff)
+        .collect();
+    assert!(events.len() >= 4, "the C3D walk has its foot-off events");
+    let mut worst: f64 = 0.0;
+    for e in &events {
+        let side = e.side.expect("events have a side");
+        let best = offs
+            .iter()
+            .filter(|s| s.side == side)
+            .map(|s| s.time - e.time)
+            .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+            .unwrap_or(f64::INFINITY);
+        println!(
+            "event {:?} foot-off at {:.3} s: detected {:+.1} ms",
+            side,
+            e.time,
+            best * 1e3
+        );
+        worst = worst.max(best.abs());
+        assert!(
+            best.abs() <= 0.060,
+            "{side:?} foot-off at {:.3} s: nearest detection {:+.3} s",
+            e.time,
+            best
+        );
+    }
+    println!(
+        "C3D: {} foot-off events, {} detected, worst |error| {:.1} ms",
+        events.len(),
+        offs.len(),
         worst * 1e3
     );
 }
