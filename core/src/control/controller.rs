@@ -275,6 +275,8 @@ impl Controller {
                 relaxation_weight: 0.0,
                 double_support_release: 0.0,
                 release_zmp_margin: 0.0,
+                touchdown_from_encoders: false,
+                stabilizer: super::stabilizer::StabilizerParams::DEFAULT,
             },
         },
         initial: (

@@ -88,7 +88,7 @@ use crate::kinematics::{Data, frame_jacobian};
 use crate::model::Side;
 use crate::qp::Problem;
 use crate::robot::{MODEL, NQ, NV, ROBOT};
-use nalgebra::{Matrix3, SMatrix, Vector3};
+use nalgebra::{Matrix3, Rotation3, SMatrix, Vector3};
 
 /// Capacity of equality rows (the conventional QP needs `NV`).
 pub const ME: usize = NV;
@@ -318,6 +318,9 @@ pub struct FootTarget {
     /// (`h < 1`), or, in the conventional QP, it is off the ground at all
     /// (its rows are equalities, but relaxation may free them).
     pub floor: bool,
+    /// Roll and pitch of the sole against the floor, in the sole's axes
+    /// (rad; the foot stabiliser's, zero otherwise).
+    pub tilt: [f64; 2],
 }
 
 /// Everything the QP needs from the pattern, foot control and balance.
@@ -544,7 +547,8 @@ fn foot_rows(params: &QpParams, rows: &Rows<'_>, side: Side, t: &FootTarget) -> 
     let v_soft = axes.transpose()
         * (Vector3::new(sv[0], sv[1], sv[2])
             + (Vector3::new(sp[0], sp[1], sp[2]) - p) * params.k_foot);
-    let r_err = rz(t.yaw) * pose.rotation.matrix().transpose();
+    let tilt = Rotation3::from_euler_angles(t.tilt[0], t.tilt[1], 0.0);
+    let r_err = rz(t.yaw) * tilt.matrix() * pose.rotation.matrix().transpose();
     let w_ref = Vector3::new(0.0, 0.0, t.yaw_rate) + rotation_vector(&r_err) * params.k_foot;
     FootRows {
         jac: jt,

@@ -23,6 +23,7 @@ pub mod controller;
 pub mod foot;
 pub mod imitation;
 pub mod pose;
+pub mod stabilizer;
 
 use crate::kinematics::{
     Data, KinematicsError, Pose, centroidal_map, com_jacobian, forward_kinematics, frame_placement,
@@ -164,6 +165,15 @@ pub struct TrackerParams {
     /// far inside the new support sole (m, default 0.01): its weight has
     /// moved over, and lifting it leaves the robot balanced.
     pub release_zmp_margin: f64,
+    /// Whether a foot that touches down is held where the encoders say it
+    /// is, relative to the support foot (default true), rather than where
+    /// the reference state put it. A position-controlled leg lags its
+    /// command, and a foot that lands short stays where friction stops it;
+    /// holding the reference placement would make the legs fight the
+    /// floor through the closed chain.
+    pub touchdown_from_encoders: bool,
+    /// The foot stabiliser (acts only on measured foot wrenches).
+    pub stabilizer: stabilizer::StabilizerParams,
 }
 
 /// The longest double support treated as a step's (s): longer ones are
@@ -183,6 +193,8 @@ impl TrackerParams {
             relaxation_weight: 1e4,
             double_support_release: 0.1,
             release_zmp_margin: 0.01,
+            touchdown_from_encoders: true,
+            stabilizer: stabilizer::StabilizerParams::DEFAULT,
         }
     }
 }
@@ -327,6 +339,8 @@ pub struct Tracker {
     momentum_prev: [f64; 6],
     /// The previous tick's measured ZMP (controller world).
     zmp_prev: Option<[f64; 2]>,
+    /// The foot stabiliser's state.
+    stabilizer: stabilizer::Stabilizer,
     com_z_velocity_prev: f64,
     data: Data<NQ, NV>,
     /// Both soles of `data`, once per tick.
@@ -374,6 +388,10 @@ impl Tracker {
             .validate(params.com_height)
             .map_err(ControlError::Balance)?;
         params.solver.validate().map_err(ControlError::Solver)?;
+        params
+            .stabilizer
+            .check()
+            .map_err(|(name, value)| ControlError::Parameter { name, value })?;
         for (name, value) in [
             ("switch_duration", params.switch_duration),
             ("fallback_deceleration", params.fallback_deceleration),
@@ -413,6 +431,7 @@ impl Tracker {
             v_prev: [0.0; NV],
             momentum_prev: [0.0; 6],
             zmp_prev: None,
+            stabilizer: stabilizer::Stabilizer::ZERO,
             com_z_velocity_prev: 0.0,
             measured: data.clone(),
             soles: {
@@ -470,7 +489,11 @@ impl Tracker {
         self.mode
     }
 
-    fn update_feet(&mut self, frame: &PatternFrame) -> Result<[FootTarget; 2], ControlError> {
+    fn update_feet(
+        &mut self,
+        frame: &PatternFrame,
+        base_from_sole: &[Pose; 2],
+    ) -> Result<[FootTarget; 2], ControlError> {
         let dt = self.params.qp.dt;
         let mut targets = [FootTarget {
             position: [0.0; 3],
@@ -481,6 +504,7 @@ impl Tracker {
             soft: [[0.0; 3]; 2],
             h: 1.0,
             floor: false,
+            tilt: [0.0; 2],
         }; 2];
         for side in Side::BOTH {
             let i = side.index();
@@ -519,6 +543,10 @@ impl Tracker {
             let contact = frame.support.in_contact(side) && !released;
             let half = (frame.phase_duration / 2.0).max(dt);
             let switch = self.params.switch_duration.min(half / 2.0);
+            let o = side.other().index();
+            let landed = (self.params.touchdown_from_encoders
+                && self.feet[o].phase == FootPhase::Contact)
+                .then(|| self.soles.pose[o] * base_from_sole[o].inverse() * base_from_sole[i]);
             let foot = &mut self.feet[i];
             let new_phase = if contact {
                 FootPhase::Contact
@@ -530,8 +558,14 @@ impl Tracker {
             if new_phase != foot.phase {
                 match new_phase {
                     FootPhase::Contact => {
-                        // touchdown: hold where the foot is (on the ground)
+                        // touchdown: hold where the foot is (on the ground):
+                        // by the encoders relative to a support foot, or
+                        // in the reference state
                         foot.hold = [p.x, p.y, fp_ground(), yaw_now];
+                        if let Some(at) = landed {
+                            let t = at.translation.vector;
+                            foot.hold = [t.x, t.y, fp_ground(), yaw_of(at.rotation.matrix())];
+                        }
                         foot.contact_start = [p.x, p.y, p.z];
                         foot.activation.switch_to(1.0, 0.0);
                     }
@@ -665,14 +699,6 @@ impl Tracker {
         // COM Jacobian and the centroidal momentum matrix, both soles
         centroidal_map(&MODEL, &mut self.data);
         self.soles.update(&self.data)?;
-        let feet = self.update_feet(frame)?;
-
-        // measured COM: encoders, base placed so the support foot sits at
-        // its reference placement (rigid contact)
-        let support_side = match frame.support {
-            Support::Single(s) => s,
-            Support::Double => Side::Right,
-        };
         forward_kinematics(
             &MODEL,
             &mut self.measured,
@@ -684,12 +710,33 @@ impl Tracker {
             frame_placement(&MODEL, &self.measured, ROBOT.legs[0].sole_frame)?,
             frame_placement(&MODEL, &self.measured, ROBOT.legs[1].sole_frame)?,
         ];
+        let feet = self.update_feet(frame, &base_from_sole)?;
+
+        // measured COM: encoders, base placed so the support foot sits at
+        // its reference placement (rigid contact)
+        let support_side = match frame.support {
+            Support::Single(s) => s,
+            Support::Double => Side::Right,
+        };
         let i = support_side.index();
-        let base_meas = self.soles.pose[i] * base_from_sole[i].inverse();
+        // the support sole is flat on the floor where the reference holds
+        // it (the stabiliser's lift and tilt are the leg's, not the foot's)
+        let flat = {
+            let t = self.soles.pose[i].translation.vector;
+            Pose::from_parts(
+                Translation3::new(t.x, t.y, fp_ground()),
+                Rotation3::from_axis_angle(
+                    &Vector3::z_axis(),
+                    yaw_of(self.soles.pose[i].rotation.matrix()),
+                ),
+            )
+        };
+        let base_meas = flat * base_from_sole[i].inverse();
         // `measured` holds the encoders' kinematics relative to the base;
         // the base placement is a rigid motion of all of it
         crate::kinematics::center_of_mass(&MODEL, &mut self.measured);
         let c_r = base_meas.transform_point(&self.measured.com.into()).coords;
+        let mut loads = None;
         let p_r = match m.zmp {
             ZmpSource::Point(p) => p,
             ZmpSource::Wrenches(w_sole) => {
@@ -704,11 +751,35 @@ impl Tracker {
                     ];
                     w[side.index()] = w_sole[side.index()].rotated(s.rotation.matrix());
                 }
+                let load = |side: Side| stabilizer::FootLoad {
+                    contact: self.feet[side.index()].phase == FootPhase::Contact,
+                    origin: soles[side.index()],
+                    yaw: feet[side.index()].yaw,
+                    sole: ROBOT.legs[side.index()].sole,
+                    wrench: w[side.index()],
+                };
+                loads = Some([load(Side::Right), load(Side::Left)]);
                 zmp_from_wrenches(soles, w, fp_ground()).unwrap_or(frame.zmp)
             }
             ZmpSource::None => frame.zmp,
         };
         self.zmp_prev = Some(p_r);
+        self.stabilizer.update(
+            &self.params.stabilizer,
+            dt,
+            loads.as_ref(),
+            (frame.zmp, [frame.com[0], frame.com[1]]),
+            [c_r.x, c_r.y],
+            libm::sqrt(balance::GRAVITY / self.params.com_height),
+        );
+        let mut feet = feet;
+        for side in Side::BOTH {
+            let f = &mut feet[side.index()];
+            let lift = self.stabilizer.lift(side);
+            f.position[2] += lift;
+            f.soft[0][2] += lift;
+            f.tilt = self.stabilizer.tilt(side);
+        }
         let u = self.balance.command(
             dt,
             frame.com[1],

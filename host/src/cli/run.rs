@@ -273,6 +273,8 @@ pub fn execute(
         ControllerKind::Conventional => Mode::Conventional,
     });
     params.tracker.qp.dt = dt;
+    // the foot stabiliser acts on real (or simulated) foot sensors only
+    params.tracker.stabilizer.enabled = !matches!(backend, Backend::Kinematic);
     let input = match (udp, &file) {
         (Some(bind), _) => {
             let sender = match &a.sender {

@@ -47,6 +47,10 @@ pub struct PhysicsOptions {
     pub physics: PhysicsParams,
     /// Whether the controller gets the measured ZMP (balance feedback).
     pub zmp_feedback: bool,
+    /// Whether the controller's foot stabiliser acts on the simulated
+    /// foot sensors (default true; see
+    /// `walkmimic_core::control::stabilizer`).
+    pub stabilizer: bool,
     /// A push on the pelvis.
     pub push: Option<Push>,
     /// A snapshot frame every this many control ticks (0: none).
@@ -61,6 +65,7 @@ impl Default for PhysicsOptions {
         PhysicsOptions {
             physics: PhysicsParams::default(),
             zmp_feedback: true,
+            stabilizer: true,
             push: None,
             frame_interval: 20,
             support_change_window: 0.05,
@@ -390,8 +395,10 @@ pub fn simulate_mujoco(
     physics: &PhysicsOptions,
     mut observe: impl FnMut(&TickRecord, &MujocoRobot),
 ) -> Result<PhysicsRun, SimError> {
+    let mut params = options.controller;
+    params.tracker.stabilizer.enabled = physics.stabilizer;
     let mut controller = Box::new(Controller::EMPTY);
-    controller.init(&options.controller)?;
+    controller.init(&params)?;
     let mut robot = robot_for(&controller, physics)
         .map_err(|e| SimError::Joint(crate::joint::JointError::Backend(e.to_string())))?;
     let dt = options.controller.tracker.qp.dt;
