@@ -23,6 +23,7 @@ pub mod kinematics;
 pub mod metrics;
 pub mod model;
 pub mod mvn;
+mod param;
 pub mod pattern;
 pub mod qp;
 pub mod robot;

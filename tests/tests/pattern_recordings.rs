@@ -3,8 +3,8 @@
 //! lengths (BVH), robustness to velocity noise, ZMP tracking of preview
 //! control. Each test prints its figures (`--nocapture`).
 use std::path::PathBuf;
-use walkmimic::patterns::{PatternRun, run, run_samples};
-use walkmimic::recording::{self, EventKind, Recording};
+use walkmimic::patterns::{PatternRun, Strike, run, run_samples};
+use walkmimic::recording::{self, EventKind, GaitEvent, Recording};
 use walkmimic_core::human::{HumanSample, Segment, rot};
 use walkmimic_core::kinematics::{Data, Pose, forward_kinematics};
 use walkmimic_core::model::Side;
@@ -40,40 +40,58 @@ fn side_char(s: Side) -> char {
     }
 }
 
-#[test]
-fn c3d_strikes_match_the_gait_lab_events() {
-    let rec = load(C3D);
-    let run = run_default(&rec);
-    let strikes = run.strikes();
-    let events: Vec<_> = rec
+/// The C3D walk's gait events of `kind`, each matched by a detection of
+/// the same foot within `bound` (s); prints every error and the worst,
+/// and returns the events.
+fn match_lab_events(
+    rec: &Recording,
+    kind: EventKind,
+    what: &str,
+    detected: &[Strike],
+    bound: f64,
+) -> Vec<GaitEvent> {
+    let events: Vec<GaitEvent> = rec
         .events
         .iter()
-        .filter(|e| e.kind == EventKind::FootStrike)
+        .filter(|e| e.kind == kind)
+        .cloned()
         .collect();
-    assert!(events.len() >= 8, "the C3D walk has its foot-strike events");
     let mut worst: f64 = 0.0;
     for e in &events {
         let side = e.side.expect("events have a side");
-        let best = strikes
+        let best = detected
             .iter()
             .filter(|s| s.side == side)
             .map(|s| s.time - e.time)
             .min_by(|a, b| a.abs().total_cmp(&b.abs()))
             .unwrap_or(f64::INFINITY);
         println!(
-            "event {:?} strike at {:.3} s: detected {:+.1} ms",
-            side,
+            "event {side:?} {what} at {:.3} s: detected {:+.1} ms",
             e.time,
             best * 1e3
         );
         worst = worst.max(best.abs());
         assert!(
-            best.abs() <= 0.050,
-            "{side:?} strike at {:.3} s: nearest detection {:+.3} s",
-            e.time,
-            best
+            best.abs() <= bound,
+            "{side:?} {what} at {:.3} s: nearest detection {best:+.3} s",
+            e.time
         );
     }
+    println!(
+        "C3D: {} {what} events, {} detected, worst |error| {:.1} ms",
+        events.len(),
+        detected.len(),
+        worst * 1e3
+    );
+    events
+}
+
+#[test]
+fn c3d_strikes_match_the_gait_lab_events() {
+    let rec = load(C3D);
+    let strikes = run_default(&rec).strikes();
+    let events = match_lab_events(&rec, EventKind::FootStrike, "strike", &strikes, 0.050);
+    assert!(events.len() >= 8, "the C3D walk has its foot-strike events");
     for s in &strikes {
         let near = events
             .iter()
@@ -85,54 +103,14 @@ fn c3d_strikes_match_the_gait_lab_events() {
             s.side, s.time
         );
     }
-    println!(
-        "C3D: {} events, {} strikes, worst |error| {:.1} ms",
-        events.len(),
-        strikes.len(),
-        worst * 1e3
-    );
 }
 
 #[test]
 fn c3d_foot_offs_match_the_gait_lab_events() {
     let rec = load(C3D);
-    let run = run_default(&rec);
-    let offs = run.foot_offs();
-    let events: Vec<_> = rec
-        .events
-        .iter()
-        .filter(|e| e.kind == EventKind::FootOff)
-        .collect();
+    let offs = run_default(&rec).foot_offs();
+    let events = match_lab_events(&rec, EventKind::FootOff, "foot-off", &offs, 0.060);
     assert!(events.len() >= 4, "the C3D walk has its foot-off events");
-    let mut worst: f64 = 0.0;
-    for e in &events {
-        let side = e.side.expect("events have a side");
-        let best = offs
-            .iter()
-            .filter(|s| s.side == side)
-            .map(|s| s.time - e.time)
-            .min_by(|a, b| a.abs().total_cmp(&b.abs()))
-            .unwrap_or(f64::INFINITY);
-        println!(
-            "event {:?} foot-off at {:.3} s: detected {:+.1} ms",
-            side,
-            e.time,
-            best * 1e3
-        );
-        worst = worst.max(best.abs());
-        assert!(
-            best.abs() <= 0.060,
-            "{side:?} foot-off at {:.3} s: nearest detection {:+.3} s",
-            e.time,
-            best
-        );
-    }
-    println!(
-        "C3D: {} foot-off events, {} detected, worst |error| {:.1} ms",
-        events.len(),
-        offs.len(),
-        worst * 1e3
-    );
 }
 
 /// The phase sequence is the walking cycle with no extra phase.

@@ -256,7 +256,8 @@ impl core::fmt::Display for QpParamError {
 impl QpParams {
     /// Checks every field.
     pub fn validate(&self) -> Result<(), QpParamError> {
-        for (name, value) in [
+        let not_positive = |(name, value)| QpParamError::NotPositive { name, value };
+        crate::param::positive(&[
             ("w_body", self.w_body),
             ("w_knee", self.w_knee),
             ("w_foot", self.w_foot),
@@ -273,16 +274,10 @@ impl QpParams {
             ("e_pym", self.e_pym),
             ("velocity_limit_scale", self.velocity_limit_scale),
             ("dt", self.dt),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(QpParamError::NotPositive { name, value });
-            }
-        }
-        for (name, value) in [("w_momentum", self.w_momentum), ("w_smooth", self.w_smooth)] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(QpParamError::NotPositive { name, value });
-            }
-        }
+        ])
+        .map_err(not_positive)?;
+        crate::param::nonnegative(&[("w_momentum", self.w_momentum), ("w_smooth", self.w_smooth)])
+            .map_err(not_positive)?;
         if self.w_foot >= self.w_knee {
             return Err(QpParamError::FootWeightNotBelowKnee {
                 w_foot: self.w_foot,

@@ -341,6 +341,8 @@ pub struct Tracker {
     zmp_prev: Option<[f64; 2]>,
     /// The foot stabiliser's state.
     stabilizer: stabilizer::Stabilizer,
+    /// The pendulum's `ω = √(g / z_c)` at the tracker's COM height.
+    omega: f64,
     com_z_velocity_prev: f64,
     data: Data<NQ, NV>,
     /// Both soles of `data`, once per tick.
@@ -388,21 +390,16 @@ impl Tracker {
             .validate(params.com_height)
             .map_err(ControlError::Balance)?;
         params.solver.validate().map_err(ControlError::Solver)?;
-        params
-            .stabilizer
-            .check()
-            .map_err(|(name, value)| ControlError::Parameter { name, value })?;
-        for (name, value) in [
+        let bad = |(name, value)| ControlError::Parameter { name, value };
+        params.stabilizer.check().map_err(bad)?;
+        crate::param::positive(&[
             ("switch_duration", params.switch_duration),
             ("fallback_deceleration", params.fallback_deceleration),
             ("relaxation_weight", params.relaxation_weight),
             ("double_support_release", params.double_support_release),
             ("release_zmp_margin", params.release_zmp_margin),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(ControlError::Parameter { name, value });
-            }
-        }
+        ])
+        .map_err(bad)?;
         let mut data = Data::new(&MODEL);
         forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q))?;
         com_jacobian(&MODEL, &mut data);
@@ -432,6 +429,7 @@ impl Tracker {
             momentum_prev: [0.0; 6],
             zmp_prev: None,
             stabilizer: stabilizer::Stabilizer::ZERO,
+            omega: libm::sqrt(balance::GRAVITY / params.com_height),
             com_z_velocity_prev: 0.0,
             measured: data.clone(),
             soles: {
@@ -544,9 +542,7 @@ impl Tracker {
             let half = (frame.phase_duration / 2.0).max(dt);
             let switch = self.params.switch_duration.min(half / 2.0);
             let o = side.other().index();
-            let landed = (self.params.touchdown_from_encoders
-                && self.feet[o].phase == FootPhase::Contact)
-                .then(|| self.soles.pose[o] * base_from_sole[o].inverse() * base_from_sole[i]);
+            let other_in_contact = self.feet[o].phase == FootPhase::Contact;
             let foot = &mut self.feet[i];
             let new_phase = if contact {
                 FootPhase::Contact
@@ -562,7 +558,10 @@ impl Tracker {
                         // by the encoders relative to a support foot, or
                         // in the reference state
                         foot.hold = [p.x, p.y, fp_ground(), yaw_now];
-                        if let Some(at) = landed {
+                        if self.params.touchdown_from_encoders && other_in_contact {
+                            let at = self.soles.pose[o]
+                                * base_from_sole[o].inverse()
+                                * base_from_sole[i];
                             let t = at.translation.vector;
                             foot.hold = [t.x, t.y, fp_ground(), yaw_of(at.rotation.matrix())];
                         }
@@ -710,7 +709,7 @@ impl Tracker {
             frame_placement(&MODEL, &self.measured, ROBOT.legs[0].sole_frame)?,
             frame_placement(&MODEL, &self.measured, ROBOT.legs[1].sole_frame)?,
         ];
-        let feet = self.update_feet(frame, &base_from_sole)?;
+        let mut feet = self.update_feet(frame, &base_from_sole)?;
 
         // measured COM: encoders, base placed so the support foot sits at
         // its reference placement (rigid contact)
@@ -770,9 +769,8 @@ impl Tracker {
             loads.as_ref(),
             (frame.zmp, [frame.com[0], frame.com[1]]),
             [c_r.x, c_r.y],
-            libm::sqrt(balance::GRAVITY / self.params.com_height),
+            self.omega,
         );
-        let mut feet = feet;
         for side in Side::BOTH {
             let f = &mut feet[side.index()];
             let lift = self.stabilizer.lift(side);

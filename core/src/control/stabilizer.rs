@@ -92,31 +92,20 @@ impl StabilizerParams {
 
     /// The first parameter out of range, by name.
     pub fn check(&self) -> Result<(), (&'static str, f64)> {
-        let pos = |name, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err((name, v))
-            }
-        };
-        pos("stabilizer.force_damping", self.force_damping)?;
-        pos("stabilizer.force_leak", self.force_leak)?;
-        pos("stabilizer.torque_damping", self.torque_damping)?;
-        pos("stabilizer.torque_leak", self.torque_leak)?;
-        pos("stabilizer.velocity_filter", self.velocity_filter)?;
-        let nonneg = |name, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err((name, v))
-            }
-        };
-        nonneg("stabilizer.dz_max", self.dz_max)?;
-        nonneg("stabilizer.tilt_max", self.tilt_max)?;
-        nonneg("stabilizer.min_force", self.min_force)?;
-        nonneg("stabilizer.cop_margin", self.cop_margin)?;
-        nonneg("stabilizer.dcm_gain", self.dcm_gain)?;
-        Ok(())
+        crate::param::positive(&[
+            ("stabilizer.force_damping", self.force_damping),
+            ("stabilizer.force_leak", self.force_leak),
+            ("stabilizer.torque_damping", self.torque_damping),
+            ("stabilizer.torque_leak", self.torque_leak),
+            ("stabilizer.velocity_filter", self.velocity_filter),
+        ])?;
+        crate::param::nonnegative(&[
+            ("stabilizer.dz_max", self.dz_max),
+            ("stabilizer.tilt_max", self.tilt_max),
+            ("stabilizer.min_force", self.min_force),
+            ("stabilizer.cop_margin", self.cop_margin),
+            ("stabilizer.dcm_gain", self.dcm_gain),
+        ])
     }
 }
 
@@ -183,74 +172,18 @@ impl Stabilizer {
             let xi_ref = com_ref[0][k] + com_ref[1][k] / omega;
             zmp[k] += p.dcm_gain * (xi - xi_ref);
         }
-        let leak = |x: f64, t: f64| x - x * (dt / t).min(1.0);
-        let feet = match feet {
-            Some(f) if p.enabled => f,
-            _ => {
-                self.dz = leak(self.dz, p.force_leak);
-                for t in self.tilt.iter_mut().flatten() {
-                    *t = leak(*t, p.torque_leak);
-                }
-                return;
-            }
+        // x ← x + Δt (drive − x / T), clamped; the drive is zero where
+        // nothing acts, which leaves the leak (its step at most x itself)
+        let integrate = |x: f64, drive: f64, t: f64, max: f64| {
+            (x + dt * drive - x * (dt / t).min(1.0)).clamp(-max, max)
         };
-        let fz = [feet[0].wrench.force[2], feet[1].wrench.force[2]];
-        let total = fz[0] + fz[1];
-        // the share of the right foot
-        let alpha_r = match (feet[0].contact, feet[1].contact) {
-            (true, true) => {
-                let (r, l) = (feet[0].origin, feet[1].origin);
-                let d = [l[0] - r[0], l[1] - r[1]];
-                let n = d[0] * d[0] + d[1] * d[1];
-                if n > 1e-12 {
-                    (((l[0] - zmp[0]) * d[0] + (l[1] - zmp[1]) * d[1]) / n).clamp(0.0, 1.0)
-                } else {
-                    0.5
-                }
-            }
-            (true, false) => 1.0,
-            (false, true) => 0.0,
-            (false, false) => 0.5,
-        };
-        let any_contact = feet[0].contact || feet[1].contact;
-        if any_contact && total > p.min_force {
-            let want = total * (1.0 - alpha_r) - total * alpha_r;
-            let have = fz[1] - fz[0];
-            self.dz += dt * ((have - want) / p.force_damping - self.dz / p.force_leak);
-            self.dz = self.dz.clamp(-p.dz_max, p.dz_max);
-        } else {
-            self.dz = leak(self.dz, p.force_leak);
-        }
-        for (i, f) in feet.iter().enumerate() {
-            let th = &mut self.tilt[i];
-            let fzi = f.wrench.force[2];
-            if !(f.contact && fzi > p.min_force) {
-                for t in th.iter_mut() {
-                    *t = leak(*t, p.torque_leak);
-                }
-                continue;
-            }
-            let (s, c) = (libm::sin(f.yaw), libm::cos(f.yaw));
-            let local = |v: [f64; 2]| [c * v[0] + s * v[1], -s * v[0] + c * v[1]];
-            let m = p.cop_margin;
-            let clampm = |v: f64, lo: f64, hi: f64| {
-                if lo + m <= hi - m {
-                    v.clamp(lo + m, hi - m)
-                } else {
-                    0.5 * (lo + hi)
-                }
-            };
-            let z = local([zmp[0] - f.origin[0], zmp[1] - f.origin[1]]);
-            let cop = [
-                clampm(z[0], f.sole.x_min, f.sole.x_max),
-                clampm(z[1], f.sole.y_min, f.sole.y_max),
-            ];
-            // torque of a normal force at `cop` about the origin
-            let want = [cop[1] * fzi, -cop[0] * fzi];
-            let have = local([f.wrench.torque[0], f.wrench.torque[1]]);
-            for k in 0..2 {
-                th[k] += dt * ((have[k] - want[k]) / p.torque_damping - th[k] / p.torque_leak);
-                th[k] = th[k].clamp(-p.tilt_max, p.tilt_max);
+        let feet = feet.filter(|_| p.enabled);
+        let dz_drive = feet.map_or(0.0, |f| force_difference_drive(p, f, zmp));
+        self.dz = integrate(self.dz, dz_drive, p.force_leak, p.dz_max);
+        for (i, tilt) in self.tilt.iter_mut().enumerate() {
+            let drive = feet.map_or([0.0; 2], |f| ankle_damping_drive(p, &f[i], zmp));
+            for (t, d) in tilt.iter_mut().zip(drive) {
+                *t = integrate(*t, d, p.torque_leak, p.tilt_max);
             }
         }
     }
@@ -272,6 +205,67 @@ impl Stabilizer {
     pub fn dz(&self) -> f64 {
         self.dz
     }
+}
+
+/// `Δż` without its leak: `((f_L − f_R) − (f_L* − f_R*)) / D_z`, the
+/// measured total shared between the feet in contact by where `zmp` lies
+/// between them; zero with no foot in contact or under `min_force`.
+fn force_difference_drive(p: &StabilizerParams, feet: &[FootLoad; 2], zmp: [f64; 2]) -> f64 {
+    let fz = [feet[0].wrench.force[2], feet[1].wrench.force[2]];
+    let total = fz[0] + fz[1];
+    // the share of the right foot
+    let alpha_r = match (feet[0].contact, feet[1].contact) {
+        (true, true) => {
+            let (r, l) = (feet[0].origin, feet[1].origin);
+            let d = [l[0] - r[0], l[1] - r[1]];
+            let n = d[0] * d[0] + d[1] * d[1];
+            if n > 1e-12 {
+                (((l[0] - zmp[0]) * d[0] + (l[1] - zmp[1]) * d[1]) / n).clamp(0.0, 1.0)
+            } else {
+                0.5
+            }
+        }
+        (true, false) => 1.0,
+        (false, true) => 0.0,
+        (false, false) => return 0.0,
+    };
+    if total <= p.min_force {
+        return 0.0;
+    }
+    let want = total * (1.0 - 2.0 * alpha_r);
+    ((fz[1] - fz[0]) - want) / p.force_damping
+}
+
+/// `θ̇` without its leak, in the sole's axes: `(τ − τ*) / D_θ` with `τ*`
+/// the torque that puts the centre of pressure at `zmp` clamped into the
+/// sole; zero for a foot not in contact or under `min_force`.
+fn ankle_damping_drive(p: &StabilizerParams, f: &FootLoad, zmp: [f64; 2]) -> [f64; 2] {
+    let fz = f.wrench.force[2];
+    if !(f.contact && fz > p.min_force) {
+        return [0.0; 2];
+    }
+    let (s, c) = (libm::sin(f.yaw), libm::cos(f.yaw));
+    let local = |v: [f64; 2]| [c * v[0] + s * v[1], -s * v[0] + c * v[1]];
+    let m = p.cop_margin;
+    let clamp_inside = |v: f64, lo: f64, hi: f64| {
+        if lo + m <= hi - m {
+            v.clamp(lo + m, hi - m)
+        } else {
+            0.5 * (lo + hi)
+        }
+    };
+    let z = local([zmp[0] - f.origin[0], zmp[1] - f.origin[1]]);
+    let cop = [
+        clamp_inside(z[0], f.sole.x_min, f.sole.x_max),
+        clamp_inside(z[1], f.sole.y_min, f.sole.y_max),
+    ];
+    // torque of a normal force at `cop` about the origin
+    let want = [cop[1] * fz, -cop[0] * fz];
+    let have = local([f.wrench.torque[0], f.wrench.torque[1]]);
+    [
+        (have[0] - want[0]) / p.torque_damping,
+        (have[1] - want[1]) / p.torque_damping,
+    ]
 }
 
 #[cfg(test)]

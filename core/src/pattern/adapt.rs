@@ -188,18 +188,14 @@ impl<const NQ: usize> Adapter<NQ> {
         params: &AdaptParams,
         dt: f64,
     ) -> Result<(), AdaptError> {
-        let positive = |name, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(AdaptError::BadParameter { name, value })
-            }
-        };
-        positive("gain", params.gain)?;
-        positive("q0", params.q0)?;
-        positive("k1", params.k1)?;
-        positive("k2", params.k2)?;
-        positive("dt", dt)?;
+        crate::param::positive(&[
+            ("gain", params.gain),
+            ("q0", params.q0),
+            ("k1", params.k1),
+            ("k2", params.k2),
+            ("dt", dt),
+        ])
+        .map_err(|(name, value)| AdaptError::BadParameter { name, value })?;
         if params.gain * dt >= 1.0 {
             return Err(AdaptError::BadParameter {
                 name: "gain * dt (must be < 1)",

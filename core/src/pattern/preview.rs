@@ -153,25 +153,17 @@ impl PreviewGains {
 
     /// Computes the gains in place for period `dt` (see the module docs).
     pub fn compute(&mut self, p: &PreviewParams, dt: f64) -> Result<(), PreviewError> {
-        let pos = |name, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(PreviewError::BadParameter { name, value: v })
-            }
-        };
-        pos("com_height", p.com_height)?;
-        pos("gravity", p.gravity)?;
-        pos("q_e", p.q_e)?;
-        pos("r", p.r)?;
-        pos("dt", dt)?;
-        pos("tolerance", p.tolerance)?;
-        if !(p.q_x.is_finite() && p.q_x >= 0.0) {
-            return Err(PreviewError::BadParameter {
-                name: "q_x",
-                value: p.q_x,
-            });
-        }
+        let bad = |(name, value)| PreviewError::BadParameter { name, value };
+        crate::param::positive(&[
+            ("com_height", p.com_height),
+            ("gravity", p.gravity),
+            ("q_e", p.q_e),
+            ("r", p.r),
+            ("dt", dt),
+            ("tolerance", p.tolerance),
+        ])
+        .map_err(bad)?;
+        crate::param::nonnegative(&[("q_x", p.q_x)]).map_err(bad)?;
         let a = Matrix3::new(1.0, dt, dt * dt / 2.0, 0.0, 1.0, dt, 0.0, 0.0, 1.0);
         let b = Vector3::new(dt * dt * dt / 6.0, dt * dt / 2.0, dt);
         let c = Vector3::new(1.0, 0.0, -p.com_height / p.gravity);

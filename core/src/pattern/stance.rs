@@ -141,26 +141,13 @@ impl StanceParams {
     };
 
     fn check(&self) -> Result<(), (&'static str, f64)> {
-        let pos = |name, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err((name, v))
-            }
-        };
-        pos("v_on", self.v_on)?;
-        pos("v_off", self.v_off)?;
-        let nonneg = |name, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err((name, v))
-            }
-        };
-        nonneg("t_on", self.t_on)?;
-        nonneg("t_off", self.t_off)?;
-        nonneg("speed_window", self.speed_window)?;
-        nonneg("difference_window", self.difference_window)?;
+        crate::param::positive(&[("v_on", self.v_on), ("v_off", self.v_off)])?;
+        crate::param::nonnegative(&[
+            ("t_on", self.t_on),
+            ("t_off", self.t_off),
+            ("speed_window", self.speed_window),
+            ("difference_window", self.difference_window),
+        ])?;
         if self.v_off < self.v_on {
             return Err(("v_off (must be >= v_on)", self.v_off));
         }

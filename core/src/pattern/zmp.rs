@@ -59,17 +59,12 @@ impl ZmpParams {
 
     /// Checks the ranges.
     pub fn check(&self) -> Result<(), (&'static str, f64)> {
-        for (name, v) in [
+        crate::param::nonnegative(&[
             ("zmp speed", self.speed),
             ("zmp front_margin", self.front_margin),
             ("zmp shift_time", self.shift_time),
             ("zmp min_shift_time", self.min_shift_time),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err((name, v));
-            }
-        }
-        Ok(())
+        ])
     }
 }
 
