@@ -337,6 +337,9 @@ pub struct TaskReference {
     pub knee: [[f64; 2]; 2],
     /// Support polygon of the feet in contact (world x, y).
     pub support: SupportPolygon,
+    /// Ground height under the robot (world z): the lower of the two foot
+    /// targets before the foot stabiliser raised either.
+    pub ground: f64,
 }
 
 /// The current (reference-state) quantities the rows are built from.
@@ -668,7 +671,7 @@ pub fn assemble(
                 add_cost_rows(p, params.w_knee, &s, &[target]);
             }
             // COM height acceleration (eq. 13).
-            let c_z = (data.com.z - ground_height(reference)).max(0.1);
+            let c_z = (data.com.z - reference.ground).max(0.1);
             let (zmin, zmax) =
                 com_height_acceleration_limits(params, c_z, reference.com_acceleration_xy);
             if params.com_height_constraint {
@@ -714,7 +717,7 @@ pub fn assemble(
         let xz = [0, 2];
         if t.floor && p.mi < MI {
             // the foot stays above the ground
-            let gap = fr.z - ground_height(reference);
+            let gap = fr.z - reference.ground;
             let lower = if gap > 0.0 {
                 -libm::sqrt(2.0 * params.floor_acc_max * gap)
             } else {
@@ -765,7 +768,7 @@ pub fn assemble(
             rows,
             &reference.support,
             margin,
-            ground_height(reference),
+            reference.ground,
             p,
         );
     }
@@ -904,11 +907,6 @@ pub fn relax_equalities_except(p: &mut Qp, w: f64, keep: &[(usize, usize)]) {
         }
     }
     p.me = kept;
-}
-
-/// Ground height under the robot: the lower of the two foot targets.
-pub(crate) fn ground_height(reference: &TaskReference) -> f64 {
-    reference.feet[0].position[2].min(reference.feet[1].position[2])
 }
 
 /// Whether `assemble` needs the cascade this tick (some foot strictly

@@ -710,6 +710,9 @@ impl Tracker {
             frame_placement(&MODEL, &self.measured, ROBOT.legs[1].sole_frame)?,
         ];
         let mut feet = self.update_feet(frame, &base_from_sole)?;
+        // the floor under the robot: the lower foot target, before the
+        // stabiliser raises one
+        let ground = feet[0].position[2].min(feet[1].position[2]);
 
         // measured COM: encoders, base placed so the support foot sits at
         // its reference placement (rigid contact)
@@ -801,6 +804,7 @@ impl Tracker {
             body_yaw_rate: (feet[0].yaw_rate + feet[1].yaw_rate) / 2.0,
             knee: frame.knee,
             support,
+            ground,
         };
         let rows = Rows {
             data: &self.data,
@@ -940,13 +944,9 @@ impl Tracker {
         let h: [f64; 6] = (self.data.a_g * SVector::from(v)).into();
         let hd = [0, 1, 2, 3, 4, 5].map(|k| (h[k] - self.momentum_prev[k]) / dt);
         self.momentum_prev = h;
-        let zmp_command = balance::multibody_zmp(
-            self.data.mass,
-            self.data.com.into(),
-            imitation::ground_height(&reference),
-            &hd,
-        )
-        .map_or([f64::NAN; 2], |(_, p)| p);
+        let zmp_command =
+            balance::multibody_zmp(self.data.mass, self.data.com.into(), reference.ground, &hd)
+                .map_or([f64::NAN; 2], |(_, p)| p);
 
         let base_r = self.data.world_from_base.rotation.matrix();
         let body_err = rotation_vector(
