@@ -61,7 +61,28 @@ fn assert_safe(name: &str, r: &SimResult) {
     // Infeasible QPs are handled (lifted COM-height row, relaxed
     // equalities) and reported; none falls back to the safe command.
     assert_eq!(m.qp_failures, 0, "{what}: QP failures");
+    // No sole goes under the floor, not even with the foot rows relaxed
+    // (the floor row is an inequality the relaxation keeps).
+    let (z, t) = r
+        .ticks
+        .iter()
+        .filter(|t| t.walking)
+        .flat_map(|t| t.soles.iter().map(move |s| (s[2], t.t)))
+        .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a });
+    println!("{what}: lowest sole {:.3} mm at {t:.3} s", z * 1e3);
+    assert!(
+        z >= -SOLE_UNDER_FLOOR_MAX,
+        "{what}: a sole {:.2} mm under the floor at {t:.3} s",
+        -z * 1e3
+    );
 }
+
+/// How far a sole of the reference state may sink under the floor (m):
+/// the kinematic plant's tolerance for "both feet on the ground" (the
+/// soles stay within 0.24 mm on every walk; before the floor row covered
+/// every airborne foot, a relaxed landing went 4.6 mm under, and a
+/// landing foot lagging below its descending target 2.5 mm).
+const SOLE_UNDER_FLOOR_MAX: f64 = 5e-4;
 
 #[test]
 fn builtin_walk_keeps_knees_limits_and_feet() {
@@ -172,7 +193,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.2 % (the stopping step), dataset-1 98.0 %, dataset-2 walk 1 89.9 %, walk 2 65.8 %, turn left 62.1 %, turn right 72.5 %, C3D 87.6 %; conventional 21-95 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.1 % (the stopping step), dataset-1 98.7 %, dataset-2 walk 1 89.7 %, walk 2 78.4 %, turn left 68.7 %, turn right 75.5 %, C3D 86.5 %; conventional 21-94 %"]
 fn the_robot_never_leaves_balance() {
     let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
     walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
@@ -204,7 +225,7 @@ fn table_one_com_height_and_body_orientation() {
 }
 
 #[test]
-#[ignore = "not met yet: the largest jump is 2.9 rad/s with the buffer (the relaxed landing of the stopping step, not a switch) and 3.3 rad/s without"]
+#[ignore = "not met yet: the largest jump is 3.1 rad/s with the buffer (the relaxed landing of the stopping step, not a switch) and 3.3 rad/s without"]
 fn the_activation_buffer_removes_the_joint_velocity_jumps() {
     let rec = builtin_walk();
     let with = sim(&rec, SimOptions::new(Mode::Imitation));
@@ -219,4 +240,28 @@ fn the_activation_buffer_removes_the_joint_velocity_jumps() {
         a <= 0.2 * b,
         "largest jump {a:.3} rad/s with the buffer, {b:.3} without"
     );
+}
+
+#[test]
+fn walking_starts_without_a_joint_velocity_jump() {
+    // The robot stands with its own knee bend (0.48 rad on TORO), the
+    // person with theirs; the knee reference blends over from the robot's
+    // (TrackerParams::knee_lead_in). Taken over in one tick, both knees
+    // jumped to -1.37 rad/s and on to their velocity limit.
+    let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
+    let start = r.ticks.iter().position(|t| t.walking).expect("walks");
+    let mut worst = (0.0f64, 0.0);
+    for w in r.ticks[start - 1..start + 500].windows(2) {
+        for j in 0..w[0].qd.len() {
+            let jump = (w[1].qd[j] - w[0].qd[j]).abs();
+            if jump > worst.0 {
+                worst = (jump, w[1].t);
+            }
+        }
+    }
+    println!(
+        "largest joint velocity change over the first 0.5 s: {:.3} rad/s at {:.3} s",
+        worst.0, worst.1
+    );
+    assert!(worst.0 < 0.5, "{:.3} rad/s at {:.3} s", worst.0, worst.1);
 }

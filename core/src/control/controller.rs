@@ -276,6 +276,8 @@ impl Controller {
                 double_support_release: 0.0,
                 release_zmp_margin: 0.0,
                 touchdown_from_encoders: false,
+                knee_lead_in: 0.0,
+                swing_clearance: 0.0,
                 stabilizer: super::stabilizer::StabilizerParams::DEFAULT,
             },
         },

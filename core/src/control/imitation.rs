@@ -40,7 +40,12 @@
 //!   0.5 mm under the ground, where a real floor takes the weight (the
 //!   plant then hangs the robot from that foot, and the ZMP leaves the
 //!   stance foot). The row keeps it above ground, approaching it with at
-//!   most [`QpParams::floor_acc_max`].
+//!   most [`QpParams::floor_acc_max`]. Every foot off the ground has it,
+//!   also with its x/z target on (a relaxed landing went 4.6 mm under),
+//!   then never asking more than the target's own vertical velocity,
+//!   which in turn is held to what reaches the floor within the tick. In
+//!   an imitation swing the floor is raised to a clearance profile
+//!   ([`TrackerParams::swing_clearance`](super::TrackerParams::swing_clearance)).
 //! - **Angular momentum.** Knee tracking with the COM and the feet
 //!   prescribed moves the legs and the trunk against each other; the rate
 //!   of the resulting centroidal angular momentum `k` shifts the ZMP by
@@ -310,9 +315,17 @@ pub struct FootTarget {
     /// Activation `h` of the x/z equality (1: on, 0: off).
     pub h: f64,
     /// The foot gets the floor row: its x/z task is off or switching
-    /// (`h < 1`), or, in the conventional QP, it is off the ground at all
-    /// (its rows are equalities, but relaxation may free them).
+    /// (`h < 1`), or it is off the ground at all (its x/z rows are
+    /// equalities then, but relaxation may free them: a landing foot whose
+    /// rows were relaxed went 4.6 mm under the floor on a recording, and
+    /// the kinematic plant rolled onto it while it still moved forward).
+    /// While the x/z target is on, the row never asks for more than the
+    /// target's own vertical velocity.
     pub floor: bool,
+    /// Height above the ground the floor row keeps the sole at, and its
+    /// rate (m, m/s; zero but in an imitation swing, see
+    /// [`TrackerParams::swing_clearance`](super::TrackerParams::swing_clearance)).
+    pub clearance: [f64; 2],
     /// Roll and pitch of the sole against the floor, in the sole's axes
     /// (rad; the foot stabiliser's, zero otherwise).
     pub tilt: [f64; 2],
@@ -708,7 +721,14 @@ pub fn assemble(
     let mut ranges = [(0, 0); 2];
     for side in Side::BOTH {
         let t = &reference.feet[side.index()];
-        let fr = foot_rows(params, rows, side, t);
+        let mut fr = foot_rows(params, rows, side, t);
+        if t.floor {
+            // a target coming down faster than the foot can follow (the
+            // foot lags below it) must not take the sole through the
+            // floor within the tick
+            let gap = fr.z - reference.ground;
+            fr.vel[2] = fr.vel[2].max((-gap / params.dt).min(0.0));
+        }
         let first = p.me;
         // y and orientation: always equalities.
         for r in [1, 3, 4, 5] {
@@ -716,12 +736,20 @@ pub fn assemble(
         }
         let xz = [0, 2];
         if t.floor && p.mi < MI {
-            // the foot stays above the ground
-            let gap = fr.z - reference.ground;
+            // the foot stays above the ground (and its clearance)
+            let [c, c_rate] = t.clearance;
+            let gap = fr.z - reference.ground - c;
             let lower = if gap > 0.0 {
-                -libm::sqrt(2.0 * params.floor_acc_max * gap)
+                c_rate - libm::sqrt(2.0 * params.floor_acc_max * gap)
             } else {
-                -params.k_foot * gap
+                c_rate - params.k_foot * gap
+            };
+            // never against the foot's own x/z target while it is on: a
+            // landing may come down faster than `floor_acc_max` allows
+            let lower = if t.h > 0.0 {
+                lower.min(fr.vel[2])
+            } else {
+                lower
             };
             p.a[p.mi] = row_of(&fr.jac, 2);
             p.l[p.mi] = lower;

@@ -172,6 +172,22 @@ pub struct TrackerParams {
     /// holding the reference placement would make the legs fight the
     /// floor through the closed chain.
     pub touchdown_from_encoders: bool,
+    /// How long the knee-tracking reference takes to blend from the
+    /// robot's knees at the start of walking to the human's (s, default
+    /// 0.4; a cosine blend of angle and velocity). The robot stands with
+    /// its own knee bend and the person with theirs (on TORO 0.48 rad
+    /// against about 0.14 rad): taken over in one tick, the knee feedback
+    /// ran both knees at their velocity limit from standing still.
+    pub knee_lead_in: f64,
+    /// Least height (m, default 0.01) of an imitation swing foot over
+    /// the ground at mid single support: the floor row keeps the sole
+    /// above `c sin²(π s)` (`s` the share of the single support gone; in
+    /// the landing phase never above the landing trajectory). The knee
+    /// leads the swing, and on some steps the human's knee alone carried
+    /// the sole across at a few micrometres: on a real floor a scuff, and
+    /// a foot that lands already flat on the ground while still moving
+    /// forward. Human minimum toe clearance is 1–2 cm.
+    pub swing_clearance: f64,
     /// The foot stabiliser (acts only on measured foot wrenches).
     pub stabilizer: stabilizer::StabilizerParams,
 }
@@ -194,6 +210,8 @@ impl TrackerParams {
             double_support_release: 0.1,
             release_zmp_margin: 0.01,
             touchdown_from_encoders: true,
+            knee_lead_in: 0.4,
+            swing_clearance: 0.01,
             stabilizer: stabilizer::StabilizerParams::DEFAULT,
         }
     }
@@ -344,6 +362,10 @@ pub struct Tracker {
     /// The pendulum's `ω = √(g / z_c)` at the tracker's COM height.
     omega: f64,
     com_z_velocity_prev: f64,
+    /// The knees at the first tick (the start of the knee lead-in).
+    knee_start: [f64; 2],
+    /// Time since the first tick (s).
+    elapsed: f64,
     data: Data<NQ, NV>,
     /// Both soles of `data`, once per tick.
     soles: SoleKinematics,
@@ -354,6 +376,37 @@ pub struct Tracker {
     ws_blend: Workspace<NV, ME, MI>,
     v_static: [f64; NV],
     balance: Balance,
+}
+
+/// The swing reference taken over from where the foot stood: `hold`
+/// blended into the marionette trajectory `swing` (position, velocity)
+/// along a cosine over `duration`, `elapsed` after lift-off. The human's
+/// foot is already moving at toe-off, and the mapped trajectory starts
+/// some millimetres from the robot's footprint: switched to in one tick,
+/// the conventional controller's swing equality made the joint
+/// velocities jump (up to 4.3 rad/s on the recordings, 1.1 rad/s on the
+/// built-in walk; 0.5–2.4 and 0.15 with the blend).
+fn take_over(hold: [f64; 3], swing: [[f64; 3]; 2], elapsed: f64, duration: f64) -> [[f64; 3]; 2] {
+    let (b, db) = cosine_blend(elapsed / duration);
+    let [sp, sv] = swing;
+    let mut out = [[0.0; 3]; 2];
+    for k in 0..3 {
+        out[0][k] = hold[k] + b * (sp[k] - hold[k]);
+        out[1][k] = b * sv[k] + db / duration * (sp[k] - hold[k]);
+    }
+    out
+}
+
+/// The swing clearance `c sin²(π s)` and its rate at the share `s` of
+/// the single support of `frame` gone.
+fn clearance(c: f64, frame: &PatternFrame) -> [f64; 2] {
+    let t = frame.phase_duration.max(1e-3);
+    let s = (frame.phase_elapsed / t).clamp(0.0, 1.0);
+    let a = core::f64::consts::PI * s;
+    [
+        c * libm::sin(a) * libm::sin(a),
+        c * core::f64::consts::PI * libm::sin(2.0 * a) / t,
+    ]
 }
 
 fn yaw_of(r: &Matrix3<f64>) -> f64 {
@@ -398,8 +451,10 @@ impl Tracker {
             ("relaxation_weight", params.relaxation_weight),
             ("double_support_release", params.double_support_release),
             ("release_zmp_margin", params.release_zmp_margin),
+            ("knee_lead_in", params.knee_lead_in),
         ])
         .map_err(bad)?;
+        crate::param::nonnegative(&[("swing_clearance", params.swing_clearance)]).map_err(bad)?;
         let mut data = Data::new(&MODEL);
         forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q))?;
         com_jacobian(&MODEL, &mut data);
@@ -431,6 +486,8 @@ impl Tracker {
             stabilizer: stabilizer::Stabilizer::ZERO,
             omega: libm::sqrt(balance::GRAVITY / params.com_height),
             com_z_velocity_prev: 0.0,
+            knee_start: [q[ROBOT.legs[0].knee], q[ROBOT.legs[1].knee]],
+            elapsed: 0.0,
             measured: data.clone(),
             soles: {
                 let mut s = SoleKinematics::new();
@@ -502,6 +559,7 @@ impl Tracker {
             soft: [[0.0; 3]; 2],
             h: 1.0,
             floor: false,
+            clearance: [0.0; 2],
             tilt: [0.0; 2],
         }; 2];
         for side in Side::BOTH {
@@ -629,10 +687,19 @@ impl Tracker {
                         let vy = across(sv);
                         t.velocity = [-s * vy, c * vy, 0.0];
                         t.soft = frame.swing[i];
+                        t.clearance = clearance(self.params.swing_clearance, frame);
                     } else if foot.phase == FootPhase::Swing {
-                        // conventional: the swing is an equality throughout
-                        t.position = frame.swing[i][0];
-                        t.velocity = frame.swing[i][1];
+                        // conventional: the swing is an equality throughout,
+                        // taken over from where the foot stood
+                        let hold = [foot.hold[0], foot.hold[1], foot.hold[2]];
+                        [t.position, t.velocity] =
+                            take_over(hold, frame.swing[i], frame.phase_elapsed, switch);
+                        // the human's foot may come down a little below
+                        // the support sole's level; the robot's stays on the floor
+                        if t.position[2] < fp_ground() {
+                            t.position[2] = fp_ground();
+                            t.velocity[2] = t.velocity[2].max(0.0);
+                        }
                     } else {
                         let (s, c) = (libm::sin(fp.yaw), libm::cos(fp.yaw));
                         let mut pt = [0.0; 3];
@@ -645,6 +712,15 @@ impl Tracker {
                         t.position = [c * pt[0] - s * pt[1], s * pt[0] + c * pt[1], pt[2]];
                         t.velocity = [c * vt[0] - s * vt[1], s * vt[0] + c * vt[1], vt[2]];
                         foot.landing_elapsed += dt;
+                        if self.mode == Mode::Imitation {
+                            let [c, cd] = clearance(self.params.swing_clearance, frame);
+                            let above = pt[2] - fp_ground();
+                            t.clearance = if above < c {
+                                [above.max(0.0), vt[2]]
+                            } else {
+                                [c, cd]
+                            };
+                        }
                     }
                 }
             }
@@ -653,7 +729,7 @@ impl Tracker {
             }
             t.h = foot.activation.value();
             let airborne = foot.phase != FootPhase::Contact;
-            t.floor = t.h < 1.0 || (airborne && self.mode == Mode::Conventional);
+            t.floor = t.h < 1.0 || airborne;
             foot.activation.advance(dt);
         }
         Ok(targets)
@@ -678,6 +754,21 @@ impl Tracker {
             }
         }
         SupportPolygon::from_soles(&soles[..n])
+    }
+
+    /// The knee-tracking reference: the human's `knee`, blended in from the
+    /// robot's own knees over [`TrackerParams::knee_lead_in`].
+    fn knee_lead_in(&self, knee: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+        let t = self.params.knee_lead_in;
+        if self.elapsed >= t {
+            return knee;
+        }
+        let (b, db) = cosine_blend(self.elapsed / t);
+        let mut out = knee;
+        for (o, (&[q, qd], &q0)) in out.iter_mut().zip(knee.iter().zip(&self.knee_start)) {
+            *o = [q0 + b * (q - q0), b * qd + db / t * (q - q0)];
+        }
+        out
     }
 
     /// One control tick: references from `frame`, measurement `m`; returns
@@ -802,7 +893,7 @@ impl Tracker {
             com_height: self.params.com_height,
             body_yaw,
             body_yaw_rate: (feet[0].yaw_rate + feet[1].yaw_rate) / 2.0,
-            knee: frame.knee,
+            knee: self.knee_lead_in(frame.knee),
             support,
             ground,
         };
@@ -941,6 +1032,7 @@ impl Tracker {
         }
         self.com_z_velocity_prev = com_z_rate;
         self.v_prev = v;
+        self.elapsed += dt;
         let h: [f64; 6] = (self.data.a_g * SVector::from(v)).into();
         let hd = [0, 1, 2, 3, 4, 5].map(|k| (h[k] - self.momentum_prev[k]) / dt);
         self.momentum_prev = h;
