@@ -211,7 +211,7 @@ fn the_robot_never_leaves_balance() {
 }
 
 #[test]
-#[ignore = "not met yet: COM height range 3.5 cm on the built-in walk (imitation; body orientation error 1.5 deg, within the 2 deg)"]
+#[ignore = "not met yet: COM height range 3.5 cm on the built-in walk (imitation; body orientation error 2.2 deg on the relaxed stopping step, 1.5 deg before it); a range under 2 cm costs knee mu 0.3 (QpParams::w_com_height)"]
 fn table_one_com_height_and_body_orientation() {
     let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
     let m = &r.metrics;
@@ -264,4 +264,34 @@ fn walking_starts_without_a_joint_velocity_jump() {
         worst.0, worst.1
     );
     assert!(worst.0 < 0.5, "{:.3} rad/s at {:.3} s", worst.0, worst.1);
+}
+
+#[test]
+fn a_com_height_pull_trades_knee_tracking_for_a_flatter_com() {
+    // QpParams::w_com_height (off by default, as in [P]): the stance knee
+    // sets the COM height, so the range shrinks only as far as the knee
+    // error grows.
+    let rec = builtin_walk();
+    let free = sim(&rec, SimOptions::new(Mode::Imitation));
+    let mut options = SimOptions::new(Mode::Imitation);
+    options.controller.tracker.qp.w_com_height = 3e4;
+    let pulled = sim(&rec, options);
+    let (a, b) = (&free.metrics, &pulled.metrics);
+    println!(
+        "COM height range {:.2} -> {:.2} cm, knee mu {:.3} -> {:.3}, body error {:.2} -> {:.2} deg",
+        100.0 * a.com_height_range(),
+        100.0 * b.com_height_range(),
+        a.knee_mu(),
+        b.knee_mu(),
+        a.body_orientation_error_max.to_degrees(),
+        b.body_orientation_error_max.to_degrees()
+    );
+    assert!(
+        b.com_height_range() < 0.02,
+        "range {:.3} m",
+        b.com_height_range()
+    );
+    assert!(b.com_height_range() < 0.7 * a.com_height_range());
+    assert!(b.knee_mu() > a.knee_mu() + 0.05, "the knees pay for it");
+    assert_safe("built-in walk, COM height pulled", &pulled);
 }

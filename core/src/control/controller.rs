@@ -245,6 +245,7 @@ impl Controller {
                     w_foot: 0.0,
                     w_momentum: 0.0,
                     w_smooth: 0.0,
+                    w_com_height: 0.0,
                     regularisation: 0.0,
                     k_foot: 0.0,
                     k_body: 0.0,

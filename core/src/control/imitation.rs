@@ -136,6 +136,16 @@ pub struct QpParams {
     /// zero (imitation only; default 100, 0 = off). The ZMP moves by `k̇ / (M g)`;
     /// humans keep their whole-body angular momentum small while walking.
     pub w_momentum: f64,
+    /// Weight of a soft pull of the COM height toward the cart-table
+    /// height of the pattern, `w ‖J_com,z v − k_com_z (c_z,ref − c_z)‖²`
+    /// (imitation only; default 0, off: \[P\] IV-C leaves the height to
+    /// the knees and only bounds its acceleration). With the feet and the
+    /// trunk held, the stance knee sets the COM height, so a flatter COM
+    /// costs knee tracking. Built-in walk (COM height range, knee μ): 0:
+    /// 3.46 cm, 0.155; 3000: 3.08 cm, 0.175; 10⁴: 2.48 cm, 0.213;
+    /// 3·10⁴: 1.81 cm, 0.305 — \[P\] Table I's μ ≤ 0.2154 and a range
+    /// under 2 cm do not hold together on TORO at its velocity limits.
+    pub w_com_height: f64,
     /// Regularisation `λ` of every velocity (default 1e-3).
     pub regularisation: f64,
     /// Position feedback gain of the foot tasks (1/s, default 20).
@@ -200,6 +210,7 @@ impl Default for QpParams {
             w_foot: 5.0,
             w_momentum: 100.0,
             w_smooth: 100.0,
+            w_com_height: 0.0,
             regularisation: 1e-3,
             k_foot: 20.0,
             k_body: 20.0,
@@ -281,8 +292,12 @@ impl QpParams {
             ("dt", self.dt),
         ])
         .map_err(not_positive)?;
-        crate::param::nonnegative(&[("w_momentum", self.w_momentum), ("w_smooth", self.w_smooth)])
-            .map_err(not_positive)?;
+        crate::param::nonnegative(&[
+            ("w_momentum", self.w_momentum),
+            ("w_smooth", self.w_smooth),
+            ("w_com_height", self.w_com_height),
+        ])
+        .map_err(not_positive)?;
         if self.w_foot >= self.w_knee {
             return Err(QpParamError::FootWeightNotBelowKnee {
                 w_foot: self.w_foot,
@@ -682,6 +697,11 @@ pub fn assemble(
                 let [qk, qdk] = reference.knee[side.index()];
                 let target = qdk + params.k_knee * (qk - rows.q[k]);
                 add_cost_rows(p, params.w_knee, &s, &[target]);
+            }
+            if params.w_com_height > 0.0 {
+                let jz = data.j_com.fixed_rows::<1>(2).into_owned();
+                let target = params.k_com_z * (reference.com_height - data.com.z);
+                add_cost_rows(p, params.w_com_height, &jz, &[target]);
             }
             // COM height acceleration (eq. 13).
             let c_z = (data.com.z - reference.ground).max(0.1);
