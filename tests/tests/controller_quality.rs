@@ -193,7 +193,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.1 % (the stopping step), dataset-1 98.7 %, dataset-2 walk 1 89.7 %, walk 2 78.4 %, turn left 68.7 %, turn right 75.5 %, C3D 86.5 %; conventional 21-94 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.9 % (the first landing), dataset-1 98.7 %, dataset-2 walk 1 90.3 %, walk 2 78.4 %, turn left 73.7 %, turn right 75.5 %, C3D 86.3 %; conventional 21-89 %"]
 fn the_robot_never_leaves_balance() {
     let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
     walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
@@ -211,7 +211,7 @@ fn the_robot_never_leaves_balance() {
 }
 
 #[test]
-#[ignore = "not met yet: COM height range 3.5 cm on the built-in walk (imitation; body orientation error 2.2 deg on the relaxed stopping step, 1.5 deg before it); a range under 2 cm costs knee mu 0.3 (QpParams::w_com_height)"]
+#[ignore = "not met yet: COM height range 4.8 cm on the built-in walk (imitation; 3.1 cm while walking; body orientation error 2.3 deg at the relaxed first landing, 1.5 deg after it); a range under 2 cm costs knee mu 0.37 (QpParams::w_com_height)"]
 fn table_one_com_height_and_body_orientation() {
     let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
     let m = &r.metrics;
@@ -225,7 +225,7 @@ fn table_one_com_height_and_body_orientation() {
 }
 
 #[test]
-#[ignore = "not met yet: the largest jump is 3.1 rad/s with the buffer (the relaxed landing of the stopping step, not a switch) and 3.3 rad/s without"]
+#[ignore = "not met yet: the largest jump is 3.1 rad/s with the buffer (the relaxed first landing, not a switch) and 2.1 rad/s without"]
 fn the_activation_buffer_removes_the_joint_velocity_jumps() {
     let rec = builtin_walk();
     let with = sim(&rec, SimOptions::new(Mode::Imitation));
@@ -274,7 +274,7 @@ fn a_com_height_pull_trades_knee_tracking_for_a_flatter_com() {
     let rec = builtin_walk();
     let free = sim(&rec, SimOptions::new(Mode::Imitation));
     let mut options = SimOptions::new(Mode::Imitation);
-    options.controller.tracker.qp.w_com_height = 3e4;
+    options.controller.tracker.qp.w_com_height = 5e4;
     let pulled = sim(&rec, options);
     let (a, b) = (&free.metrics, &pulled.metrics);
     println!(

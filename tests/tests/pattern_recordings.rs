@@ -635,3 +635,52 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
         assert!(free_longest > longest, "{name}: the limit changed nothing");
     }
 }
+
+#[test]
+fn builtin_strikes_and_foot_offs_match_the_walks_own_events() {
+    // The built-in human knows its heel strikes and toe offs. At its slow
+    // default (0.44 m/s) the swing foot stays under v_off for 160 ms
+    // after toe off, 340 ms on the closing step (75 % of a swing); the
+    // height rule (StanceParams::h_off) dates a foot-off when ankle and
+    // ball are 2.5 cm up instead.
+    use walkmimic::builtin::{self, GaitParams};
+    for (step, cadence, off_bound) in [(0.35, 75.0, 0.135), (0.4, 65.0, 0.15), (0.5, 100.0, 0.1)] {
+        let rec = builtin::generate(&GaitParams {
+            step_length: step,
+            cadence,
+            ..GaitParams::default()
+        })
+        .expect("built-in walk");
+        let r = run_default(&rec);
+        for (kind, detected, bound) in [
+            (EventKind::FootStrike, r.strikes(), 0.14),
+            (EventKind::FootOff, r.foot_offs(), off_bound),
+        ] {
+            let events: Vec<&GaitEvent> = rec.events.iter().filter(|e| e.kind == kind).collect();
+            assert!(events.len() >= 8, "{kind:?}: {} events", events.len());
+            assert_eq!(
+                detected.len(),
+                events.len(),
+                "{step} m at {cadence}/min: {kind:?}"
+            );
+            let mut worst: f64 = 0.0;
+            for e in events {
+                let err = detected
+                    .iter()
+                    .filter(|s| Some(s.side) == e.side)
+                    .map(|s| s.time - e.time)
+                    .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+                    .unwrap_or(f64::INFINITY);
+                worst = worst.max(err.abs());
+            }
+            println!(
+                "{step} m at {cadence}/min: {kind:?} worst |error| {:.0} ms",
+                worst * 1e3
+            );
+            assert!(
+                worst <= bound,
+                "{step} m at {cadence}/min: {kind:?} off by {worst:.3} s"
+            );
+        }
+    }
+}

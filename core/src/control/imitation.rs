@@ -142,9 +142,10 @@ pub struct QpParams {
     /// the knees and only bounds its acceleration). With the feet and the
     /// trunk held, the stance knee sets the COM height, so a flatter COM
     /// costs knee tracking. Built-in walk (COM height range, knee μ): 0:
-    /// 3.46 cm, 0.155; 3000: 3.08 cm, 0.175; 10⁴: 2.48 cm, 0.213;
-    /// 3·10⁴: 1.81 cm, 0.305 — \[P\] Table I's μ ≤ 0.2154 and a range
-    /// under 2 cm do not hold together on TORO at its velocity limits.
+    /// 4.78 cm, 0.174; 3000: 3.97 cm, 0.196; 10⁴: 2.86 cm, 0.226;
+    /// 3·10⁴: 2.11 cm, 0.311; 5·10⁴: 1.60 cm, 0.373 — \[P\] Table I's
+    /// μ ≤ 0.2154 and a range under 2 cm do not hold together on TORO at
+    /// its velocity limits.
     pub w_com_height: f64,
     /// Regularisation `λ` of every velocity (default 1e-3).
     pub regularisation: f64,

@@ -18,9 +18,17 @@
 //! hysteresis and minimum times:
 //!
 //! ```text
-//!   C: false → true   when s < v_on  for at least t_on
-//!   C: true  → false  when s > v_off for at least t_off
+//!   C: false → true   when s < v_on and the foot is not up  for at least t_on
+//!   C: true  → false  when s > v_off or the foot is up       for at least t_off
 //! ```
+//!
+//! where *up* means the ankle and the ball are both at least
+//! [`StanceParams::h_off`] above their lowest point of the foot's last
+//! support (the floor is taken as level between two supports of a foot).
+//! Speed alone dates a slow foot's lift-off late: at 0.44 m/s (the
+//! built-in walk's default, and \[P\]'s subject) the swinging foot stays
+//! under `v_off` for 160 ms after toe off, and a slow swing dips under
+//! `v_on` in mid-air.
 //!
 //! and the change is dated at the threshold crossing (linear interpolation
 //! between the two samples around it), not when it is confirmed: a *strike*
@@ -107,6 +115,13 @@ pub struct StanceParams {
     pub v_off: f64,
     /// `t_off` (s): how long the speed must stay above `v_off`.
     pub t_off: f64,
+    /// `h_off` (m): a supporting foot whose ankle and ball are both this
+    /// much above their lowest point of the support is off the ground too
+    /// (for `t_off`), whatever its speed. A slow swing foot stays under
+    /// `v_off` long after toe-off: on the built-in walk's closing step the
+    /// ball was 7 cm up before the speed reached 0.8 m/s, and the single
+    /// support the robot got was 0.21 s of a 0.55 s swing.
+    pub h_off: f64,
     /// Width (s) of the centred moving average of the speed (0: none).
     pub speed_window: f64,
     /// Width (s) of the centred moving average applied at least when the
@@ -130,18 +145,28 @@ impl StanceParams {
     /// The stance speed `min(|v_ankle|, |v_ball|)` stays below 0.35 m/s in
     /// these walks and the swing speed above 1 m/s except within ~50 ms of
     /// contact, so the thresholds sit well clear of noise of 0.05 m/s per
-    /// component.
+    /// component. `h_off` = 2.5 cm: on the C3D walk it moves no foot-off
+    /// by more than 24 ms (the worst stays at 55 ms early; 2 cm gives
+    /// 64 ms), on the BVH walks the double supports change by under 5 ms
+    /// on average; on the built-in walk the foot-offs come 100 ms after
+    /// the generator's toe offs instead of 158 ms (130 and 318 ms on the
+    /// first and closing steps).
     pub const DEFAULT: StanceParams = StanceParams {
         v_on: 0.65,
         t_on: 0.08,
         v_off: 0.8,
         t_off: 0.05,
+        h_off: 0.025,
         speed_window: 0.0,
         difference_window: 0.1,
     };
 
     fn check(&self) -> Result<(), (&'static str, f64)> {
-        crate::param::positive(&[("v_on", self.v_on), ("v_off", self.v_off)])?;
+        crate::param::positive(&[
+            ("v_on", self.v_on),
+            ("v_off", self.v_off),
+            ("h_off", self.h_off),
+        ])?;
         crate::param::nonnegative(&[
             ("t_on", self.t_on),
             ("t_off", self.t_off),
@@ -186,8 +211,12 @@ pub struct FootEvent {
 #[derive(Clone, Copy, Debug)]
 pub struct FootDetector {
     side: Side,
-    /// Raw (time, speed) samples waiting for the centred average.
-    window: Ring<(f64, f64), WINDOW_CAP>,
+    /// Raw (time, speed, [ankle, ball] height) samples waiting for the
+    /// centred average.
+    window: Ring<(f64, f64, [f64; 2]), WINDOW_CAP>,
+    /// The lowest ankle and ball heights of the current (or, in the air,
+    /// the last) support.
+    low: Option<[f64; 2]>,
     /// Last processed (time, smoothed speed).
     last: Option<(f64, f64)>,
     /// First processed sample time.
@@ -207,7 +236,8 @@ impl FootDetector {
     pub const fn new(side: Side) -> Self {
         FootDetector {
             side,
-            window: Ring::new((0.0, 0.0)),
+            window: Ring::new((0.0, 0.0, [0.0; 2])),
+            low: None,
             last: None,
             first: None,
             value: None,
@@ -233,9 +263,10 @@ impl FootDetector {
 
     /// The raw speed of this foot in `s` (or from differences with the
     /// previous sample when the source gives no velocities).
-    fn raw_speed(&mut self, s: &HumanSample) -> Option<(f64, f64, bool)> {
+    fn raw_speed(&mut self, s: &HumanSample) -> Option<(f64, f64, bool, [f64; 2])> {
         let i = self.side.index();
         let (foot, toe) = (s.feet.get(i)?, s.toes.get(i)?);
+        let height = [foot.position[2], toe.position[2]];
         let norm = |v: &[f64; 3]| libm::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
         let out = match s.velocity_source {
             VelocitySource::Measured | VelocitySource::CentralDifference => {
@@ -265,12 +296,12 @@ impl FootDetector {
             },
         };
         self.prev_pos = Some((s.time, foot.position, toe.position));
-        out
+        out.map(|(t, v, d)| (t, v, d, height))
     }
 
     /// Feeds one sample; returns the change it settles, if any.
     pub fn push(&mut self, s: &HumanSample, p: &StanceParams) -> Option<FootEvent> {
-        let (t, speed, differenced) = self.raw_speed(s)?;
+        let (t, speed, differenced, height) = self.raw_speed(s)?;
         if !speed.is_finite() {
             return None;
         }
@@ -281,19 +312,19 @@ impl FootDetector {
         };
         let half = 0.5 * window;
         if half <= 0.0 {
-            return self.process(t, speed, p);
+            return self.process(t, speed, height, p);
         }
         if self.window.is_full() {
             self.window.pop_front();
         }
         // Cannot fail: one slot was just freed if needed.
-        let _ = self.window.push((t, speed));
+        let _ = self.window.push((t, speed, height));
         // Process the oldest unprocessed sample whose window is complete.
         let done = self.last.map(|l| l.0);
         let mut out = None;
         let n = self.window.len();
         for k in 0..n {
-            let Some(&(tc, _)) = self.window.get(k) else {
+            let Some(&(tc, _, hc)) = self.window.get(k) else {
                 break;
             };
             if done.is_some_and(|d| tc <= d) {
@@ -304,7 +335,7 @@ impl FootDetector {
             }
             let (mut sum, mut cnt) = (0.0, 0.0);
             for j in 0..n {
-                if let Some(&(tj, vj)) = self.window.get(j)
+                if let Some(&(tj, vj, _)) = self.window.get(j)
                     && (tj - tc).abs() <= half + 1e-9
                 {
                     sum += vj;
@@ -312,13 +343,13 @@ impl FootDetector {
                 }
             }
             if cnt > 0.0
-                && let Some(e) = self.process(tc, sum / cnt, p)
+                && let Some(e) = self.process(tc, sum / cnt, hc, p)
             {
                 out = Some(e);
             }
         }
         // Drop samples older than any future centre's window.
-        while let Some(&(t0, _)) = self.window.get(0) {
+        while let Some(&(t0, _, _)) = self.window.get(0) {
             if self.last.is_some_and(|l| t0 < l.0 - half - 1e-9) {
                 self.window.pop_front();
             } else {
@@ -329,7 +360,7 @@ impl FootDetector {
     }
 
     /// The hysteresis with minimum times on the smoothed speed.
-    fn process(&mut self, t: f64, s: f64, p: &StanceParams) -> Option<FootEvent> {
+    fn process(&mut self, t: f64, s: f64, h: [f64; 2], p: &StanceParams) -> Option<FootEvent> {
         if self.last.is_some_and(|l| t <= l.0) {
             return None;
         }
@@ -373,10 +404,18 @@ impl FootDetector {
                 None
             }
             Some(v) => {
+                let raised = |low: [f64; 2]| (h[0] - low[0]).min(h[1] - low[1]) >= p.h_off;
                 let (thr, crossing, need) = if v {
-                    (p.v_off, s > p.v_off, p.t_off)
+                    let low = match self.low {
+                        Some(l) => [l[0].min(h[0]), l[1].min(h[1])],
+                        None => h,
+                    };
+                    self.low = Some(low);
+                    (p.v_off, s > p.v_off || raised(low), p.t_off)
                 } else {
-                    (p.v_on, s < p.v_on, p.t_on)
+                    // a slow foot still up in the air is no strike
+                    let up = self.low.is_some_and(raised);
+                    (p.v_on, s < p.v_on && !up, p.t_on)
                 };
                 if !crossing {
                     self.candidate = None;
@@ -398,6 +437,10 @@ impl FootDetector {
                 if t - tc >= need - 1e-9 {
                     self.value = Some(!v);
                     self.candidate = None;
+                    if !v {
+                        // a new support: its own lowest point from here
+                        self.low = None;
+                    }
                     return Some(FootEvent {
                         side: self.side,
                         on: !v,

@@ -97,7 +97,7 @@ pub mod body;
 pub mod normative;
 mod walk;
 
-use crate::recording::{Format, Recording};
+use crate::recording::{EventKind, Format, GaitEvent, Recording};
 use walkmimic_core::human::{HumanSample, PointState, SEGMENTS, Segment, VelocitySource};
 use walkmimic_core::model::Side;
 
@@ -424,11 +424,30 @@ impl BuiltinHuman {
             .map(|i| self.sample(i as f64 / p.rate_hz))
             .collect::<Result<Vec<_>, _>>()?;
         let w = &self.walk;
+        // the walk's own gait events: heel strikes and toe offs
+        let mut events = Vec::new();
+        for side in Side::BOTH {
+            for fp in &w.feet[side.index()] {
+                let mut push = |time: Option<f64>, kind, label: &str| {
+                    if let Some(time) = time {
+                        events.push(GaitEvent {
+                            time,
+                            side: Some(side),
+                            kind,
+                            label: label.to_string(),
+                        });
+                    }
+                };
+                push(fp.arrive, EventKind::FootStrike, "Foot Strike");
+                push(fp.leave, EventKind::FootOff, "Foot Off");
+            }
+        }
+        events.sort_by(|a, b| a.time.total_cmp(&b.time));
         Ok(Recording {
             format: Format::Builtin,
             rate_hz: p.rate_hz,
             samples,
-            events: Vec::new(),
+            events,
             reference_angles: Vec::new(),
             segments_found: Segment::ALL
                 .iter()
