@@ -23,8 +23,11 @@ const STALE: &[&str] = &["--stale-ms", "400"];
 #[test]
 fn the_stream_stops_mid_walk_and_the_robot_stops_safely() {
     let mut rec = load(C3D);
-    // cut at 3.8 s: the robot walks from about 1.1 + 1.6 s
-    rec.samples.retain(|s| s.time <= 3.8);
+    // cut at 4.3 s: the robot begins at the person's first double support
+    // after it reached its start pose (the one at 0.6 s of the stream, or
+    // after a stall of this machine the one at 1.2 s) and walks 1.6 s
+    // behind; at 3.8 s the later start left 925 walking ticks
+    rec.samples.retain(|s| s.time <= 4.3);
     let last = rec.samples.last().unwrap().time;
     let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
     let j = run_udp(socket.local_addr().unwrap(), STALE, |target| {
