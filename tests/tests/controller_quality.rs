@@ -193,7 +193,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.9 % (the first landing), dataset-1 98.7 %, dataset-2 walk 1 90.3 %, walk 2 78.4 %, turn left 73.7 %, turn right 75.5 %, C3D 86.3 %; conventional 21-89 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 99.0 %, dataset-2 walk 1 86.2 %, walk 2 79.2 %, turn left 65.7 %, turn right 70.7 %, C3D 88.8 %; conventional 21-89 %"]
 fn the_robot_never_leaves_balance() {
     let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
     walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
@@ -211,21 +211,32 @@ fn the_robot_never_leaves_balance() {
 }
 
 #[test]
-#[ignore = "not met yet: COM height range 4.8 cm on the built-in walk (imitation; 3.1 cm while walking; body orientation error 2.3 deg at the relaxed first landing, 1.5 deg after it); a range under 2 cm costs knee mu 0.37 (QpParams::w_com_height)"]
-fn table_one_com_height_and_body_orientation() {
+fn table_one_body_orientation_on_the_builtin_walk() {
+    // [P] V-C: body orientation error under 2 degrees. Roll, pitch
+    // (QpParams::body_tilt_max) and yaw (body_yaw_max) are each bounded at
+    // 1.5 deg; the error is their combined rotation. On the recordings the
+    // largest error is 1.7 (dataset 1), 2.0 (dataset 2 walk 1), 2.1 (walk 2),
+    // 2.1 / 2.1 (turns) and 2.2 deg (C3D); without the yaw bound 4-14 deg.
     let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
-    let m = &r.metrics;
-    let range = m.com_height_max - m.com_height_min;
-    assert!(range < 0.02, "COM height range {:.1} cm", range * 100.0);
+    let e = r.metrics.body_orientation_error_max;
+    println!("body orientation error at most {:.2} deg", e.to_degrees());
     assert!(
-        m.body_orientation_error_max < 2f64.to_radians(),
-        "body orientation error {:.1} deg",
-        m.body_orientation_error_max.to_degrees()
+        e < 2f64.to_radians(),
+        "body orientation error {:.2} deg",
+        e.to_degrees()
     );
 }
 
 #[test]
-#[ignore = "not met yet: the largest jump is 3.1 rad/s with the buffer (the relaxed first landing, not a switch) and 2.1 rad/s without"]
+#[ignore = "not met yet: COM height range 3.7 cm on the built-in walk (imitation); a range under 2 cm costs knee mu about 0.37 (QpParams::w_com_height)"]
+fn table_one_com_height_range() {
+    let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
+    let range = r.metrics.com_height_range();
+    assert!(range < 0.02, "COM height range {:.1} cm", range * 100.0);
+}
+
+#[test]
+#[ignore = "not met yet: the largest jump is 2.19 rad/s with the buffer (the first swing knee reversing at its velocity limit at 3.88 s, where the QP lifted its rows) and 2.15 rad/s without"]
 fn the_activation_buffer_removes_the_joint_velocity_jumps() {
     let rec = builtin_walk();
     let with = sim(&rec, SimOptions::new(Mode::Imitation));

@@ -262,6 +262,7 @@ impl Controller {
                     com_height_constraint: true,
                     zmp_margin: None,
                     body_tilt_max: None,
+                    body_yaw_max: None,
                 },
                 balance: super::balance::BalanceGains {
                     k_p: 0.0,

@@ -200,6 +200,14 @@ pub struct QpParams {
     /// (`θ` the current error), so the ZMP rows cannot buy balance with an
     /// ever-growing trunk tilt.
     pub body_tilt_max: Option<f64>,
+    /// Largest body yaw error against the feet's mean heading (rad;
+    /// imitation only; default 1.5°; `None`: none): bounds on the base yaw
+    /// rate, its reference `ψ̇_ref + k_body (ψ_ref − ψ)` `± k_body ψ_max`.
+    /// With the yaw a cost only, the pelvis turned up to 10° away from the
+    /// feet on the recordings (whole-leg hip-yaw rotations at the velocity
+    /// limit when a knee-led swing saturated). With the bound the body
+    /// error stays under 2.3° on every walk (1.5° on the built-in one).
+    pub body_yaw_max: Option<f64>,
 }
 
 impl Default for QpParams {
@@ -228,6 +236,7 @@ impl Default for QpParams {
             com_height_constraint: true,
             zmp_margin: Some(0.015),
             body_tilt_max: Some(1.5_f64.to_radians()),
+            body_yaw_max: Some(1.5_f64.to_radians()),
         }
     }
 }
@@ -673,6 +682,10 @@ pub fn assemble(
                     p.lb[3 + k] = params.k_body * (-tilt + body_err[k]);
                     p.ub[3 + k] = params.k_body * (tilt + body_err[k]);
                 }
+            }
+            if let Some(yaw) = params.body_yaw_max {
+                p.lb[5] = body_ref[2] - params.k_body * yaw;
+                p.ub[5] = body_ref[2] + params.k_body * yaw;
             }
             let mut jb = SMatrix::<f64, 3, NV>::zeros();
             for k in 0..3 {

@@ -385,7 +385,10 @@ pub struct Tracker {
 /// some millimetres from the robot's footprint: switched to in one tick,
 /// the conventional controller's swing equality made the joint
 /// velocities jump (up to 4.3 rad/s on the recordings, 1.1 rad/s on the
-/// built-in walk; 0.5–2.4 and 0.15 with the blend).
+/// built-in walk; 0.5–2.4 and 0.15 with the blend). The imitation swing
+/// takes its y row over the same way: following the mapped swing's y from
+/// the first tick jumped the joint velocities by 1.6 rad/s at the first
+/// lift-off of the built-in walk (0.05 with the blend).
 fn take_over(hold: [f64; 3], swing: [[f64; 3]; 2], elapsed: f64, duration: f64) -> [[f64; 3]; 2] {
     let (b, db) = cosine_blend(elapsed / duration);
     let [sp, sv] = swing;
@@ -677,11 +680,13 @@ impl Tracker {
                         // target, the soft cost follows the swing; the y
                         // row (always an equality) follows the swing too
                         let (s, c) = (libm::sin(fp.yaw), libm::cos(fp.yaw));
-                        let [sp, sv] = frame.swing[i];
+                        let hold = [foot.hold[0], foot.hold[1], foot.hold[2]];
+                        // the y row takes the swing over from where the
+                        // foot stood, as the conventional swing does
+                        let [sp, sv] = take_over(hold, frame.swing[i], frame.phase_elapsed, switch);
                         // task x along the footprint heading, y across it
                         let along = |v: [f64; 3]| c * v[0] + s * v[1];
                         let across = |v: [f64; 3]| -s * v[0] + c * v[1];
-                        let hold = [foot.hold[0], foot.hold[1], foot.hold[2]];
                         let (x, y) = (along(hold), across(sp));
                         t.position = [c * x - s * y, s * x + c * y, foot.hold[2]];
                         let vy = across(sv);
