@@ -61,6 +61,15 @@ fn assert_safe(name: &str, r: &SimResult) {
     // Infeasible QPs are handled (lifted COM-height row, relaxed
     // equalities) and reported; none falls back to the safe command.
     assert_eq!(m.qp_failures, 0, "{what}: QP failures");
+    // Bounded time: the worst tick runs two capped solves that fail (the
+    // rows they lift) and a short one; with the library's 500-iteration
+    // cap such ticks ran 1 000 iterations, 2.4 ms.
+    let cap = walkmimic_core::control::TRACKER_MAX_ITER;
+    assert!(
+        m.qp_iterations_max <= 3 * cap,
+        "{what}: a tick ran {} QP iterations",
+        m.qp_iterations_max
+    );
     // No sole goes under the floor, not even with the foot rows relaxed
     // (the floor row is an inequality the relaxation keeps).
     let (z, t) = r

@@ -145,7 +145,8 @@ pub struct TrackerParams {
     pub fallback_deceleration: f64,
     /// Pendulum height for the balance stability check (m).
     pub com_height: f64,
-    /// QP solver settings.
+    /// QP solver settings (default [`Settings::DEFAULT`] with
+    /// [`TRACKER_MAX_ITER`] iterations per solve).
     pub solver: Settings,
     /// Weight of an equality row turned into a cost when the hard QP is
     /// infeasible (default 1e4).
@@ -192,6 +193,16 @@ pub struct TrackerParams {
     pub stabilizer: stabilizer::StabilizerParams,
 }
 
+/// Iteration cap of each QP solve of the tracker (default of
+/// [`TrackerParams::solver`]). A solve the tracker keeps never needed more
+/// than 26 iterations on any walk here (built-in and recordings, both
+/// controllers); one that runs on is an infeasible QP about to be lifted
+/// or relaxed. With the library's 500 a tick that lifted twice ran 1 000
+/// iterations and 2.4 ms, over the 1 ms period; with 50 the same ticks
+/// take at most about 100 iterations and 0.35 ms, and every walk's
+/// metrics are unchanged.
+pub const TRACKER_MAX_ITER: u32 = 50;
+
 /// The longest double support treated as a step's (s): longer ones are
 /// standing, and both feet stay on the ground.
 pub const WALKING_DOUBLE_SUPPORT_MAX: f64 = 0.6;
@@ -205,7 +216,10 @@ impl TrackerParams {
             switch_duration: 0.08,
             fallback_deceleration: 10.0,
             com_height,
-            solver: Settings::DEFAULT,
+            solver: Settings {
+                max_iter: TRACKER_MAX_ITER,
+                ..Settings::DEFAULT
+            },
             relaxation_weight: 1e4,
             double_support_release: 0.1,
             release_zmp_margin: 0.01,
