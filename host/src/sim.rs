@@ -169,6 +169,60 @@ pub struct SimResult {
     pub step_limit_swing_speed: f64,
 }
 
+/// The commanded joint accelerations of a run's walking ticks (the change
+/// of each commanded joint velocity over the tick).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AccelerationStats {
+    /// The largest over every joint and tick (rad/s²).
+    pub max: f64,
+    /// The 99th percentile of each tick's largest (rad/s²).
+    pub p99: f64,
+    /// Ticks with some joint above the limit given.
+    pub over: u64,
+    /// Walking ticks counted (each after a walking tick).
+    pub ticks: u64,
+}
+
+impl SimResult {
+    /// The commanded joint accelerations of the walking ticks, against
+    /// `limit` (rad/s²). The kinematic plant integrates any command; the
+    /// real-time host's command shaper ([`crate::safety`]) holds every
+    /// joint to its acceleration limit, so the ticks over it are where
+    /// `walkmimic run` commands differently from `walkmimic sim`.
+    pub fn acceleration_stats(&self, limit: f64) -> AccelerationStats {
+        let mut per_tick: Vec<f64> = Vec::with_capacity(self.ticks.len());
+        for w in self.ticks.windows(2) {
+            if !(w[0].walking && w[1].walking) {
+                continue;
+            }
+            let dt = w[1].t - w[0].t;
+            if dt <= 0.0 {
+                continue;
+            }
+            let a = w[1]
+                .qd
+                .iter()
+                .zip(&w[0].qd)
+                .map(|(b, a)| ((b - a) / dt).abs())
+                .fold(0.0, f64::max);
+            per_tick.push(a);
+        }
+        let over = per_tick.iter().filter(|&&a| a > limit).count() as u64;
+        let ticks = per_tick.len() as u64;
+        per_tick.sort_by(f64::total_cmp);
+        let p99 = per_tick
+            .get(((per_tick.len() as f64 * 0.99) as usize).min(per_tick.len().saturating_sub(1)))
+            .copied()
+            .unwrap_or(f64::NAN);
+        AccelerationStats {
+            max: per_tick.last().copied().unwrap_or(f64::NAN),
+            p99,
+            over,
+            ticks,
+        }
+    }
+}
+
 /// Why a run failed.
 #[derive(Debug)]
 pub enum SimError {

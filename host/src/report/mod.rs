@@ -10,6 +10,7 @@
 //!   controller was still waiting for the delayed pattern;
 //! - `knees.png`, `foot.png`, `com_body.png`, `zmp.png`, `footprints.png`
 //!   (see [`plot`]).
+use crate::safety::DEFAULT_ACCELERATION;
 use crate::sim::{SimResult, TickRecord};
 use serde_json::{Map, Value, json};
 use std::io::Write;
@@ -143,6 +144,7 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
     } else {
         f64::NAN
     };
+    let acc = r.acceleration_stats(DEFAULT_ACCELERATION);
     json!({
         "knee_mu": num(m.knee_mu()),
         "knee_sigma": num(m.knee_sigma_printed()),
@@ -162,6 +164,10 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
         "joint_limit_margin_min_rad": num(m.joint_limit_margin_min),
         "velocity_limit_margin_min": num(m.velocity_limit_margin_min),
         "joint_velocity_jump_max_rad_s": num(m.joint_velocity_jump_max),
+        "joint_acceleration_max_rad_s2": num(acc.max),
+        "joint_acceleration_p99_rad_s2": num(acc.p99),
+        "acceleration_limit_rad_s2": num(DEFAULT_ACCELERATION),
+        "ticks_over_acceleration_limit": acc.over,
         "qp_failures": m.qp_failures,
         "qp_ticks": m.ticks,
         "cascaded_ticks": m.cascaded_ticks,
@@ -486,6 +492,20 @@ pub fn summary_table(runs: &[Run]) -> String {
             Box::new(move |r| f(r.result.metrics.stance_slip_max, 4)),
         ),
         (
+            "joint acc. max / p99 (rad/s^2)",
+            Box::new(move |r| {
+                let a = r.result.acceleration_stats(DEFAULT_ACCELERATION);
+                format!("{} / {}", f(a.max, 0), f(a.p99, 0))
+            }),
+        ),
+        (
+            "ticks over the run's acc. limit (%)",
+            Box::new(move |r| {
+                let a = r.result.acceleration_stats(DEFAULT_ACCELERATION);
+                f(100.0 * a.over as f64 / a.ticks.max(1) as f64, 1)
+            }),
+        ),
+        (
             "QP failures / QP ticks",
             Box::new(|r| {
                 format!(
@@ -533,6 +553,9 @@ pub fn summary_table(runs: &[Run]) -> String {
             knee_limit * scale
         ));
     }
+    s.push_str(&format!(
+        "joint accelerations: not limited on the kinematic plant; `walkmimic run` shapes every command to {DEFAULT_ACCELERATION} rad/s^2\n"
+    ));
     s
 }
 
@@ -621,6 +644,33 @@ mod tests {
             std::env::temp_dir().join(format!("walkmimic-report-{}-{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
         d
+    }
+
+    #[test]
+    fn commanded_accelerations_are_counted_against_the_run_s_limit() {
+        // 1 ms ticks; joint 3 ramps at 50 rad/s² except for one jump of
+        // 0.3 rad/s (300 rad/s²) at tick 5; the waiting ticks before do
+        // not count, however their velocities jump
+        let mut ticks: Vec<TickRecord> = (0..3).map(|k| waiting(k as f64 * 1e-3)).collect();
+        ticks[1].qd[0] = 5.0;
+        let mut v = 0.0;
+        for k in 3..203 {
+            let mut t = walking(k as f64 * 1e-3);
+            v += if k == 8 { 0.3 } else { 0.05 };
+            t.qd[3] = v;
+            ticks.push(t);
+        }
+        let r = run(Mode::Imitation, ticks);
+        let a = r.result.acceleration_stats(DEFAULT_ACCELERATION);
+        assert_eq!(a.ticks, 199, "walking tick pairs");
+        assert_eq!(a.over, 1);
+        assert!((a.max - 300.0).abs() < 1e-6, "max {}", a.max);
+        assert!((a.p99 - 50.0).abs() < 1e-6, "p99 {}", a.p99);
+        let j = controller_json(&r, &info());
+        assert_eq!(j["ticks_over_acceleration_limit"], 1);
+        assert_eq!(j["acceleration_limit_rad_s2"], DEFAULT_ACCELERATION);
+        let table = summary_table(&[r]);
+        assert!(table.contains("300 / 50"), "{table}");
     }
 
     #[test]
