@@ -6,9 +6,10 @@
 //! then the person standing still for 2.5 s (so that the pattern, 1.6 s
 //! behind, reaches the end of the walk), then nothing: the run stops on the
 //! stale stream. The robot begins imitating at the person's first double
-//! support after it reached its start pose; the comparison (`walkmimic sim`
-//! on the same stream from that sample on) and the person's strikes are
-//! taken from there.
+//! support after it reached its start pose; the comparison is `walkmimic
+//! sim` on the same stream from that sample on, and the person's strikes
+//! are counted from the end of the robot's walk-in (it joins the walk
+//! standing: the person's steps of its first `ROBOT_WALK_IN` are not taken).
 //!
 //! The BVH clips are 30 Hz: the default stale timeout (100 ms, three
 //! sample periods) is tested with the 100 Hz C3D in `run_faults.rs`; here
@@ -31,6 +32,7 @@ use std::net::UdpSocket;
 use walkmimic::recording::Recording;
 use walkmimic::safety::DEFAULT_ACCELERATION;
 use walkmimic::sim::{SimOptions, run_in_thread, simulate};
+use walkmimic_core::control::controller::ROBOT_WALK_IN;
 use walkmimic_core::control::imitation::Mode;
 use walkmimic_core::pattern::stance::{StanceEstimator, StanceParams};
 
@@ -108,10 +110,17 @@ fn e2e(name: &str) -> E2e {
         |target| send(&stream, &sender, target),
     );
     let h0 = j["times"]["imitating_human_time"].as_f64().unwrap();
-    // the person's strikes after imitation began (changes into double support)
-    let strikes = stance_changes(&stream)
+    // the person's strikes the robot takes: those after its walk-in (it
+    // joins the walk standing, and stands until the person's first
+    // foot-off ROBOT_WALK_IN after imitation began; see PatternParams::walk_in)
+    let changes = stance_changes(&stream);
+    let walked_in = changes
         .iter()
-        .filter(|(t, double)| *double && *t > h0)
+        .find(|(t, double)| !*double && *t >= h0 + ROBOT_WALK_IN - 1e-9)
+        .map_or(f64::INFINITY, |c| c.0);
+    let strikes = changes
+        .iter()
+        .filter(|(t, double)| *double && *t > walked_in)
         .count();
     // walkmimic sim on the stream from that sample on
     let mut from = stream.clone();

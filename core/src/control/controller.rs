@@ -55,12 +55,27 @@ impl ControllerParams {
         ControllerParams {
             mode,
             com_height,
-            pattern: PatternParams::DEFAULT,
+            pattern: PatternParams {
+                walk_in: ROBOT_WALK_IN,
+                ..PatternParams::DEFAULT
+            },
             limit_steps: true,
             tracker: TrackerParams::new(com_height),
         }
     }
 }
+
+/// The walk-in of the controller's pattern (s; see
+/// [`PatternParams::walk_in`]). Started from the middle of a walk (a
+/// recording cut there, or a live stream joined in single support), the
+/// robot had to lift a foot with its COM between both feet: the QP was
+/// infeasible, the relaxed equalities let the stance foot turn, and on
+/// dataset-2 walk 2 cut at 0.5-2 s the trunk spun round (body error 179°,
+/// 1-16 % of the ticks balanced; 82-91 % with the walk-in). On MuJoCo
+/// the recordings fell at the first step (2.2-3.4 s; the C3D walk now at
+/// 6.6 s). Whole recordings that start standing: balanced share within
+/// -6/+5 %, knee μ lower on four of six.
+pub const ROBOT_WALK_IN: f64 = 0.8;
 
 /// Standing COM height of the imitation controller (m): knees bent about
 /// 15° on TORO, near the stretched-knee height the human's gait leads to.

@@ -335,6 +335,28 @@ pub fn initial_footprint(h: &History, f: Side, t: f64) -> Option<Footprint> {
     })
 }
 
+/// The two feet `r`, `l` moved along their mean heading to their
+/// midpoint, both turned to that heading: where a robot that stands with
+/// parallel feet puts them (the person's lateral offsets kept, their
+/// stride dropped). See [`super::PatternParams::walk_in`].
+pub fn side_by_side(r: Footprint, l: Footprint) -> [Footprint; 2] {
+    let d = l.yaw - r.yaw;
+    let heading = r.yaw + libm::atan2(libm::sin(d), libm::cos(d)) / 2.0;
+    let mid = [
+        (r.position[0] + l.position[0]) / 2.0,
+        (r.position[1] + l.position[1]) / 2.0,
+    ];
+    let n = [-libm::sin(heading), libm::cos(heading)];
+    let at = |f: Footprint| {
+        let lat = n[0] * (f.position[0] - mid[0]) + n[1] * (f.position[1] - mid[1]);
+        Footprint {
+            position: [mid[0] + lat * n[0], mid[1] + lat * n[1]],
+            ..f
+        }
+    };
+    [at(r), at(l)]
+}
+
 /// The swing of `to.side` from `t0` to `to.time` over the support `support`
 /// (see the [module docs](self)).
 pub fn swing(

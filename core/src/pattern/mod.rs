@@ -113,6 +113,18 @@ pub struct PatternParams {
     /// footprints scaled to the robot; the controller sets
     /// [`StepLimit::for_robot`]).
     pub step_limit: StepLimit,
+    /// Walk-in (s; default 0, none: the phases are the person's; the
+    /// controller sets [`crate::control::controller::ROBOT_WALK_IN`]). The robot starts standing, both
+    /// feet down; a person recorded (or streamed) from the middle of a
+    /// walk is already in single support, with the COM moving. So the
+    /// robot's first phase is always a double support on both feet, side
+    /// by side at the person's midpoint and heading, and it lasts until
+    /// the person's first foot-off at least `walk_in` after the first
+    /// sample: the person's steps before it are not taken, and the ZMP
+    /// shifts onto the support foot of the robot's first single support
+    /// at the end of that double support, as it does from standing. A
+    /// person who starts standing longer than `walk_in` is unaffected.
+    pub walk_in: f64,
 }
 
 /// The joint angles the marionette ([`footprints`]) is driven with.
@@ -145,6 +157,7 @@ impl PatternParams {
         marionette_period: 0.01,
         marionette: MarionetteAngles::Limited,
         step_limit: StepLimit::NONE,
+        walk_in: 0.0,
     };
 }
 
@@ -420,6 +433,10 @@ pub struct Pattern<const NQ: usize, const NV: usize> {
     pending: Ring<StanceChange, 16>,
     phases: Timeline,
     phase_count: u64,
+    // Time of the first stance change (the walk-in's start), and whether
+    // the walk-in has left out a change of the person's.
+    first_change: Option<f64>,
+    walked_in: bool,
     // Delay line.
     slot_tau: Ring<f64, SLOTS>,
     slot_zmp: Ring<[f64; 2], SLOTS>,
@@ -460,6 +477,8 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         pending: Ring::new(EMPTY_CHANGE),
         phases: Ring::new(EMPTY_PHASE),
         phase_count: 0,
+        first_change: None,
+        walked_in: false,
         slot_tau: Ring::new(0.0),
         slot_zmp: Ring::new([0.0; 2]),
         slot_q: Ring::new([0.0; NQ]),
@@ -493,6 +512,12 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             return Err(PatternError::BadParameter {
                 name: "marionette_period",
                 value: params.marionette_period,
+            });
+        }
+        if !(params.walk_in.is_finite() && params.walk_in >= 0.0) {
+            return Err(PatternError::BadParameter {
+                name: "walk_in",
+                value: params.walk_in,
             });
         }
         params
@@ -531,6 +556,8 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         self.pending.clear();
         self.phases.clear();
         self.phase_count = 0;
+        self.first_change = None;
+        self.walked_in = false;
         self.slot_tau.clear();
         self.slot_zmp.clear();
         self.slot_q.clear();
@@ -810,7 +837,43 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         let last = self.phases.last().copied();
         let mut feet = last.map_or([None; 2], |p| p.feet);
         let mut prev_swing: Option<Swing> = None;
-        if c.initial || last.is_none() {
+        let first = c.initial || last.is_none();
+        let mut c = *c;
+        if first {
+            self.first_change = Some(c.time);
+            if self.params.walk_in > 0.0 {
+                c.state = match c.state {
+                    Stance::Rs => Stance::Dsr,
+                    Stance::Ls => Stance::Dsl,
+                    s => s,
+                };
+            }
+        } else if self.params.walk_in > 0.0
+            && last.is_some_and(|p| p.initial)
+            && (c.state.is_double()
+                || self
+                    .first_change
+                    .is_some_and(|t0| c.time < t0 + self.params.walk_in))
+        {
+            // within the walk-in: the robot keeps standing
+            self.walked_in = true;
+            return Ok(());
+        }
+        if self.walked_in
+            && let Some(i) = self.phases.len().checked_sub(1)
+            && let Some(ph) = self.phases.get_mut(i)
+            && ph.initial
+            && let [Some(r), Some(l)] = ph.feet
+        {
+            // the person's steps of the walk-in were not taken: the robot
+            // stands as it started, feet side by side
+            ph.feet = footprints::side_by_side(r, l).map(Some);
+            feet = ph.feet;
+            self.walked_in = false;
+            self.recompute_from = Some(f64::NEG_INFINITY);
+        }
+        let c = &c;
+        if first {
             for side in Side::BOTH {
                 if zmp::supports(c.state, side) {
                     feet[side.index()] = footprints::initial_footprint(h, side, c.time);
