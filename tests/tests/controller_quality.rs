@@ -168,10 +168,8 @@ fn the_commanded_zmp_keeps_its_margin_whenever_the_zmp_rows_hold() {
         println!(
             "{name}: {held} ticks with the ZMP rows (worst margin {worst:.4} m), {lifted} without"
         );
-        // at most 3 % of the ticks (built-in 6 of 12 484; dataset-1 141 of
-        // 6 826, 37 before the walk-in left the person's first step out)
         assert!(
-            lifted * 100 < 3 * held,
+            lifted * 50 < held,
             "{name}: the rows were lifted on {lifted} of {held} ticks"
         );
     }
@@ -204,7 +202,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 97.6 %, dataset-2 walk 1 85.2 %, walk 2 82.7 %, turn left 59.6 %, turn right 72.4 %, C3D 93.9 %; conventional 21-89 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 99.1 %, dataset-2 walk 1 85.2 %, walk 2 82.7 %, turn left 75.5 %, turn right 73.5 %, C3D 94.1 %; conventional 21-89 %"]
 fn the_robot_never_leaves_balance() {
     let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
     walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
@@ -226,8 +224,8 @@ fn table_one_body_orientation_on_the_builtin_walk() {
     // [P] V-C: body orientation error under 2 degrees. Roll, pitch
     // (QpParams::body_tilt_max) and yaw (body_yaw_max) are each bounded at
     // 1.5 deg; the error is their combined rotation. On the recordings the
-    // largest error is 1.7 (dataset 1), 2.0 (dataset 2 walk 1), 2.1 (walk 2),
-    // 2.1 / 2.1 (turns) and 2.2 deg (C3D); without the yaw bound 4-14 deg.
+    // largest error is 1.6 (dataset 1), 2.0 (dataset 2 walk 1), 2.1 (walk 2),
+    // 1.9 / 2.0 (turns) and 1.8 deg (C3D); without the yaw bound 4-14 deg.
     let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
     let e = r.metrics.body_orientation_error_max;
     println!("body orientation error at most {:.2} deg", e.to_degrees());

@@ -71,10 +71,10 @@ impl ControllerParams {
 /// robot had to lift a foot with its COM between both feet: the QP was
 /// infeasible, the relaxed equalities let the stance foot turn, and on
 /// dataset-2 walk 2 cut at 0.5-2 s the trunk spun round (body error 179°,
-/// 1-16 % of the ticks balanced; 82-91 % with the walk-in). On MuJoCo
-/// the recordings fell at the first step (2.2-3.4 s; the C3D walk now at
-/// 6.6 s). Whole recordings that start standing: balanced share within
-/// -6/+5 %, knee μ lower on four of six.
+/// 1-16 % of the ticks balanced; 83-91 % with the walk-in). On MuJoCo
+/// the recordings fell at the first step. Whole recordings: balanced share
+/// 99.1/85.2/82.7/75.5/73.5/94.1 % (dataset-1, dataset-2 walk 1, walk 2,
+/// turn left, turn right, C3D; 99.0/86.2/79.2/65.7/70.7/88.8 without).
 pub const ROBOT_WALK_IN: f64 = 0.8;
 
 /// Standing COM height of the imitation controller (m): knees bent about

@@ -838,6 +838,8 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         let mut feet = last.map_or([None; 2], |p| p.feet);
         let mut prev_swing: Option<Swing> = None;
         let first = c.initial || last.is_none();
+        // the foot in the air at the first sample, if any
+        let airborne = c.state.swing();
         let mut c = *c;
         if first {
             self.first_change = Some(c.time);
@@ -878,6 +880,16 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                 if zmp::supports(c.state, side) {
                     feet[side.index()] = footprints::initial_footprint(h, side, c.time);
                 }
+            }
+            // a foot in the air mid-swing points anywhere (on dataset-1,
+            // 125 deg off the walk, which turned the robot's walk by 57
+            // deg): the walk-in stands it parallel to the one on the ground
+            if let Some(a) = airborne
+                && feet[a.index()].is_some()
+                && let Some(g) = feet[a.other().index()]
+                && let Some(f) = feet[a.index()].as_mut()
+            {
+                f.yaw = g.yaw;
             }
         } else if let Some(f) = c.strike {
             let s_side = f.other();
