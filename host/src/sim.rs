@@ -169,6 +169,12 @@ pub struct SimResult {
     pub step_limit_swing_speed: f64,
 }
 
+/// The nearest-rank `p`-quantile of `sorted` (ascending); `None` if empty.
+pub(crate) fn nearest_rank<T: Copy>(sorted: &[T], p: f64) -> Option<T> {
+    let n = sorted.len();
+    (n > 0).then(|| sorted[((p * n as f64).ceil() as usize).clamp(1, n) - 1])
+}
+
 /// The commanded joint accelerations of a run's walking ticks (the change
 /// of each commanded joint velocity over the tick).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -210,10 +216,7 @@ impl SimResult {
         let over = per_tick.iter().filter(|&&a| a > limit).count() as u64;
         let ticks = per_tick.len() as u64;
         per_tick.sort_by(f64::total_cmp);
-        let p99 = per_tick
-            .get(((per_tick.len() as f64 * 0.99) as usize).min(per_tick.len().saturating_sub(1)))
-            .copied()
-            .unwrap_or(f64::NAN);
+        let p99 = nearest_rank(&per_tick, 0.99).unwrap_or(f64::NAN);
         AccelerationStats {
             max: per_tick.last().copied().unwrap_or(f64::NAN),
             p99,
@@ -437,13 +440,7 @@ pub fn simulate_on<J: JointInterface>(
         metrics.record_zmp(*margin, near);
     }
     tick_times.sort_unstable();
-    let pct = |p: f64| -> u64 {
-        if tick_times.is_empty() {
-            return 0;
-        }
-        let i = ((p * tick_times.len() as f64).ceil() as usize).clamp(1, tick_times.len()) - 1;
-        tick_times[i]
-    };
+    let pct = |p: f64| nearest_rank(&tick_times, p).unwrap_or(0);
     Ok(SimResult {
         mode: options.controller.mode,
         ticks,

@@ -681,6 +681,7 @@ impl Tracker {
                     t.task_yaw = foot.liftoff_yaw;
                 }
                 FootPhase::Swing | FootPhase::Landing => {
+                    let hold = [foot.hold[0], foot.hold[1], foot.hold[2]];
                     // yaw: cosine blend from lift-off to the target over the single support
                     let sphase =
                         (frame.phase_elapsed / frame.phase_duration.max(dt)).clamp(0.0, 1.0);
@@ -694,7 +695,6 @@ impl Tracker {
                         // target, the soft cost follows the swing; the y
                         // row (always an equality) follows the swing too
                         let (s, c) = (libm::sin(fp.yaw), libm::cos(fp.yaw));
-                        let hold = [foot.hold[0], foot.hold[1], foot.hold[2]];
                         // the y row takes the swing over from where the
                         // foot stood, as the conventional swing does
                         let [sp, sv] = take_over(hold, frame.swing[i], frame.phase_elapsed, switch);
@@ -710,7 +710,6 @@ impl Tracker {
                     } else if foot.phase == FootPhase::Swing {
                         // conventional: the swing is an equality throughout,
                         // taken over from where the foot stood
-                        let hold = [foot.hold[0], foot.hold[1], foot.hold[2]];
                         [t.position, t.velocity] =
                             take_over(hold, frame.swing[i], frame.phase_elapsed, switch);
                         // the human's foot may come down a little below

@@ -336,12 +336,11 @@ pub fn initial_footprint(h: &History, f: Side, t: f64) -> Option<Footprint> {
 }
 
 /// The two feet `r`, `l` moved along their mean heading to their
-/// midpoint, both turned to that heading: where a robot that stands with
-/// parallel feet puts them (the person's lateral offsets kept, their
-/// stride dropped). See [`super::PatternParams::walk_in`].
+/// midpoint, each keeping its yaw: where a robot that stands with its feet
+/// side by side puts them (the person's lateral offsets kept, their stride
+/// dropped). See [`super::PatternParams::walk_in`].
 pub fn side_by_side(r: Footprint, l: Footprint) -> [Footprint; 2] {
-    let d = l.yaw - r.yaw;
-    let heading = r.yaw + libm::atan2(libm::sin(d), libm::cos(d)) / 2.0;
+    let heading = (r.yaw + unwrap_near(l.yaw, r.yaw)) / 2.0;
     let mid = [
         (r.position[0] + l.position[0]) / 2.0,
         (r.position[1] + l.position[1]) / 2.0,

@@ -433,9 +433,7 @@ pub struct Pattern<const NQ: usize, const NV: usize> {
     pending: Ring<StanceChange, 16>,
     phases: Timeline,
     phase_count: u64,
-    // Time of the first stance change (the walk-in's start), and whether
-    // the walk-in has left out a change of the person's.
-    first_change: Option<f64>,
+    // Whether the walk-in has left out a change of the person's.
     walked_in: bool,
     // Delay line.
     slot_tau: Ring<f64, SLOTS>,
@@ -477,7 +475,6 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         pending: Ring::new(EMPTY_CHANGE),
         phases: Ring::new(EMPTY_PHASE),
         phase_count: 0,
-        first_change: None,
         walked_in: false,
         slot_tau: Ring::new(0.0),
         slot_zmp: Ring::new([0.0; 2]),
@@ -556,7 +553,6 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         self.pending.clear();
         self.phases.clear();
         self.phase_count = 0;
-        self.first_change = None;
         self.walked_in = false;
         self.slot_tau.clear();
         self.slot_zmp.clear();
@@ -842,7 +838,6 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         let airborne = c.state.swing();
         let mut c = *c;
         if first {
-            self.first_change = Some(c.time);
             if self.params.walk_in > 0.0 {
                 c.state = match c.state {
                     Stance::Rs => Stance::Dsr,
@@ -851,11 +846,10 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                 };
             }
         } else if self.params.walk_in > 0.0
-            && last.is_some_and(|p| p.initial)
-            && (c.state.is_double()
-                || self
-                    .first_change
-                    .is_some_and(|t0| c.time < t0 + self.params.walk_in))
+            // the initial phase began at the first change
+            && last.is_some_and(|p| {
+                p.initial && (c.state.is_double() || c.time < p.t_start + self.params.walk_in)
+            })
         {
             // within the walk-in: the robot keeps standing
             self.walked_in = true;
@@ -885,7 +879,6 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             // 125 deg off the walk, which turned the robot's walk by 57
             // deg): the walk-in stands it parallel to the one on the ground
             if let Some(a) = airborne
-                && feet[a.index()].is_some()
                 && let Some(g) = feet[a.other().index()]
                 && let Some(f) = feet[a.index()].as_mut()
             {

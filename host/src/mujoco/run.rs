@@ -28,7 +28,7 @@
 use super::model::{self, ModelError, PhysicsParams};
 use super::robot::{ContactState, Fall, MujocoRobot, Push};
 use crate::recording::Recording;
-use crate::sim::{SimError, SimOptions, SimResult, TickRecord, simulate_on};
+use crate::sim::{SimError, SimOptions, SimResult, TickRecord, nearest_rank, simulate_on};
 use std::time::Instant;
 use walkmimic_core::control::balance::{GRAVITY, SupportPolygon};
 use walkmimic_core::control::controller::Controller;
@@ -377,10 +377,12 @@ impl Tracker {
             self.m.zmp_error_rms = (self.err2 / self.err_n as f64).sqrt();
         }
         self.step_times.sort_unstable();
-        let n = self.step_times.len();
-        if n > 0 {
-            let p = |q: f64| self.step_times[((q * n as f64).ceil() as usize).clamp(1, n) - 1];
-            self.m.step_ns = [p(0.5), p(0.99), self.step_times[n - 1]];
+        if let (Some(p50), Some(p99), Some(&max)) = (
+            nearest_rank(&self.step_times, 0.5),
+            nearest_rank(&self.step_times, 0.99),
+            self.step_times.last(),
+        ) {
+            self.m.step_ns = [p50, p99, max];
         }
         (self.m, self.ticks)
     }
