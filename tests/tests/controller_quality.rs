@@ -202,7 +202,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 99.1 %, dataset-2 walk 1 85.2 %, walk 2 82.7 %, turn left 75.5 %, turn right 73.5 %, C3D 94.1 %; conventional 21-89 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 99.4 %, dataset-2 walk 1 85.3 %, walk 2 87.6 %, turn left 78.9 %, turn right 74.0 %, C3D 94.6 %; conventional 40-89 %"]
 fn the_robot_never_leaves_balance() {
     let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
     walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
@@ -245,7 +245,7 @@ fn table_one_com_height_range() {
 }
 
 #[test]
-#[ignore = "not met yet: the largest jump is 2.19 rad/s with the buffer (the first swing knee reversing at its velocity limit at 3.88 s, where the QP lifted its rows) and 2.15 rad/s without"]
+#[ignore = "not met yet: the largest jump is 0.42 rad/s with the buffer and 1.84 rad/s without (0.23 of it; a fifth asked)"]
 fn the_activation_buffer_removes_the_joint_velocity_jumps() {
     let rec = builtin_walk();
     let with = sim(&rec, SimOptions::new(Mode::Imitation));

@@ -39,6 +39,12 @@ pub struct ControllerParams {
     /// limit scale replaces `pattern.step_limit`. With `false` the pattern's
     /// own `step_limit` is used (default: none, the human's footprints).
     pub limit_steps: bool,
+    /// Whether the walk-in stands the feet as far apart as the robot's
+    /// standing pose does (default true): its sole spacing replaces
+    /// `pattern.stance_width`, so the pattern's first footprints are the
+    /// robot's soles. With `false`, `pattern.stance_width` is used (default
+    /// 0: the person's).
+    pub stand_as_robot: bool,
     /// The tracker's parameters.
     pub tracker: TrackerParams,
 }
@@ -60,6 +66,7 @@ impl ControllerParams {
                 ..PatternParams::DEFAULT
             },
             limit_steps: true,
+            stand_as_robot: true,
             tracker: TrackerParams::new(com_height),
         }
     }
@@ -253,6 +260,7 @@ impl Controller {
             com_height: IMITATION_COM_HEIGHT,
             pattern: PatternParams::DEFAULT,
             limit_steps: true,
+            stand_as_robot: true,
             tracker: TrackerParams {
                 qp: super::imitation::QpParams {
                     w_body: 0.0,
@@ -332,10 +340,16 @@ impl Controller {
                 value: params.tracker.qp.velocity_limit_scale,
             }))?;
         }
-        self.pattern.init(&MODEL, &ROBOT, &pp)?;
         let mut tp = params.tracker;
         tp.com_height = params.com_height;
-        self.tracker = Some(Tracker::new(params.mode, tp, base, q)?);
+        let tracker = Tracker::new(params.mode, tp, base, q)?;
+        if params.stand_as_robot {
+            let [r, l] = &tracker.soles().pose;
+            let d = l.translation.vector - r.translation.vector;
+            pp.stance_width = libm::sqrt(d.x * d.x + d.y * d.y);
+        }
+        self.pattern.init(&MODEL, &ROBOT, &pp)?;
+        self.tracker = Some(tracker);
         self.params = *params;
         self.params.pattern = pp;
         self.params.tracker = tp;

@@ -337,17 +337,27 @@ pub fn initial_footprint(h: &History, f: Side, t: f64) -> Option<Footprint> {
 
 /// The two feet `r`, `l` moved along their mean heading to their
 /// midpoint, each keeping its yaw: where a robot that stands with its feet
-/// side by side puts them (the person's lateral offsets kept, their stride
-/// dropped). See [`super::PatternParams::walk_in`].
-pub fn side_by_side(r: Footprint, l: Footprint) -> [Footprint; 2] {
+/// side by side puts them, their stride dropped. Across the heading they
+/// keep the person's offsets when `width` is 0, else they stand `width`
+/// apart, centre to centre, about the midpoint (the right foot on the
+/// right). See [`super::PatternParams::walk_in`].
+pub fn side_by_side(r: Footprint, l: Footprint, width: f64) -> [Footprint; 2] {
     let heading = (r.yaw + unwrap_near(l.yaw, r.yaw)) / 2.0;
     let mid = [
         (r.position[0] + l.position[0]) / 2.0,
         (r.position[1] + l.position[1]) / 2.0,
     ];
+    // leftward across the heading
     let n = [-libm::sin(heading), libm::cos(heading)];
     let at = |f: Footprint| {
-        let lat = n[0] * (f.position[0] - mid[0]) + n[1] * (f.position[1] - mid[1]);
+        let lat = if width > 0.0 {
+            match f.side {
+                Side::Right => -width / 2.0,
+                Side::Left => width / 2.0,
+            }
+        } else {
+            n[0] * (f.position[0] - mid[0]) + n[1] * (f.position[1] - mid[1])
+        };
         Footprint {
             position: [mid[0] + lat * n[0], mid[1] + lat * n[1]],
             ..f

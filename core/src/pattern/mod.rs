@@ -125,6 +125,16 @@ pub struct PatternParams {
     /// at the end of that double support, as it does from standing. A
     /// person who starts standing longer than `walk_in` is unaffected.
     pub walk_in: f64,
+    /// Stance width of the walk-in (m, centre to centre across the mean
+    /// heading; default 0: the person's). With a walk-in, the feet of the
+    /// first double support are set this far apart about their midpoint,
+    /// so that they are where the robot actually stands (the controller
+    /// sets its standing sole spacing): the ZMP of the robot's first single
+    /// support then lies on the sole it stands on. The person's steps are
+    /// narrower than a robot's hips (dataset-1: 0.13 m against TORO's
+    /// 0.226 m), and the first footprints put that ZMP at the robot's
+    /// inner sole edge. The steps after it keep the person's offsets.
+    pub stance_width: f64,
 }
 
 /// The joint angles the marionette ([`footprints`]) is driven with.
@@ -158,6 +168,7 @@ impl PatternParams {
         marionette: MarionetteAngles::Limited,
         step_limit: StepLimit::NONE,
         walk_in: 0.0,
+        stance_width: 0.0,
     };
 }
 
@@ -517,6 +528,12 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                 value: params.walk_in,
             });
         }
+        if !(params.stance_width.is_finite() && params.stance_width >= 0.0) {
+            return Err(PatternError::BadParameter {
+                name: "stance_width",
+                value: params.stance_width,
+            });
+        }
         params
             .zmp
             .check()
@@ -863,7 +880,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         {
             // the person's steps of the walk-in were not taken: the robot
             // stands as it started, feet side by side
-            ph.feet = footprints::side_by_side(r, l).map(Some);
+            ph.feet = footprints::side_by_side(r, l, self.params.stance_width).map(Some);
             feet = ph.feet;
             self.walked_in = false;
             self.recompute_from = Some(f64::NEG_INFINITY);
@@ -883,6 +900,12 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                 && let Some(f) = feet[a.index()].as_mut()
             {
                 f.yaw = g.yaw;
+            }
+            if self.params.walk_in > 0.0
+                && self.params.stance_width > 0.0
+                && let [Some(r), Some(l)] = feet
+            {
+                feet = footprints::side_by_side(r, l, self.params.stance_width).map(Some);
             }
         } else if let Some(f) = c.strike {
             let s_side = f.other();
