@@ -202,7 +202,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 99.4 %, dataset-2 walk 1 85.3 %, walk 2 87.6 %, turn left 78.9 %, turn right 74.0 %, C3D 94.6 %; conventional 40-89 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 99.4 %, dataset-2 walk 1 86.7 %, walk 2 89.4 %, turn left 78.9 %, turn right 74.0 %, C3D 94.6 %; conventional 40-89 %"]
 fn the_robot_never_leaves_balance() {
     let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
     walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
@@ -314,4 +314,46 @@ fn a_com_height_pull_trades_knee_tracking_for_a_flatter_com() {
     assert!(b.com_height_range() < 0.7 * a.com_height_range());
     assert!(b.knee_mu() > a.knee_mu() + 0.05, "the knees pay for it");
     assert_safe("built-in walk, COM height pulled", &pulled);
+}
+
+/// Lateral distance (m) of the reference ZMP from the centre line of the
+/// sole the robot stands on, in the middle of the first single support.
+fn first_single_support_offset(r: &SimResult) -> (f64, f64) {
+    let walking: Vec<_> = r.ticks.iter().filter(|t| t.walking).collect();
+    let start = walking
+        .iter()
+        .position(|t| t.support != 0)
+        .expect("a single support");
+    let end = walking[start..]
+        .iter()
+        .position(|t| t.support != walking[start].support)
+        .map_or(walking.len(), |n| start + n);
+    let t = walking[(start + end) / 2];
+    let i = usize::from(t.support - 1);
+    let (s, yaw) = (t.soles[i], t.sole_yaw[i]);
+    let d = [t.zmp_ref[0] - s[0], t.zmp_ref[1] - s[1]];
+    (-yaw.sin() * d[0] + yaw.cos() * d[1], t.t)
+}
+
+#[test]
+fn the_first_single_support_stands_on_the_robots_own_sole() {
+    // PatternParams::stance_width: the walk-in's feet stand parallel, as far
+    // apart as the robot's. With the person's spacing and headings the
+    // reference ZMP of the first single support lay 31-150 mm off the
+    // stance sole's centre line (dataset-2 walk 2: outside the sole); a
+    // recording cut mid-walk starts in single support and is walked in.
+    let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
+    walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
+    let mut cut = load(RECORDINGS[2]);
+    cut.samples.retain(|s| s.time >= 1.0);
+    walks.push((format!("{} from 1.0 s", RECORDINGS[2]), cut));
+    for (name, rec) in &walks {
+        let r = sim(rec, SimOptions::new(Mode::Imitation));
+        let (off, t) = first_single_support_offset(&r);
+        println!(
+            "{name}: reference ZMP {:.1} mm off the stance sole's centre line at {t:.2} s",
+            off * 1e3
+        );
+        assert!(off.abs() < 0.002, "{name}: {:.1} mm at {t:.2} s", off * 1e3);
+    }
 }

@@ -336,11 +336,11 @@ pub fn initial_footprint(h: &History, f: Side, t: f64) -> Option<Footprint> {
 }
 
 /// The two feet `r`, `l` moved along their mean heading to their
-/// midpoint, each keeping its yaw: where a robot that stands with its feet
-/// side by side puts them, their stride dropped. Across the heading they
-/// keep the person's offsets when `width` is 0, else they stand `width`
-/// apart, centre to centre, about the midpoint (the right foot on the
-/// right). See [`super::PatternParams::walk_in`].
+/// midpoint: where a robot that stands with its feet side by side puts
+/// them, their stride dropped. With `width` 0 each keeps its yaw and its
+/// offset across the heading (the person's); else both turn to the mean
+/// heading and stand `width` apart, centre to centre, about the midpoint
+/// (the right foot on the right). See [`super::PatternParams::walk_in`].
 pub fn side_by_side(r: Footprint, l: Footprint, width: f64) -> [Footprint; 2] {
     let heading = (r.yaw + unwrap_near(l.yaw, r.yaw)) / 2.0;
     let mid = [
@@ -360,6 +360,7 @@ pub fn side_by_side(r: Footprint, l: Footprint, width: f64) -> [Footprint; 2] {
         };
         Footprint {
             position: [mid[0] + lat * n[0], mid[1] + lat * n[1]],
+            yaw: if width > 0.0 { heading } else { f.yaw },
             ..f
         }
     };

@@ -126,14 +126,16 @@ pub struct PatternParams {
     /// person who starts standing longer than `walk_in` is unaffected.
     pub walk_in: f64,
     /// Stance width of the walk-in (m, centre to centre across the mean
-    /// heading; default 0: the person's). With a walk-in, the feet of the
-    /// first double support are set this far apart about their midpoint,
-    /// so that they are where the robot actually stands (the controller
-    /// sets its standing sole spacing): the ZMP of the robot's first single
-    /// support then lies on the sole it stands on. The person's steps are
-    /// narrower than a robot's hips (dataset-1: 0.13 m against TORO's
-    /// 0.226 m), and the first footprints put that ZMP at the robot's
-    /// inner sole edge. The steps after it keep the person's offsets.
+    /// heading; default 0: the person's offsets and headings). With a
+    /// walk-in, the feet of the first double support are turned to their
+    /// mean heading and set this far apart about their midpoint, so that
+    /// they are where the robot actually stands (the controller sets its
+    /// standing sole spacing): the ZMP of the robot's first single support
+    /// then lies on the sole it stands on. The person's steps are narrower
+    /// than a robot's hips (dataset-1: 0.13 m against TORO's 0.226 m) and
+    /// their feet not parallel (dataset-2 walk 2: 28 deg apart); with
+    /// their footprints that ZMP lay 31-150 mm off the stance sole's
+    /// centre line. The steps after it keep the person's offsets.
     pub stance_width: f64,
 }
 
