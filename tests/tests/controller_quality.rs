@@ -267,23 +267,39 @@ fn walking_starts_without_a_joint_velocity_jump() {
     // The robot stands with its own knee bend (0.48 rad on TORO), the
     // person with theirs; the knee reference blends over from the robot's
     // (TrackerParams::knee_lead_in). Taken over in one tick, both knees
-    // jumped to -1.37 rad/s and on to their velocity limit.
-    let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
-    let start = r.ticks.iter().position(|t| t.walking).expect("walks");
-    let mut worst = (0.0f64, 0.0);
-    for w in r.ticks[start - 1..start + 500].windows(2) {
-        for j in 0..w[0].qd.len() {
-            let jump = (w[1].qd[j] - w[0].qd[j]).abs();
-            if jump > worst.0 {
-                worst = (jump, w[1].t);
+    // jumped to -1.37 rad/s and on to their velocity limit. TORO's COM
+    // stands 1.7 mm beside the soles' midpoint the pattern starts from;
+    // that offset is blended out too (TrackerParams::com_lead_in): taken
+    // at once, the first tick's ZMP rows drove the knees to 0.37 rad/s.
+    // A recording joined mid-walk started the pattern's COM moving, up to
+    // 4 cm off the walk-in's midpoint (jumps 0.16-0.22 rad/s in the first
+    // tick, 0.8-1.9 rad/s in the first 0.5 s); with a walk-in it starts at
+    // rest. Now at most 0.01 (built-in) and 0.15 rad/s (recordings).
+    let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
+    walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
+    for (name, rec) in &walks {
+        let r = sim(rec, SimOptions::new(Mode::Imitation));
+        let start = r.ticks.iter().position(|t| t.walking).expect("walks");
+        let mut worst = (0.0f64, 0.0);
+        for w in r.ticks[start - 1..start + 500].windows(2) {
+            for j in 0..w[0].qd.len() {
+                let jump = (w[1].qd[j] - w[0].qd[j]).abs();
+                if jump > worst.0 {
+                    worst = (jump, w[1].t);
+                }
             }
         }
+        println!(
+            "{name}: largest joint velocity change over the first 0.5 s: {:.3} rad/s at {:.3} s",
+            worst.0, worst.1
+        );
+        assert!(
+            worst.0 < 0.2,
+            "{name}: {:.3} rad/s at {:.3} s",
+            worst.0,
+            worst.1
+        );
     }
-    println!(
-        "largest joint velocity change over the first 0.5 s: {:.3} rad/s at {:.3} s",
-        worst.0, worst.1
-    );
-    assert!(worst.0 < 0.5, "{:.3} rad/s at {:.3} s", worst.0, worst.1);
 }
 
 #[test]

@@ -302,6 +302,7 @@ impl Controller {
                 release_zmp_margin: 0.0,
                 touchdown_from_encoders: false,
                 knee_lead_in: 0.0,
+                com_lead_in: 0.0,
                 swing_clearance: 0.0,
                 stabilizer: super::stabilizer::StabilizerParams::DEFAULT,
             },

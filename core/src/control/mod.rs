@@ -180,6 +180,15 @@ pub struct TrackerParams {
     /// against about 0.14 rad): taken over in one tick, the knee feedback
     /// ran both knees at their velocity limit from standing still.
     pub knee_lead_in: f64,
+    /// Time (s, default 0.4) over which the robot's COM at the first tick
+    /// hands over to the pattern's: the offset between them (TORO stands
+    /// with its COM 1.7 mm beside the soles' midpoint the pattern starts
+    /// from) is added to the COM and ZMP references and blended out along
+    /// a cosine. Taken at once, the COM velocity task asked for the whole
+    /// offset's feedback in the first tick; the ZMP rows then had the legs
+    /// make angular momentum against it, and the commanded ZMP went to the
+    /// support polygon's corner with 0.37 rad/s knee jumps.
+    pub com_lead_in: f64,
     /// Least height (m, default 0.01) of an imitation swing foot over
     /// the ground at mid single support: the floor row keeps the sole
     /// above `c sin²(π s)` (`s` the share of the single support gone; in
@@ -225,6 +234,7 @@ impl TrackerParams {
             release_zmp_margin: 0.01,
             touchdown_from_encoders: true,
             knee_lead_in: 0.4,
+            com_lead_in: 0.4,
             swing_clearance: 0.01,
             stabilizer: stabilizer::StabilizerParams::DEFAULT,
         }
@@ -378,6 +388,8 @@ pub struct Tracker {
     com_z_velocity_prev: f64,
     /// The knees at the first tick (the start of the knee lead-in).
     knee_start: [f64; 2],
+    /// The robot's COM less the pattern's at the first tick (x, y).
+    com_offset: Option<[f64; 2]>,
     /// Time since the first tick (s).
     elapsed: f64,
     data: Data<NQ, NV>,
@@ -469,6 +481,7 @@ impl Tracker {
             ("double_support_release", params.double_support_release),
             ("release_zmp_margin", params.release_zmp_margin),
             ("knee_lead_in", params.knee_lead_in),
+            ("com_lead_in", params.com_lead_in),
         ])
         .map_err(bad)?;
         crate::param::nonnegative(&[("swing_clearance", params.swing_clearance)]).map_err(bad)?;
@@ -504,6 +517,7 @@ impl Tracker {
             omega: libm::sqrt(balance::GRAVITY / params.com_height),
             com_z_velocity_prev: 0.0,
             knee_start: [q[ROBOT.legs[0].knee], q[ROBOT.legs[1].knee]],
+            com_offset: None,
             elapsed: 0.0,
             measured: data.clone(),
             soles: {
@@ -789,6 +803,38 @@ impl Tracker {
         out
     }
 
+    /// The pattern's COM (position, velocity, acceleration) and ZMP with
+    /// the first tick's offset to the robot's COM blended out over
+    /// [`TrackerParams::com_lead_in`].
+    fn com_lead_in(&mut self, frame: &PatternFrame) -> ([[f64; 2]; 3], [f64; 2]) {
+        let d = *self.com_offset.get_or_insert([
+            self.data.com.x - frame.com[0][0],
+            self.data.com.y - frame.com[0][1],
+        ]);
+        let t = self.params.com_lead_in;
+        if self.elapsed >= t {
+            return (frame.com, frame.zmp);
+        }
+        let s = self.elapsed / t;
+        let (b, db) = cosine_blend(s);
+        let (w, dw) = (1.0 - b, -db / t);
+        // d²b/ds² of the cosine blend
+        let ddw = -core::f64::consts::PI * core::f64::consts::PI / 2.0
+            * libm::cos(core::f64::consts::PI * s)
+            / (t * t);
+        // the ZMP of the shifted COM on the cart table
+        let zw = w - ddw * self.params.com_height / balance::GRAVITY;
+        let mut com = frame.com;
+        let mut zmp = frame.zmp;
+        for k in 0..2 {
+            com[0][k] += w * d[k];
+            com[1][k] += dw * d[k];
+            com[2][k] += ddw * d[k];
+            zmp[k] += zw * d[k];
+        }
+        (com, zmp)
+    }
+
     /// One control tick: references from `frame`, measurement `m`; returns
     /// the commanded joint positions and the diagnostics.
     pub fn step(
@@ -875,11 +921,12 @@ impl Tracker {
             ZmpSource::None => frame.zmp,
         };
         self.zmp_prev = Some(p_r);
+        let (com_ref, zmp_ref) = self.com_lead_in(frame);
         self.stabilizer.update(
             &self.params.stabilizer,
             dt,
             loads.as_ref(),
-            (frame.zmp, [frame.com[0], frame.com[1]]),
+            (zmp_ref, [com_ref[0], com_ref[1]]),
             [c_r.x, c_r.y],
             self.omega,
         );
@@ -890,14 +937,9 @@ impl Tracker {
             f.soft[0][2] += lift;
             f.tilt = self.stabilizer.tilt(side);
         }
-        let u = self.balance.command(
-            dt,
-            frame.com[1],
-            frame.zmp,
-            p_r,
-            frame.com[0],
-            [c_r.x, c_r.y],
-        );
+        let u = self
+            .balance
+            .command(dt, com_ref[1], zmp_ref, p_r, com_ref[0], [c_r.x, c_r.y]);
 
         let support = self.contact_polygon();
         let body_yaw = {
@@ -907,7 +949,7 @@ impl Tracker {
         let reference = TaskReference {
             feet,
             com_velocity_xy: u,
-            com_acceleration_xy: frame.com[2],
+            com_acceleration_xy: com_ref[2],
             com_height: self.params.com_height,
             body_yaw,
             body_yaw_rate: (feet[0].yaw_rate + feet[1].yaw_rate) / 2.0,

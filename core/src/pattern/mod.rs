@@ -124,6 +124,10 @@ pub struct PatternParams {
     /// shifts onto the support foot of the robot's first single support
     /// at the end of that double support, as it does from standing. A
     /// person who starts standing longer than `walk_in` is unaffected.
+    /// With a walk-in the preview's cart starts at rest above the first
+    /// reference ZMP (without, joined mid-walk, it starts moving along the
+    /// reference: dataset-2 walk 1 up to 4 cm off the midpoint, which the
+    /// standing robot's first tick could not follow).
     pub walk_in: f64,
     /// Stance width of the walk-in (m, centre to centre across the mean
     /// heading; default 0: the person's offsets and headings). With a
@@ -1013,8 +1017,14 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         }
         self.delayed_time = Some(t);
         if self.cart.is_none() {
-            let mut c = CartTable::on_reference_line(self.slot_zmp.slices_from(0), self.params.dt)
-                .unwrap_or(CartTable::at_rest(zref));
+            // a robot that walks in starts standing: at rest above the
+            // walk-in's reference; else the person's walk is joined moving
+            let mut c = if self.params.walk_in > 0.0 {
+                CartTable::at_rest(zref)
+            } else {
+                CartTable::on_reference_line(self.slot_zmp.slices_from(0), self.params.dt)
+                    .unwrap_or(CartTable::at_rest(zref))
+            };
             c.settle_integral(&self.gains, self.slot_zmp.slices_from(1));
             self.cart = Some(c);
         }
