@@ -202,7 +202,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 99.4 %, dataset-2 walk 1 86.7 %, walk 2 89.4 %, turn left 78.9 %, turn right 74.0 %, C3D 94.6 %; conventional 40-89 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 99.8 %, dataset-2 walk 1 92.9 %, walk 2 93.8 %, turn left 89.6 %, turn right 87.0 %, C3D 96.5 %; conventional 55-89 %"]
 fn the_robot_never_leaves_balance() {
     let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
     walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));

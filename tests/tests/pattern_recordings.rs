@@ -9,7 +9,7 @@ use walkmimic_core::human::{HumanSample, Segment, rot};
 use walkmimic_core::kinematics::{Data, Pose, forward_kinematics};
 use walkmimic_core::model::Side;
 use walkmimic_core::pattern::stance::{StanceEstimator, StanceParams};
-use walkmimic_core::pattern::{MarionetteAngles, PatternParams, Stance, VIA_POINTS};
+use walkmimic_core::pattern::{FootYaw, MarionetteAngles, PatternParams, Stance, VIA_POINTS};
 use walkmimic_core::robot::{MODEL, NQ, NV, ROBOT};
 
 const BVH: [&str; 5] = [
@@ -207,6 +207,121 @@ fn turning_footprint_yaw_matches_the_pelvis_heading_change() {
             (yaw_sum - pelvis).abs() <= 10f64.to_radians(),
             "{name}: yaw sum {:.1} deg vs pelvis {:.1} deg",
             yaw_sum.to_degrees(),
+            pelvis.to_degrees()
+        );
+    }
+}
+
+#[test]
+fn turning_footprints_start_parallel_and_turn_with_the_person() {
+    // FootYaw::Turning (the controller's): the walk-in's feet stand
+    // parallel along the person's pelvis heading, and each footprint turns
+    // as the person's foot turned since that foot's last one. The recorded
+    // foot headings sit 40-44 deg (right) and 3-23 deg (left) off the
+    // walking direction on the BVH walks; with them (FootYaw::Heading) the
+    // robot's two feet pointed 8-23 deg apart on average on the straight
+    // walks, 5-13 deg with the turning yaws.
+    let params = PatternParams {
+        walk_in: 0.8,
+        stance_width: 0.226,
+        foot_yaw: FootYaw::Turning,
+        ..PatternParams::DEFAULT
+    };
+    for name in BVH.iter().chain(&[C3D]) {
+        let rec = load(name);
+        let fps = run(&rec, &params).expect("pattern runs").footprints();
+        let (r0, l0) = (
+            fps.iter()
+                .find(|f| f.side == Side::Right)
+                .expect("a right footprint"),
+            fps.iter()
+                .find(|f| f.side == Side::Left)
+                .expect("a left footprint"),
+        );
+        assert!(
+            (r0.yaw - l0.yaw).abs() < 1e-9,
+            "{name}: first footprints {:.1} and {:.1} deg",
+            r0.yaw.to_degrees(),
+            l0.yaw.to_degrees()
+        );
+        let first = rec.samples.first().map_or(0.0, |s| s.time);
+        let start = mean_heading(&rec.samples, first, first + 0.8);
+        let pi = std::f64::consts::PI;
+        let d = (r0.yaw - start + pi).rem_euclid(2.0 * pi) - pi;
+        assert!(
+            d.abs() < 5f64.to_radians(),
+            "{name}: stance {:.1} deg off the pelvis",
+            d.to_degrees()
+        );
+        // on the straight walks the feet are nearer parallel than the
+        // person's foot headings have them
+        let spread = |fps: &[walkmimic_core::pattern::Footprint]| {
+            let mut mean = [0.0; 2];
+            for side in Side::BOTH {
+                let y: Vec<f64> = fps
+                    .iter()
+                    .filter(|f| f.side == side)
+                    .map(|f| f.yaw)
+                    .collect();
+                mean[side.index()] = y.iter().sum::<f64>() / y.len() as f64;
+            }
+            (mean[0] - mean[1]).abs()
+        };
+        let heading = PatternParams {
+            foot_yaw: FootYaw::Heading,
+            ..params
+        };
+        let (a, b) = (
+            spread(&fps),
+            spread(&run(&rec, &heading).expect("pattern runs").footprints()),
+        );
+        println!(
+            "{name}: stance {:.1} deg; feet {:.1} deg apart on average ({:.1} with the person's headings)",
+            r0.yaw.to_degrees(),
+            a.to_degrees(),
+            b.to_degrees()
+        );
+        // (the C3D walk's marker headings are close to parallel: 1.2 deg
+        // apart, 3.7 deg with the turning yaws)
+        if !name.contains("turn") && name.ends_with(".bvh") {
+            assert!(
+                a < b,
+                "{name}: feet {:.1} deg apart ({:.1})",
+                a.to_degrees(),
+                b.to_degrees()
+            );
+        }
+    }
+    // and they turn as the person does: the mean of the two feet's last
+    // yaws against the pelvis heading change over the recording (a turn
+    // made during the walk-in is in the stance heading)
+    for name in [BVH[3], BVH[4]] {
+        let rec = load(name);
+        let fps = run(&rec, &params).expect("pattern runs").footprints();
+        let last_yaw = |side: Side| {
+            fps.iter()
+                .rev()
+                .find(|f| f.side == side)
+                .map(|f| f.yaw)
+                .expect("a footprint")
+        };
+        let first = rec.samples.first().map_or(0.0, |s| s.time);
+        let last = rec.samples.last().map_or(0.0, |s| s.time);
+        let pelvis = mean_heading(&rec.samples, last - 1.0, last)
+            - mean_heading(&rec.samples, first, first + 1.0);
+        let turned = 0.5 * (last_yaw(Side::Right) + last_yaw(Side::Left))
+            - mean_heading(&rec.samples, first, first + 1.0);
+        println!(
+            "{name}: turned {:.1} deg (right {:.1}, left {:.1}), pelvis {:.1} deg",
+            turned.to_degrees(),
+            last_yaw(Side::Right).to_degrees(),
+            last_yaw(Side::Left).to_degrees(),
+            pelvis.to_degrees()
+        );
+        assert!(
+            (turned - pelvis).abs() < 20f64.to_radians(),
+            "{name}: turned {:.1} deg, pelvis {:.1} deg",
+            turned.to_degrees(),
             pelvis.to_degrees()
         );
     }

@@ -17,7 +17,7 @@ use crate::human::HumanSample;
 use crate::kinematics::{Data, Pose};
 use crate::model::Side;
 use crate::pattern::{
-    Pattern, PatternError, PatternOutput, PatternParams, Stance, StepLimit, Swing,
+    FootYaw, Pattern, PatternError, PatternOutput, PatternParams, Stance, StepLimit, Swing,
 };
 use crate::robot::{MODEL, NQ, NV, ROBOT};
 
@@ -63,6 +63,7 @@ impl ControllerParams {
             com_height,
             pattern: PatternParams {
                 walk_in: ROBOT_WALK_IN,
+                foot_yaw: FootYaw::Turning,
                 ..PatternParams::DEFAULT
             },
             limit_steps: true,

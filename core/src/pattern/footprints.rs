@@ -205,6 +205,8 @@ pub struct MarionetteSample {
     pub heading: [[f64; 2]; 2],
     /// Human pelvis over the ground (x, y).
     pub pelvis: [f64; 2],
+    /// Human pelvis forward axis as a unit ground vector.
+    pub pelvis_heading: [f64; 2],
 }
 
 impl MarionetteSample {
@@ -214,6 +216,7 @@ impl MarionetteSample {
         sole: [[0.0; 3]; 2],
         heading: [[1.0, 0.0]; 2],
         pelvis: [0.0; 2],
+        pelvis_heading: [1.0, 0.0],
     };
 
     /// Heading angle (rad, in (−π, π]) of `side`.
@@ -278,7 +281,33 @@ pub fn marionette_at(h: &History, t: f64) -> Option<MarionetteSample> {
         lerp(a.pelvis[0], b.pelvis[0], u),
         lerp(a.pelvis[1], b.pelvis[1], u),
     ];
+    let px = lerp(a.pelvis_heading[0], b.pelvis_heading[0], u);
+    let py = lerp(a.pelvis_heading[1], b.pelvis_heading[1], u);
+    let n = libm::sqrt(px * px + py * py);
+    if n > 1e-9 {
+        out.pelvis_heading = [px / n, py / n];
+    }
     Some(out)
+}
+
+/// The person's mean pelvis heading (rad) over the marionette samples in
+/// `[t0, t1]` (the one at `t0` when there are none); `None` when the
+/// history is empty or the headings cancel.
+pub fn mean_pelvis_heading(h: &History, t0: f64, t1: f64) -> Option<f64> {
+    let mut sum = [0.0; 2];
+    for k in 0..h.len() {
+        if let Some(s) = h.get(k)
+            && s.time >= t0
+            && s.time <= t1
+        {
+            sum[0] += s.pelvis_heading[0];
+            sum[1] += s.pelvis_heading[1];
+        }
+    }
+    if sum == [0.0; 2] {
+        sum = marionette_at(h, t0)?.pelvis_heading;
+    }
+    (libm::sqrt(sum[0] * sum[0] + sum[1] * sum[1]) > 1e-9).then(|| libm::atan2(sum[1], sum[0]))
 }
 
 /// `a` moved by a multiple of 2π to be within π of `near`.
@@ -335,14 +364,13 @@ pub fn initial_footprint(h: &History, f: Side, t: f64) -> Option<Footprint> {
     })
 }
 
-/// The two feet `r`, `l` moved along their mean heading to their
-/// midpoint: where a robot that stands with its feet side by side puts
-/// them, their stride dropped. With `width` 0 each keeps its yaw and its
-/// offset across the heading (the person's); else both turn to the mean
-/// heading and stand `width` apart, centre to centre, about the midpoint
-/// (the right foot on the right). See [`super::PatternParams::walk_in`].
-pub fn side_by_side(r: Footprint, l: Footprint, width: f64) -> [Footprint; 2] {
-    let heading = (r.yaw + unwrap_near(l.yaw, r.yaw)) / 2.0;
+/// The two feet `r`, `l` moved along `heading` to their midpoint: where a
+/// robot that stands with its feet side by side puts them, their stride
+/// dropped. With `width` 0 each keeps its yaw and its offset across the
+/// heading (the person's); else both turn to `heading` and stand `width`
+/// apart, centre to centre, about the midpoint (the right foot on the
+/// right). See [`super::PatternParams::walk_in`].
+pub fn side_by_side(r: Footprint, l: Footprint, width: f64, heading: f64) -> [Footprint; 2] {
     let mid = [
         (r.position[0] + l.position[0]) / 2.0,
         (r.position[1] + l.position[1]) / 2.0,

@@ -141,6 +141,34 @@ pub struct PatternParams {
     /// their footprints that ZMP lay 31-150 mm off the stance sole's
     /// centre line. The steps after it keep the person's offsets.
     pub stance_width: f64,
+    /// Where the footprints' yaws come from (default
+    /// [`FootYaw::Heading`]; the controller sets [`FootYaw::Turning`]).
+    pub foot_yaw: FootYaw,
+}
+
+/// Where the footprints' yaws come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FootYaw {
+    /// The person's foot heading at the strike (ankle to ball of the foot
+    /// over the ground): the person's own toe angles.
+    Heading,
+    /// \[P\] III-B, "the walking turning angle can be extracted from human
+    /// toe data": the robot's first two footprints are parallel along the
+    /// person's pelvis heading (averaged over the first double support),
+    /// and each later footprint of a foot turns by as much as the person's
+    /// foot turned since that foot's previous footprint. The recorded foot
+    /// headings are far from the walking direction: right foot 40-44 deg to
+    /// the right of it on the dataset-1/2 recordings, left 3-23 deg; with
+    /// them the robot's feet pointed 8-23 deg apart on the straight BVH
+    /// walks (5-13 deg now), and aligned on them the robot walked 16-19 deg
+    /// crabwise on every straight walk (the C3D walk too; 5-17 deg now, the
+    /// rest from the marionette's hip roll). Whole recordings, kinematic
+    /// plant: balanced 99.8/92.9/93.8/89.6/87.0/96.5 % (99.5/86.4/90.2/
+    /// 78.5/73.2/94.7 with the headings), knee mu 0.284/0.471/0.296/0.310/
+    /// 0.413/0.301 (0.305/0.548/0.534/0.415/0.451/0.313). A foot's turn
+    /// made while the walk-in stands is lost: on the right turn one foot
+    /// ends 34 deg short of the pelvis (the two feet's mean 18 deg).
+    Turning,
 }
 
 /// The joint angles the marionette ([`footprints`]) is driven with.
@@ -175,6 +203,7 @@ impl PatternParams {
         step_limit: StepLimit::NONE,
         walk_in: 0.0,
         stance_width: 0.0,
+        foot_yaw: FootYaw::Heading,
     };
 }
 
@@ -452,6 +481,10 @@ pub struct Pattern<const NQ: usize, const NV: usize> {
     phase_count: u64,
     // Whether the walk-in has left out a change of the person's.
     walked_in: bool,
+    // Per foot, the person's foot heading when that foot's current
+    // footprint was placed ([`FootYaw::Turning`]; unknown for a foot in
+    // the air at the first sample until it strikes).
+    toe_ref: [Option<f64>; 2],
     // Delay line.
     slot_tau: Ring<f64, SLOTS>,
     slot_zmp: Ring<[f64; 2], SLOTS>,
@@ -493,6 +526,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         phases: Ring::new(EMPTY_PHASE),
         phase_count: 0,
         walked_in: false,
+        toe_ref: [None; 2],
         slot_tau: Ring::new(0.0),
         slot_zmp: Ring::new([0.0; 2]),
         slot_q: Ring::new([0.0; NQ]),
@@ -577,6 +611,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         self.phases.clear();
         self.phase_count = 0;
         self.walked_in = false;
+        self.toe_ref = [None; 2];
         self.slot_tau.clear();
         self.slot_zmp.clear();
         self.slot_q.clear();
@@ -812,9 +847,15 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             sole: [[0.0; 3]; 2],
             heading: [[1.0, 0.0]; 2],
             pelvis: [front.pelvis_p[0], front.pelvis_p[1]],
+            pelvis_heading: [1.0, 0.0],
         };
-        // Fallback heading: the pelvis forward axis over the ground.
+        // The pelvis forward axis over the ground (also the fallback
+        // heading of a foot).
         let pf = [r[0][0], r[1][0]];
+        let pn = libm::sqrt(pf[0] * pf[0] + pf[1] * pf[1]);
+        if pn > 1e-6 {
+            s.pelvis_heading = [pf[0] / pn, pf[1] / pn];
+        }
         for side in Side::BOTH {
             let i = side.index();
             let p = kinematics::frame_placement(model, data, self.sole_frames[i])
@@ -875,6 +916,13 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             })
         {
             // within the walk-in: the robot keeps standing
+            if let Some(f) = c.strike
+                && let Some(m) = footprints::marionette_at(h, c.time)
+            {
+                let psi = m.heading_angle(f);
+                let r = &mut self.toe_ref[f.index()];
+                *r = Some(r.map_or(psi, |p| footprints::unwrap_near(psi, p)));
+            }
             self.walked_in = true;
             return Ok(());
         }
@@ -886,7 +934,9 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         {
             // the person's steps of the walk-in were not taken: the robot
             // stands as it started, feet side by side
-            ph.feet = footprints::side_by_side(r, l, self.params.stance_width).map(Some);
+            let heading = stance_heading(&self.params, h, r, l, ph.t_start, c.time);
+            ph.feet = footprints::side_by_side(r, l, self.params.stance_width, heading).map(Some);
+
             feet = ph.feet;
             self.walked_in = false;
             self.recompute_from = Some(f64::NEG_INFINITY);
@@ -907,11 +957,17 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             {
                 f.yaw = g.yaw;
             }
+            for side in Side::BOTH {
+                self.toe_ref[side.index()] = feet[side.index()]
+                    .filter(|_| airborne != Some(side))
+                    .map(|f| f.yaw);
+            }
             if self.params.walk_in > 0.0
                 && self.params.stance_width > 0.0
                 && let [Some(r), Some(l)] = feet
             {
-                feet = footprints::side_by_side(r, l, self.params.stance_width).map(Some);
+                let heading = stance_heading(&self.params, h, r, l, c.time, c.time);
+                feet = footprints::side_by_side(r, l, self.params.stance_width, heading).map(Some);
             }
         } else if let Some(f) = c.strike {
             let s_side = f.other();
@@ -921,7 +977,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                     // The single support of the other foot that ends here,
                     // in which `f` swung.
                     let swung = last.filter(|ph| ph.state.swing() == Some(f));
-                    let fp = footprints::next_footprint(
+                    let mut fp = footprints::next_footprint(
                         h,
                         f,
                         c.time,
@@ -930,6 +986,17 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                         swung.map(|ph| c.time - ph.t_start),
                         &self.params.step_limit,
                     );
+                    if let Some(fp) = fp.as_mut() {
+                        // the person's heading, continuous with the last
+                        let r = &mut self.toe_ref[f.index()];
+                        let psi = r.map_or(fp.yaw, |p| footprints::unwrap_near(fp.yaw, p));
+                        if self.params.foot_yaw == FootYaw::Turning
+                            && let Some(p) = prev_f
+                        {
+                            fp.yaw = p.yaw + r.map_or(0.0, |r0| psi - r0);
+                        }
+                        *r = Some(psi);
+                    }
                     if let (Some(fp), Some(ph)) = (fp, swung) {
                         prev_swing = footprints::swing(h, &support, prev_f, fp, ph.t_start);
                     }
@@ -1107,3 +1174,22 @@ const EMPTY_PHASE: Phase = Phase {
 
 /// The pattern for the robot selected at build time.
 pub type RobotPattern = Pattern<{ crate::robot::NQ }, { crate::robot::NV }>;
+
+/// The heading the walk-in's feet stand along: with [`FootYaw::Turning`]
+/// the person's pelvis heading averaged over `[t0, t1]`, else the mean of
+/// the two feet's yaws.
+fn stance_heading(
+    params: &PatternParams,
+    h: &footprints::History,
+    r: Footprint,
+    l: Footprint,
+    t0: f64,
+    t1: f64,
+) -> f64 {
+    let feet = (r.yaw + footprints::unwrap_near(l.yaw, r.yaw)) / 2.0;
+    match params.foot_yaw {
+        FootYaw::Heading => feet,
+        FootYaw::Turning => footprints::mean_pelvis_heading(h, t0, t1)
+            .map_or(feet, |p| footprints::unwrap_near(p, feet)),
+    }
+}
