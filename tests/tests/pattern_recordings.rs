@@ -172,6 +172,14 @@ fn mean_heading(samples: &[HumanSample], t0: f64, t1: f64) -> f64 {
     sum / n
 }
 
+/// The yaws of `side`'s footprints, in order.
+fn yaws_of(fps: &[walkmimic_core::pattern::Footprint], side: Side) -> Vec<f64> {
+    fps.iter()
+        .filter(|f| f.side == side)
+        .map(|f| f.yaw)
+        .collect()
+}
+
 #[test]
 fn turning_footprint_yaw_matches_the_pelvis_heading_change() {
     for name in [BVH[3], BVH[4]] {
@@ -183,11 +191,7 @@ fn turning_footprint_yaw_matches_the_pelvis_heading_change() {
         // averaged over the two feet (toe-out cancels).
         let mut sums = [0.0; 2];
         for side in Side::BOTH {
-            let yaws: Vec<f64> = fps
-                .iter()
-                .filter(|f| f.side == side)
-                .map(|f| f.yaw)
-                .collect();
+            let yaws = yaws_of(&fps, side);
             sums[side.index()] = yaws.windows(2).map(|w| w[1] - w[0]).sum();
         }
         let yaw_sum = 0.5 * (sums[0] + sums[1]);
@@ -258,11 +262,7 @@ fn turning_footprints_start_parallel_and_turn_with_the_person() {
         let spread = |fps: &[walkmimic_core::pattern::Footprint]| {
             let mut mean = [0.0; 2];
             for side in Side::BOTH {
-                let y: Vec<f64> = fps
-                    .iter()
-                    .filter(|f| f.side == side)
-                    .map(|f| f.yaw)
-                    .collect();
+                let y = yaws_of(fps, side);
                 mean[side.index()] = y.iter().sum::<f64>() / y.len() as f64;
             }
             (mean[0] - mean[1]).abs()
