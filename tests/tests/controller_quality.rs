@@ -202,7 +202,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 99.8 %, dataset-2 walk 1 92.9 %, walk 2 93.8 %, turn left 89.6 %, turn right 87.0 %, C3D 96.5 %; conventional 55-89 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 99.8 %, dataset-2 walk 1 92.9 %, walk 2 93.8 %, turn left 89.6 %, turn right 87.0 %, C3D 96.5 %; conventional 56-98 %"]
 fn the_robot_never_leaves_balance() {
     let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
     walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
@@ -371,5 +371,40 @@ fn the_first_single_support_stands_on_the_robots_own_sole() {
             off * 1e3
         );
         assert!(off.abs() < 0.002, "{name}: {:.1} mm at {t:.2} s", off * 1e3);
+    }
+}
+
+#[test]
+fn the_conventional_baseline_keeps_its_com_height_and_body_fixed() {
+    // [P] V-A: COM height fixed, body orientation fixed, all tasks as
+    // equalities (18 of them, as many as the QP's variables). When a joint
+    // limit makes them inconsistent the swing foot gives way first; with
+    // every equality relaxed alike the COM rose 7 mm in each single support
+    // (range 3.3-6.6 cm over the walks, body up to 1.2 deg) and 55-89 % of
+    // the steady ticks were balanced (now 56-98 %).
+    let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
+    walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
+    for (name, rec) in &walks {
+        let r = sim(rec, SimOptions::new(Mode::Conventional));
+        let (range, body) = (
+            r.metrics.com_height_range(),
+            r.metrics.body_orientation_error_max,
+        );
+        println!(
+            "{name}: COM height range {:.2} mm, body error {:.2} deg, {:.1} % balanced",
+            range * 1e3,
+            body.to_degrees(),
+            100.0 * balanced_share(&r)
+        );
+        assert!(
+            range < 0.002,
+            "{name}: COM height range {:.2} mm",
+            range * 1e3
+        );
+        assert!(
+            body < 0.5f64.to_radians(),
+            "{name}: body error {:.2} deg",
+            body.to_degrees()
+        );
     }
 }

@@ -924,6 +924,10 @@ fn zmp_rows(
     }
 }
 
+/// The first equality rows of a conventional QP: COM x, y, the body's
+/// three angular velocities and the COM height.
+pub const CONVENTIONAL_BALANCE_ROWS: usize = 6;
+
 /// The general row of the COM-height acceleration constraint (\[P\] eq.
 /// 13) in an imitation QP: it is added first.
 pub const COM_HEIGHT_ROW: usize = 0;

@@ -1037,9 +1037,48 @@ impl Tracker {
                     *k = foot_rows.feet[f.index()];
                 }
             }
-            imitation::relax_equalities_except(&mut self.qp, self.params.relaxation_weight, &keep);
-            let mut s = self.ws_static.solve(&self.qp, &self.params.solver);
-            iterations += s.iterations;
+            let mut s = crate::qp::Solution {
+                status: Status::Infeasible,
+                iterations: 0,
+                objective: f64::NAN,
+                active: 0,
+            };
+            if self.mode == Mode::Conventional {
+                // the conventional QP is all equalities (as many as
+                // variables): give up the swing foot first, keeping the
+                // COM, the body and the feet in contact
+                let keep_balance = [keep[0], keep[1], (0, imitation::CONVENTIONAL_BALANCE_ROWS)];
+                imitation::relax_equalities_except(
+                    &mut self.qp,
+                    self.params.relaxation_weight,
+                    &keep_balance,
+                );
+                s = self.ws_static.solve(&self.qp, &self.params.solver);
+                iterations += s.iterations;
+                if s.status != Status::Optimal {
+                    assemble(
+                        self.mode,
+                        &self.params.qp,
+                        &rows,
+                        &reference,
+                        if cascaded {
+                            Dynamic::Blended(&self.v_static)
+                        } else {
+                            Dynamic::StaticOnly
+                        },
+                        &mut self.qp,
+                    );
+                }
+            }
+            if s.status != Status::Optimal {
+                imitation::relax_equalities_except(
+                    &mut self.qp,
+                    self.params.relaxation_weight,
+                    &keep,
+                );
+                s = self.ws_static.solve(&self.qp, &self.params.solver);
+                iterations += s.iterations;
+            }
             if s.status != Status::Optimal && keep != [(0, 0); 2] {
                 // the kept rows are the only equalities left: relax them too
                 imitation::relax_equalities(&mut self.qp, self.params.relaxation_weight);
