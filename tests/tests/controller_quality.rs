@@ -38,6 +38,13 @@ fn load(name: &str) -> Recording {
     recording::load(Path::new(&mocap_dir()).join(name)).expect("loads")
 }
 
+/// The built-in walk and every recording, named.
+fn every_walk() -> Vec<(String, Recording)> {
+    let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
+    walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
+    walks
+}
+
 /// Knees, limits and QP failures: what holds on every walk, both controllers.
 fn assert_safe(name: &str, r: &SimResult) {
     let m = &r.metrics;
@@ -204,8 +211,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 #[test]
 #[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 99.8 %, dataset-2 walk 1 92.9 %, walk 2 93.8 %, turn left 89.6 %, turn right 87.0 %, C3D 96.5 %; conventional 56-98 %"]
 fn the_robot_never_leaves_balance() {
-    let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
-    walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
+    let walks = every_walk();
     for (name, rec) in &walks {
         for mode in [Mode::Imitation, Mode::Conventional] {
             let r = sim(rec, SimOptions::new(mode));
@@ -275,8 +281,7 @@ fn walking_starts_without_a_joint_velocity_jump() {
     // 4 cm off the walk-in's midpoint (jumps 0.16-0.22 rad/s in the first
     // tick, 0.8-1.9 rad/s in the first 0.5 s); with a walk-in it starts at
     // rest. Now at most 0.01 (built-in) and 0.15 rad/s (recordings).
-    let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
-    walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
+    let walks = every_walk();
     for (name, rec) in &walks {
         let r = sim(rec, SimOptions::new(Mode::Imitation));
         let start = r.ticks.iter().position(|t| t.walking).expect("walks");
@@ -358,8 +363,7 @@ fn the_first_single_support_stands_on_the_robots_own_sole() {
     // reference ZMP of the first single support lay 31-150 mm off the
     // stance sole's centre line (dataset-2 walk 2: outside the sole); a
     // recording cut mid-walk starts in single support and is walked in.
-    let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
-    walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
+    let mut walks = every_walk();
     let mut cut = load(RECORDINGS[2]);
     cut.samples.retain(|s| s.time >= 1.0);
     walks.push((format!("{} from 1.0 s", RECORDINGS[2]), cut));
@@ -382,8 +386,7 @@ fn the_conventional_baseline_keeps_its_com_height_and_body_fixed() {
     // every equality relaxed alike the COM rose 7 mm in each single support
     // (range 3.3-6.6 cm over the walks, body up to 1.2 deg) and 55-89 % of
     // the steady ticks were balanced (now 56-98 %).
-    let mut walks = vec![("built-in walk".to_string(), builtin_walk())];
-    walks.extend(RECORDINGS.iter().map(|n| (n.to_string(), load(n))));
+    let walks = every_walk();
     for (name, rec) in &walks {
         let r = sim(rec, SimOptions::new(Mode::Conventional));
         let (range, body) = (

@@ -1048,12 +1048,12 @@ impl Tracker {
                 // variables): give up the swing foot first, keeping the
                 // COM, the body and the feet in contact
                 let keep_balance = [keep[0], keep[1], (0, imitation::CONVENTIONAL_BALANCE_ROWS)];
-                imitation::relax_equalities_except(
+                s = relax_and_solve(
+                    &mut self.ws_static,
                     &mut self.qp,
-                    self.params.relaxation_weight,
+                    &self.params,
                     &keep_balance,
                 );
-                s = self.ws_static.solve(&self.qp, &self.params.solver);
                 iterations += s.iterations;
                 if s.status != Status::Optimal {
                     assemble(
@@ -1071,12 +1071,7 @@ impl Tracker {
                 }
             }
             if s.status != Status::Optimal {
-                imitation::relax_equalities_except(
-                    &mut self.qp,
-                    self.params.relaxation_weight,
-                    &keep,
-                );
-                s = self.ws_static.solve(&self.qp, &self.params.solver);
+                s = relax_and_solve(&mut self.ws_static, &mut self.qp, &self.params, &keep);
                 iterations += s.iterations;
             }
             if s.status != Status::Optimal && keep != [(0, 0); 2] {
@@ -1215,6 +1210,18 @@ fn solve_lifting(
         *iterations += s.iterations;
     }
     s
+}
+
+/// Turns every equality row of `qp` outside `keep` into a cost
+/// ([`TrackerParams::relaxation_weight`]) and solves.
+fn relax_and_solve(
+    ws: &mut Workspace<NV, ME, MI>,
+    qp: &mut Qp,
+    params: &TrackerParams,
+    keep: &[(usize, usize)],
+) -> crate::qp::Solution {
+    imitation::relax_equalities_except(qp, params.relaxation_weight, keep);
+    ws.solve(qp, &params.solver)
 }
 
 /// Linear velocity (world) of `side`'s sole origin under the generalised
