@@ -131,8 +131,9 @@ pub struct PatternParams {
     pub walk_in: f64,
     /// Stance width of the walk-in (m, centre to centre across the mean
     /// heading; default 0: the person's offsets and headings). With a
-    /// walk-in, the feet of the first double support are turned to their
-    /// mean heading and set this far apart about their midpoint, so that
+    /// walk-in, the feet of the first double support are turned to one
+    /// heading (their mean; with [`FootYaw::Turning`] the person's pelvis
+    /// heading) and set this far apart about their midpoint, so that
     /// they are where the robot actually stands (the controller sets its
     /// standing sole spacing): the ZMP of the robot's first single support
     /// then lies on the sole it stands on. The person's steps are narrower
@@ -936,7 +937,6 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             // stands as it started, feet side by side
             let heading = stance_heading(&self.params, h, r, l, ph.t_start, c.time);
             ph.feet = footprints::side_by_side(r, l, self.params.stance_width, heading).map(Some);
-
             feet = ph.feet;
             self.walked_in = false;
             self.recompute_from = Some(f64::NEG_INFINITY);
