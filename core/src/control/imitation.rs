@@ -617,6 +617,10 @@ pub type FootEqualityRows = [(usize, usize); 2];
 /// Where [`assemble`] put the rows a fallback may give up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Assembled {
+    /// The balance equality rows `start..end`: the COM x, y (and, in the
+    /// conventional QP, the body's three angular velocities and the COM
+    /// height); the first ones.
+    pub balance: (usize, usize),
     /// Each foot's equality rows.
     pub feet: FootEqualityRows,
     /// The ZMP rows `start..end` (general rows, the last ones).
@@ -751,6 +755,8 @@ pub fn assemble(
         }
     }
 
+    let balance = (0, p.me);
+
     // Feet.
     let mut ranges = [(0, 0); 2];
     for side in Side::BOTH {
@@ -835,6 +841,7 @@ pub fn assemble(
         );
     }
     Assembled {
+        balance,
         feet: ranges,
         zmp: (zmp_start, p.mi),
     }
@@ -923,10 +930,6 @@ fn zmp_rows(
         p.mi += 1;
     }
 }
-
-/// The first equality rows of a conventional QP: COM x, y, the body's
-/// three angular velocities and the COM height.
-pub const CONVENTIONAL_BALANCE_ROWS: usize = 6;
 
 /// The general row of the COM-height acceleration constraint (\[P\] eq.
 /// 13) in an imitation QP: it is added first.

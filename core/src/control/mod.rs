@@ -1037,25 +1037,23 @@ impl Tracker {
                     *k = foot_rows.feet[f.index()];
                 }
             }
-            let mut s = crate::qp::Solution {
-                status: Status::Infeasible,
-                iterations: 0,
-                objective: f64::NAN,
-                active: 0,
-            };
+            let mut first = None;
             if self.mode == Mode::Conventional {
                 // the conventional QP is all equalities (as many as
                 // variables): give up the swing foot first, keeping the
                 // COM, the body and the feet in contact
-                let keep_balance = [keep[0], keep[1], (0, imitation::CONVENTIONAL_BALANCE_ROWS)];
-                s = relax_and_solve(
+                let keep_balance = [keep[0], keep[1], foot_rows.balance];
+                let s = relax_and_solve(
                     &mut self.ws_static,
                     &mut self.qp,
                     &self.params,
                     &keep_balance,
+                    &mut iterations,
                 );
-                iterations += s.iterations;
-                if s.status != Status::Optimal {
+                if s.status == Status::Optimal {
+                    first = Some(s);
+                } else {
+                    // the relaxed rows are gone: build the QP afresh
                     assemble(
                         self.mode,
                         &self.params.qp,
@@ -1070,10 +1068,16 @@ impl Tracker {
                     );
                 }
             }
-            if s.status != Status::Optimal {
-                s = relax_and_solve(&mut self.ws_static, &mut self.qp, &self.params, &keep);
-                iterations += s.iterations;
-            }
+            let mut s = match first {
+                Some(s) => s,
+                None => relax_and_solve(
+                    &mut self.ws_static,
+                    &mut self.qp,
+                    &self.params,
+                    &keep,
+                    &mut iterations,
+                ),
+            };
             if s.status != Status::Optimal && keep != [(0, 0); 2] {
                 // the kept rows are the only equalities left: relax them too
                 imitation::relax_equalities(&mut self.qp, self.params.relaxation_weight);
@@ -1213,15 +1217,19 @@ fn solve_lifting(
 }
 
 /// Turns every equality row of `qp` outside `keep` into a cost
-/// ([`TrackerParams::relaxation_weight`]) and solves.
+/// ([`TrackerParams::relaxation_weight`]) and solves (its iterations added
+/// to `iterations`).
 fn relax_and_solve(
     ws: &mut Workspace<NV, ME, MI>,
     qp: &mut Qp,
     params: &TrackerParams,
     keep: &[(usize, usize)],
+    iterations: &mut u32,
 ) -> crate::qp::Solution {
     imitation::relax_equalities_except(qp, params.relaxation_weight, keep);
-    ws.solve(qp, &params.solver)
+    let s = ws.solve(qp, &params.solver);
+    *iterations += s.iterations;
+    s
 }
 
 /// Linear velocity (world) of `side`'s sole origin under the generalised

@@ -268,26 +268,23 @@ pub fn marionette_at(h: &History, t: f64) -> Option<MarionetteSample> {
         for i in 0..3 {
             out.sole[k][i] = lerp(a.sole[k][i], b.sole[k][i], u);
         }
-        let hx = lerp(a.heading[k][0], b.heading[k][0], u);
-        let hy = lerp(a.heading[k][1], b.heading[k][1], u);
-        let n = libm::sqrt(hx * hx + hy * hy);
-        out.heading[k] = if n > 1e-9 {
-            [hx / n, hy / n]
-        } else {
-            a.heading[k]
-        };
+        out.heading[k] = lerp_unit(a.heading[k], b.heading[k], u);
     }
     out.pelvis = [
         lerp(a.pelvis[0], b.pelvis[0], u),
         lerp(a.pelvis[1], b.pelvis[1], u),
     ];
-    let px = lerp(a.pelvis_heading[0], b.pelvis_heading[0], u);
-    let py = lerp(a.pelvis_heading[1], b.pelvis_heading[1], u);
-    let n = libm::sqrt(px * px + py * py);
-    if n > 1e-9 {
-        out.pelvis_heading = [px / n, py / n];
-    }
+    out.pelvis_heading = lerp_unit(a.pelvis_heading, b.pelvis_heading, u);
     Some(out)
+}
+
+/// Unit vectors `a`, `b` interpolated at `u` and renormalised (`a` where
+/// they cancel).
+fn lerp_unit(a: [f64; 2], b: [f64; 2], u: f64) -> [f64; 2] {
+    let x = lerp(a[0], b[0], u);
+    let y = lerp(a[1], b[1], u);
+    let n = libm::sqrt(x * x + y * y);
+    if n > 1e-9 { [x / n, y / n] } else { a }
 }
 
 /// The person's mean pelvis heading (rad) over the marionette samples in

@@ -854,8 +854,9 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         // heading of a foot).
         let pf = [r[0][0], r[1][0]];
         let pn = libm::sqrt(pf[0] * pf[0] + pf[1] * pf[1]);
+        let pf = [pf[0] / pn.max(1e-12), pf[1] / pn.max(1e-12)];
         if pn > 1e-6 {
-            s.pelvis_heading = [pf[0] / pn, pf[1] / pn];
+            s.pelvis_heading = pf;
         }
         for side in Side::BOTH {
             let i = side.index();
@@ -868,12 +869,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                 front.toes[i][1] - front.feet[i][1],
             ];
             let n = libm::sqrt(d[0] * d[0] + d[1] * d[1]);
-            s.heading[i] = if n > 1e-6 {
-                [d[0] / n, d[1] / n]
-            } else {
-                let n = libm::sqrt(pf[0] * pf[0] + pf[1] * pf[1]).max(1e-12);
-                [pf[0] / n, pf[1] / n]
-            };
+            s.heading[i] = if n > 1e-6 { [d[0] / n, d[1] / n] } else { pf };
         }
         self.history.push_overwrite(s);
         Ok(())
@@ -935,8 +931,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         {
             // the person's steps of the walk-in were not taken: the robot
             // stands as it started, feet side by side
-            let heading = stance_heading(&self.params, h, r, l, ph.t_start, c.time);
-            ph.feet = footprints::side_by_side(r, l, self.params.stance_width, heading).map(Some);
+            ph.feet = walk_in_stance(&self.params, h, r, l, ph.t_start, c.time).map(Some);
             feet = ph.feet;
             self.walked_in = false;
             self.recompute_from = Some(f64::NEG_INFINITY);
@@ -966,8 +961,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                 && self.params.stance_width > 0.0
                 && let [Some(r), Some(l)] = feet
             {
-                let heading = stance_heading(&self.params, h, r, l, c.time, c.time);
-                feet = footprints::side_by_side(r, l, self.params.stance_width, heading).map(Some);
+                feet = walk_in_stance(&self.params, h, r, l, c.time, c.time).map(Some);
             }
         } else if let Some(f) = c.strike {
             let s_side = f.other();
@@ -1175,21 +1169,23 @@ const EMPTY_PHASE: Phase = Phase {
 /// The pattern for the robot selected at build time.
 pub type RobotPattern = Pattern<{ crate::robot::NQ }, { crate::robot::NV }>;
 
-/// The heading the walk-in's feet stand along: with [`FootYaw::Turning`]
-/// the person's pelvis heading averaged over `[t0, t1]`, else the mean of
-/// the two feet's yaws.
-fn stance_heading(
+/// The walk-in's feet `r`, `l` side by side ([`footprints::side_by_side`],
+/// `params.stance_width` apart) along one heading: with
+/// [`FootYaw::Turning`] the person's pelvis heading averaged over
+/// `[t0, t1]`, else the mean of the two feet's yaws.
+fn walk_in_stance(
     params: &PatternParams,
     h: &footprints::History,
     r: Footprint,
     l: Footprint,
     t0: f64,
     t1: f64,
-) -> f64 {
+) -> [Footprint; 2] {
     let feet = (r.yaw + footprints::unwrap_near(l.yaw, r.yaw)) / 2.0;
-    match params.foot_yaw {
+    let heading = match params.foot_yaw {
         FootYaw::Heading => feet,
         FootYaw::Turning => footprints::mean_pelvis_heading(h, t0, t1)
             .map_or(feet, |p| footprints::unwrap_near(p, feet)),
-    }
+    };
+    footprints::side_by_side(r, l, params.stance_width, heading)
 }
