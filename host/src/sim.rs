@@ -76,6 +76,7 @@ impl TickRecord {
             relaxed: false,
             com_height_released: false,
             zmp_released: false,
+            zmp_widening: 0.0,
             loaded: [false; 2],
             tick_ns: 0,
         }
@@ -141,6 +142,9 @@ pub struct TickRecord {
     pub com_height_released: bool,
     /// Whether the ZMP rows were lifted this tick.
     pub zmp_released: bool,
+    /// How far (m) the ZMP rows' edges were moved outward this tick (their
+    /// margin, when it was spent).
+    pub zmp_widening: f64,
     /// Which feet the robot's sensors find loaded (normal force above
     /// 10 N; both `false` without force sensing).
     pub loaded: [bool; 2],
@@ -369,6 +373,7 @@ pub fn simulate_on<J: JointInterface>(
             rec.relaxed = r.relaxed;
             rec.com_height_released = r.com_height_released;
             rec.zmp_released = r.zmp_released;
+            rec.zmp_widening = r.zmp_widening;
             for (i, (&c, &cp)) in rec.contact.iter().zip(&contact_prev).enumerate() {
                 if c && !cp {
                     steps[i] += 1;

@@ -68,12 +68,13 @@ fn assert_safe(name: &str, r: &SimResult) {
     // Infeasible QPs are handled (lifted COM-height row, relaxed
     // equalities) and reported; none falls back to the safe command.
     assert_eq!(m.qp_failures, 0, "{what}: QP failures");
-    // Bounded time: the worst tick runs two capped solves that fail (the
-    // rows they lift) and a short one; with the library's 500-iteration
-    // cap such ticks ran 1 000 iterations, 2.4 ms.
+    // Bounded time: the worst tick runs three capped solves that fail (the
+    // COM-height row lifted, the ZMP margin spent, the ZMP rows lifted)
+    // and a short one; with the library's 500-iteration cap such ticks ran
+    // 1 000 iterations, 2.4 ms.
     let cap = walkmimic_core::control::TRACKER_MAX_ITER;
     assert!(
-        m.qp_iterations_max <= 3 * cap,
+        m.qp_iterations_max <= 4 * cap,
         "{what}: a tick ran {} QP iterations",
         m.qp_iterations_max
     );
@@ -147,8 +148,9 @@ fn balanced_share(r: &SimResult) -> f64 {
 #[test]
 fn the_commanded_zmp_keeps_its_margin_whenever_the_zmp_rows_hold() {
     // The imitation QP bounds the multibody ZMP of its own command to the
-    // polygon of the feet in contact (QpParams::zmp_margin); only an
-    // infeasible QP lifts the rows, and the tick says so.
+    // polygon of the feet in contact (QpParams::zmp_margin); an infeasible
+    // QP first spends the margin (the ZMP may reach the edge), then lifts
+    // the rows, and the tick says so.
     use walkmimic_core::control::imitation::QpParams;
     let margin = QpParams::default().zmp_margin.expect("on by default");
     for (name, rec) in [
@@ -166,7 +168,13 @@ fn the_commanded_zmp_keeps_its_margin_whenever_the_zmp_rows_hold() {
             worst = worst.min(m);
             held += 1;
             assert!(
-                m >= margin - 1e-6,
+                t.zmp_widening == 0.0 || t.zmp_widening == margin,
+                "{name}: ZMP rows widened by {} m at {:.3} s",
+                t.zmp_widening,
+                t.t
+            );
+            assert!(
+                m >= margin - t.zmp_widening - 1e-6,
                 "{name}: commanded ZMP {:?} only {m:.4} m inside at {:.3} s",
                 t.zmp_command,
                 t.t
@@ -209,7 +217,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but one tick of the first swing with the rows lifted), dataset-1 99.8 %, dataset-2 walk 1 92.9 %, walk 2 93.8 %, turn left 89.6 %, turn right 87.0 %, C3D 96.5 %; conventional 56-98 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but a few ticks with the ZMP on the polygon edge, their margin spent), dataset-1 99.6 %, dataset-2 walk 1 91.7 %, walk 2 92.9 %, turn left 90.1 %, turn right 86.4 %, C3D 95.4 %; conventional 56-98 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {
@@ -251,7 +259,6 @@ fn table_one_com_height_range() {
 }
 
 #[test]
-#[ignore = "not met yet: the largest jump is 0.42 rad/s with the buffer and 1.84 rad/s without (0.23 of it; a fifth asked)"]
 fn the_activation_buffer_removes_the_joint_velocity_jumps() {
     let rec = builtin_walk();
     let with = sim(&rec, SimOptions::new(Mode::Imitation));
@@ -262,6 +269,7 @@ fn the_activation_buffer_removes_the_joint_velocity_jumps() {
         with.metrics.joint_velocity_jump_max,
         without.metrics.joint_velocity_jump_max,
     );
+    println!("largest jump {a:.3} rad/s with the buffer, {b:.3} without");
     assert!(
         a <= 0.2 * b,
         "largest jump {a:.3} rad/s with the buffer, {b:.3} without"

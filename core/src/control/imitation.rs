@@ -70,7 +70,9 @@
 //!   pitch as velocity bounds on the base.
 //!
 //! When a QP is infeasible, the COM-height row is lifted first
-//! ([`release_com_height`]), then the ZMP rows ([`release_zmp`]); if that
+//! ([`release_com_height`]), then the ZMP rows' margin is spent (their
+//! edges moved out onto the polygon's, [`widen_zmp`]), then the ZMP rows
+//! are lifted ([`release_zmp`]; the normal-force row with them); if that
 //! does not help, the equalities except those of the feet in contact
 //! become weighted costs
 //! ([`relax_equalities_except`]), and only then all of them
@@ -858,6 +860,32 @@ pub fn release_zmp(p: &mut Qp, zmp: (usize, usize)) -> bool {
     e > s
 }
 
+/// Moves every support-polygon edge of the ZMP rows `zmp` (as
+/// [`assemble`] returned them) `delta` metres outward: the margin of
+/// `zmp_rows` becomes `margin − delta`. The normal-force row stays.
+///
+/// An edge row is `n·(p − a) ≥ m` multiplied by `f_z`, so widening it
+/// adds `δ f_z` to it (in the rows' scale `Δt / (M g)`: `δ (r_z v + Δt −
+/// l_z,prev / (M g))`, `r_z` the normal-force row, the first ZMP row).
+/// Returns whether there was an edge row to widen.
+pub fn widen_zmp(p: &mut Qp, zmp: (usize, usize), delta: f64, dt: f64) -> bool {
+    let (s, e) = (zmp.0.min(MI), zmp.1.min(MI));
+    if e <= s + 1 || !delta.is_finite() {
+        return false;
+    }
+    // the normal-force row is r_z v ≥ (share − 1) Δt + l_z,prev / (M g),
+    // so Δt − l_z,prev / (M g) = share Δt − its bound
+    let fz = p.a[s];
+    let fz_const = MIN_NORMAL_FORCE_SHARE * dt - p.l[s];
+    for r in s + 1..e {
+        for (a, z) in p.a[r].iter_mut().zip(fz.iter()) {
+            *a += delta * z;
+        }
+        p.l[r] -= delta * fz_const;
+    }
+    true
+}
+
 /// The ZMP rows of an imitation QP: the multibody ZMP of the commanded
 /// motion stays `margin` inside every edge of `support`, and the ground
 /// reaction stays positive ([`MIN_NORMAL_FORCE_SHARE`]).
@@ -982,4 +1010,77 @@ pub fn relax_equalities_except(p: &mut Qp, w: f64, keep: &[(usize, usize)]) {
 /// between off and on).
 pub fn needs_cascade(mode: Mode, reference: &TaskReference) -> bool {
     mode == Mode::Imitation && reference.feet.iter().any(|f| f.h > 0.0 && f.h < 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::pose::standing_pose;
+    use crate::kinematics::{centroidal_map, forward_kinematics};
+    use nalgebra::SVector;
+
+    /// The ZMP rows of the standing robot over a 20 cm square around its
+    /// COM, with a previous momentum that is not zero (so every term of
+    /// the rows counts), at `margin`.
+    fn rows_at(margin: f64) -> Qp {
+        let (base, q) = standing_pose(0.9).expect("standing pose");
+        let mut data = Data::new(&MODEL);
+        forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q)).expect("fk");
+        centroidal_map(&MODEL, &mut data);
+        let soles = SoleKinematics::new();
+        let v_prev = [0.0; NV];
+        let momentum_prev = [3.0, -1.5, 20.0, 0.8, -0.6, 0.3];
+        let rows = Rows {
+            data: &data,
+            soles: &soles,
+            q: &q,
+            com_z_velocity_prev: 0.0,
+            v_prev: &v_prev,
+            momentum_prev: &momentum_prev,
+        };
+        let (x, y) = (data.com.x + 0.03, data.com.y - 0.02);
+        let mut support = SupportPolygon {
+            vertices: [[0.0; 2]; 8],
+            len: 4,
+        };
+        support.vertices[..4].copy_from_slice(&[
+            [x - 0.1, y - 0.1],
+            [x + 0.1, y - 0.1],
+            [x + 0.1, y + 0.1],
+            [x - 0.1, y + 0.1],
+        ]);
+        let mut p = Qp::new();
+        zmp_rows(&QpParams::default(), &rows, &support, margin, 0.0, &mut p);
+        assert_eq!(p.mi, 5, "a normal-force row and four edges");
+        p
+    }
+
+    #[test]
+    fn widening_the_zmp_rows_is_assembling_them_with_less_margin() {
+        let dt = QpParams::default().dt;
+        for (margin, delta) in [(0.015, 0.015), (0.015, 0.04), (0.0, 0.01)] {
+            let mut widened = rows_at(margin);
+            assert!(widen_zmp(&mut widened, (0, 5), delta, dt));
+            let direct = rows_at(margin - delta);
+            for r in 0..5 {
+                assert!(
+                    (widened.l[r] - direct.l[r]).abs() <= 1e-12,
+                    "row {r} bound {} vs {}",
+                    widened.l[r],
+                    direct.l[r]
+                );
+                for i in 0..NV {
+                    assert!(
+                        (widened.a[r][i] - direct.a[r][i]).abs() <= 1e-12,
+                        "row {r} coefficient {i}: {} vs {}",
+                        widened.a[r][i],
+                        direct.a[r][i]
+                    );
+                }
+            }
+        }
+        // nothing to widen without edge rows
+        let mut p = rows_at(0.015);
+        assert!(!widen_zmp(&mut p, (0, 1), 0.01, dt));
+    }
 }

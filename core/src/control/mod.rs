@@ -340,6 +340,10 @@ pub struct TickReport {
     /// Whether the ZMP rows were lifted to make the QP feasible (after the
     /// COM-height row, before any equality).
     pub zmp_released: bool,
+    /// How far (m) the ZMP rows' edges were moved outward to make the QP
+    /// feasible: 0 when they held, their margin when it was spent (the
+    /// commanded ZMP may then reach the polygon's edge).
+    pub zmp_widening: f64,
     /// Activation `h` per foot.
     pub h: [f64; 2],
     /// Phase per foot.
@@ -1155,6 +1159,7 @@ impl Tracker {
             relaxed,
             com_height_released: lifted.com_height,
             zmp_released: lifted.zmp,
+            zmp_widening: lifted.zmp_widening,
             h: [reference.feet[0].h, reference.feet[1].h],
             phases: [self.feet[0].phase, self.feet[1].phase],
             zmp_measured: p_r,
@@ -1177,12 +1182,21 @@ impl Tracker {
 #[derive(Clone, Copy, Debug, Default)]
 struct Lifted {
     com_height: bool,
+    /// How far the ZMP rows' edges were moved outward (m).
+    zmp_widening: f64,
     zmp: bool,
 }
 
 /// Solves `qp` with the rows already lifted this tick lifted again (a QP
 /// assembled afresh has them), then, while it is infeasible, lifts the
-/// COM-height row and then the ZMP rows (`zmp`), solving after each.
+/// COM-height row, spends the ZMP rows' margin (their edges moved out by
+/// [`QpParams::zmp_margin`](imitation::QpParams::zmp_margin): the
+/// commanded ZMP may reach the polygon's edge, still inside it) and then
+/// lifts the ZMP rows (`zmp`), solving after each. Lifting the rows at
+/// once, the first fallback once was, left the commanded ZMP free on ticks
+/// a few millimetres of margin would have made feasible (on the built-in
+/// walk the ZMP of one such tick went metres outside, and the joint
+/// velocities jumped 0.42 rad/s).
 fn solve_lifting(
     ws: &mut Workspace<NV, ME, MI>,
     qp: &mut Qp,
@@ -1192,8 +1206,12 @@ fn solve_lifting(
     lifted: &mut Lifted,
     iterations: &mut u32,
 ) -> crate::qp::Solution {
+    let dt = params.qp.dt;
     if lifted.com_height {
         imitation::release_com_height(mode, &params.qp, qp);
+    }
+    if lifted.zmp_widening > 0.0 {
+        imitation::widen_zmp(qp, zmp, lifted.zmp_widening, dt);
     }
     if lifted.zmp {
         imitation::release_zmp(qp, zmp);
@@ -1205,6 +1223,16 @@ fn solve_lifting(
         && imitation::release_com_height(mode, &params.qp, qp)
     {
         lifted.com_height = true;
+        s = ws.solve(qp, &params.solver);
+        *iterations += s.iterations;
+    }
+    if s.status != Status::Optimal
+        && !lifted.zmp
+        && lifted.zmp_widening == 0.0
+        && let Some(margin) = params.qp.zmp_margin.filter(|m| *m > 0.0)
+        && imitation::widen_zmp(qp, zmp, margin, dt)
+    {
+        lifted.zmp_widening = margin;
         s = ws.solve(qp, &params.solver);
         *iterations += s.iterations;
     }

@@ -261,6 +261,7 @@ pub fn csv_header() -> String {
         "relaxed",
         "com_height_released",
         "zmp_released",
+        "zmp_widening",
         "loaded_r",
         "loaded_l",
         "tick_ns",
@@ -366,6 +367,7 @@ pub fn write_csv_to(out: &mut impl Write, runs: &[Run]) -> std::io::Result<usize
             put(f64::from(u8::from(t.relaxed)));
             put(f64::from(u8::from(t.com_height_released)));
             put(f64::from(u8::from(t.zmp_released)));
+            put(t.zmp_widening);
             put(f64::from(u8::from(t.loaded[0])));
             put(f64::from(u8::from(t.loaded[1])));
             put(t.tick_ns as f64);
