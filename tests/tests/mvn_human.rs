@@ -6,7 +6,7 @@ use walkmimic_core::human::mvn::{MvnParts, from_mvn};
 use walkmimic_core::human::rot::{self, Mat3};
 use walkmimic_core::human::{
     DOFS, HumanError, Segment, VelocitySource, knee_flexion_from_points,
-    leg_angles_from_orientations, leg_orientations_from_angles,
+    leg_angles_from_orientations, leg_line_abduction, leg_orientations_from_angles,
 };
 use walkmimic_core::model::{HumanDof, Side};
 use walkmimic_core::mvn::{CenterOfMass, JointAngleItem, LinearItem, PoseItem};
@@ -337,4 +337,72 @@ fn segment_ids_and_names_agree_with_the_protocol_sheet() {
     assert_eq!(Segment::from_id(24), None);
     assert_eq!(Segment::RightUpperLeg.id(), 16);
     assert_eq!(Segment::LeftToe.name(), "LeftToe");
+}
+
+proptest! {
+    #[test]
+    fn the_leg_line_abduction_is_the_roll_first_hip_that_reaches_the_ankle(
+        yaw in -3.0f64..3.0,
+        tilt in -0.2f64..0.2,
+        roll in -0.4f64..0.4,
+        pitch in -0.8f64..0.8,
+        knee in 0.0f64..1.5,
+        left in proptest::bool::ANY,
+    ) {
+        // A robot leg: hip roll about the pelvis's forward axis first, then
+        // the pitch and the knee in the leg's own plane. Whatever the
+        // pitch and knee, the line from the hip to the ankle has the roll
+        // as its abduction (sign: away from the midline).
+        let side = if left { Side::Left } else { Side::Right };
+        let sigma = if left { 1.0 } else { -1.0 };
+        let pelvis = rot::mat_mul(&rot::rz(yaw), &rot::ry(tilt));
+        let hip = [0.3, -0.2, 0.95];
+        // thigh 0.45 m, shank 0.42 m, in the leg plane (x forward, z up)
+        let (t, sh) = (0.45, 0.42);
+        let in_plane = [
+            -t * pitch.sin() - sh * (pitch - knee).sin(),
+            0.0,
+            -t * pitch.cos() - sh * (pitch - knee).cos(),
+        ];
+        let r = rot::mat_mul(&pelvis, &rot::rx(sigma * roll));
+        let d = [0, 1, 2].map(|i| r[i][0] * in_plane[0] + r[i][1] * in_plane[1] + r[i][2] * in_plane[2]);
+        let ankle = [hip[0] + d[0], hip[1] + d[1], hip[2] + d[2]];
+        let a = leg_line_abduction(side, &pelvis, hip, ankle).expect("the line points down");
+        prop_assert!((a - roll).abs() < 1e-9, "{a} vs {roll}");
+    }
+}
+
+#[test]
+fn the_leg_line_differs_from_the_thigh_by_the_knees_frontal_angle() {
+    // A knee-in (valgus) leg: the thigh abducted 4 deg, the shank coming
+    // back 8 deg towards the midline. The thigh's abduction is +4 deg; the
+    // hip-to-ankle line (equal segment lengths) points straight down.
+    let pelvis = rot::rz(0.3);
+    let (abd, valgus) = (4f64.to_radians(), 8f64.to_radians());
+    for (side, sigma) in [(Side::Left, 1.0), (Side::Right, -1.0)] {
+        let hip = [0.0, 0.0, 1.0];
+        let thigh = [0.0, sigma * 0.45 * abd.sin(), -0.45 * abd.cos()];
+        let shank_a = abd - valgus;
+        let shank = [0.0, sigma * 0.45 * shank_a.sin(), -0.45 * shank_a.cos()];
+        let w = rot::mat_mul(&pelvis, &rot::rx(0.0));
+        let local = [
+            thigh[0] + shank[0],
+            thigh[1] + shank[1],
+            thigh[2] + shank[2],
+        ];
+        let d = [0, 1, 2].map(|i| w[i][0] * local[0] + w[i][1] * local[1] + w[i][2] * local[2]);
+        let ankle = [hip[0] + d[0], hip[1] + d[1], hip[2] + d[2]];
+        let a = leg_line_abduction(side, &pelvis, hip, ankle).expect("points down");
+        assert!(
+            (a - (abd - valgus / 2.0)).abs() < 1e-3,
+            "{side:?}: {:.2} deg",
+            a.to_degrees()
+        );
+        // a line that does not point down has no abduction
+        assert_eq!(
+            leg_line_abduction(side, &pelvis, hip, [0.0, 0.0, 1.2]),
+            None
+        );
+        assert_eq!(leg_line_abduction(side, &pelvis, hip, hip), None);
+    }
 }

@@ -799,3 +799,32 @@ fn builtin_strikes_and_foot_offs_match_the_walks_own_events() {
         }
     }
 }
+
+#[test]
+fn a_step_splits_along_and_across_the_stride() {
+    // Two steps of a person walking 4 deg to the left of the support
+    // foot's axis: each 0.7 m along the walk and 0.15 m to its side,
+    // alternately. Across the foot's axis the left step would be 0.15 +
+    // 0.05 m wide and the right one 0.15 - 0.05; across the stride both
+    // are 0.15.
+    use walkmimic_core::pattern::footprints::{STRIDE_MIN_STEP, walking_frame};
+    let eps = 4f64.to_radians();
+    let turn = |v: [f64; 2]| {
+        [
+            v[0] * eps.cos() - v[1] * eps.sin(),
+            v[0] * eps.sin() + v[1] * eps.cos(),
+        ]
+    };
+    let a = [1.0, 0.0];
+    let (left, right) = (turn([0.7, 0.15]), turn([0.7, -0.15]));
+    assert!((left[1] - 0.199).abs() < 1e-3, "{left:?}");
+    let (s, w) = walking_frame(left, right, a).expect("a stride");
+    assert!((s - 0.7).abs() < 1e-9 && (w - 0.15).abs() < 1e-9, "{s} {w}");
+    let (s, w) = walking_frame(right, left, a).expect("a stride");
+    assert!((s - 0.7).abs() < 1e-9 && (w + 0.15).abs() < 1e-9, "{s} {w}");
+    // the first step from standing (the support foot's step is its
+    // standing offset), a step on the spot and a step back: no stride
+    assert_eq!(walking_frame(left, [0.0, -0.226], a), None);
+    assert_eq!(walking_frame([STRIDE_MIN_STEP / 2.0, 0.2], right, a), None);
+    assert_eq!(walking_frame([-0.3, 0.2], [-0.3, -0.2], a), None);
+}

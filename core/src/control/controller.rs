@@ -17,7 +17,8 @@ use crate::human::HumanSample;
 use crate::kinematics::{Data, Pose};
 use crate::model::Side;
 use crate::pattern::{
-    FootYaw, Pattern, PatternError, PatternOutput, PatternParams, Stance, StepLimit, Swing,
+    Abduction, FootYaw, Pattern, PatternError, PatternOutput, PatternParams, Stance, StepLimit,
+    Swing,
 };
 use crate::robot::{MODEL, NQ, NV, ROBOT};
 
@@ -64,6 +65,8 @@ impl ControllerParams {
             pattern: PatternParams {
                 walk_in: ROBOT_WALK_IN,
                 foot_yaw: FootYaw::Turning,
+                abduction: Abduction::LegLine,
+                lateral_from_stride: true,
                 ..PatternParams::DEFAULT
             },
             limit_steps: true,

@@ -565,6 +565,34 @@ pub fn leg_orientations_from_angles(
     (thigh, shank, foot)
 }
 
+/// Abduction (rad, positive away from the midline) of the line from the
+/// hip joint centre to the ankle joint centre of `side`, in the frontal
+/// plane of the pelvis (`pelvis` the pelvis's anatomical orientation):
+/// `atan2(σ d_y, −d_z)` with `d` the hip-to-ankle vector in pelvis axes
+/// (σ as in the [module docs](self)). For a leg whose knee bends in the
+/// leg's own plane behind a roll-first hip (TORO's: hip roll, then pitch)
+/// this is the hip roll that puts the ankle where the line points,
+/// whatever the hip and knee flexion. It differs from the thigh's
+/// [`HumanDof::HipAbduction`] by the knee's frontal-plane angle (varus or
+/// valgus), which such a robot knee does not have. `None` if the points
+/// coincide or the line does not point down.
+pub fn leg_line_abduction(
+    side: Side,
+    pelvis: &rot::Mat3,
+    hip: [f64; 3],
+    ankle: [f64; 3],
+) -> Option<f64> {
+    let sigma = match side {
+        Side::Left => 1.0,
+        Side::Right => -1.0,
+    };
+    let w = rot::sub(ankle, hip);
+    rot::unit(w)?;
+    // pelvis axes: d = Rᵀ w
+    let d = [0, 1, 2].map(|k| pelvis[0][k] * w[0] + pelvis[1][k] * w[1] + pelvis[2][k] * w[2]);
+    (-d[2] > 1e-6).then(|| libm::atan2(sigma * d[1], -d[2]))
+}
+
 /// Knee flexion (rad) from three joint centres: the angle between the thigh
 /// (knee to hip) and the shank (knee to ankle) subtracted from π, so 0 for a
 /// straight leg. Signed with `lateral` (the leg's lateral axis, pointing

@@ -21,8 +21,21 @@
 //! that ends at the strike): a foot that starts as far behind the support
 //! foot as it lands in front travels at most `v_swing T_swing`. (Clamping
 //! the travel from the foot's previous footprint instead lets a short step
-//! make room for a long one, and the steps alternate long and short.) The
-//! lateral offset stays the human's. Unlimited by default
+//! make room for a long one, and the steps alternate long and short.)
+//! The lateral offset is the human's across the support foot's axis, or,
+//! with `stride` (the controller's default), across the person's walking
+//! direction, the direction of the stride that this step and the support
+//! foot's own step make together (their lateral parts cancel):
+//! `d = clamp(s) a + w n` with `(s, w)` the step along and across the
+//! stride ([`walking_frame`]) and `n` the support foot's leftward axis.
+//! A person walks a few degrees off their pelvis heading (3-4 deg on the
+//! dataset-1/2 walks), which the footprint yaws follow: across the support
+//! foot's axis a 0.7 m human step has 4-5 cm of that in it, and kept
+//! beside a step clamped to 0.21 m it turned the robot's walk 13-17 deg
+//! crabwise. Whatever the offset, the foot stays on its own side of the
+//! support foot, at least [`StepLimit::min_width`] across its axis (the
+//! right-turn recording has a left step landing 0.15 m to the right of the
+//! right foot: crossed legs). Unlimited by default
 //! ([`StepLimit::NONE`]): the footprints are then the human's scaled to the
 //! robot.
 //! The first footprints (at the first sample) are the marionette's soles
@@ -55,12 +68,22 @@ pub struct StepLimit {
     /// Largest mean forward speed `v_swing` of a swinging foot relative to
     /// the support foot (m/s; `f64::INFINITY`: unlimited).
     pub swing_speed: f64,
+    /// Least distance (m, centre to centre, across the support foot's
+    /// axis) of a footprint to the side of its support foot it belongs on
+    /// (0: none): the robot's legs do not cross, nor its soles overlap.
+    pub min_width: f64,
 }
+
+/// Least gap (m) between the inner edges of the robot's soles that
+/// [`StepLimit::for_robot`] keeps (its `min_width` is the two soles'
+/// inner half-widths plus this).
+pub const SOLE_GAP: f64 = 0.02;
 
 impl StepLimit {
     /// No limit: the human's footprints, scaled to the robot.
     pub const NONE: StepLimit = StepLimit {
         swing_speed: f64::INFINITY,
+        min_width: 0.0,
     };
 
     /// Peak-to-mean ratio of a swing's forward speed assumed by
@@ -109,11 +132,20 @@ impl StepLimit {
             lever = lever.min(hip[2] - sole[2]);
         }
         let v = omega * lever / Self::PEAK_TO_MEAN;
-        (v.is_finite() && v > 0.0).then_some(StepLimit { swing_speed: v })
+        // inner edges: the right sole's left (y_max), the left sole's right
+        let [r, l] = [robot.legs[0].sole, robot.legs[1].sole];
+        let min_width = (r.y_max - l.y_min + SOLE_GAP).max(0.0);
+        (v.is_finite() && v > 0.0).then_some(StepLimit {
+            swing_speed: v,
+            min_width,
+        })
     }
 
     /// Whether the parameter is valid (positive, possibly infinite).
     pub fn check(&self) -> Result<(), (&'static str, f64)> {
+        if !(self.min_width.is_finite() && self.min_width >= 0.0) {
+            return Err(("step_limit.min_width", self.min_width));
+        }
         if self.swing_speed > 0.0 && !self.swing_speed.is_nan() {
             Ok(())
         } else {
@@ -318,7 +350,10 @@ pub fn unwrap_near(a: f64, near: f64) -> f64 {
 /// The footprint of foot `f` striking at `t` while `support` stands
 /// (see the [module docs](self)); `prev_yaw` is `f`'s previous yaw, if
 /// any, and `swing_time` the single support that ends at `t`, if known
-/// (the step limit applies only with it).
+/// (the step limit applies only with it). With `stride`, a limited step's
+/// lateral offset is taken across the person's walking direction (see
+/// the [module docs](self)).
+#[allow(clippy::too_many_arguments)]
 pub fn next_footprint(
     h: &History,
     f: Side,
@@ -327,6 +362,7 @@ pub fn next_footprint(
     prev_yaw: Option<f64>,
     swing_time: Option<f64>,
     limit: &StepLimit,
+    stride: bool,
 ) -> Option<Footprint> {
     let m = marionette_at(h, t)?;
     let (i, j) = (f.index(), support.side.index());
@@ -335,9 +371,38 @@ pub fn next_footprint(
         let reach = 0.5 * limit.swing_speed * ts.max(0.0);
         if reach.is_finite() {
             let a = [libm::cos(support.yaw), libm::sin(support.yaw)];
-            let fwd = a[0] * d[0] + a[1] * d[1];
-            let clamped = fwd.clamp(-reach, reach);
-            d = [d[0] + (clamped - fwd) * a[0], d[1] + (clamped - fwd) * a[1]];
+            // the support foot's own step: its strike, this foot standing
+            // (within the history: older, the first sample would stand in)
+            let kept = h.get(0).is_some_and(|s0| s0.time <= support.time);
+            let walked = if stride && kept {
+                marionette_at(h, support.time).and_then(|p| {
+                    let e = [p.sole[j][0] - p.sole[i][0], p.sole[j][1] - p.sole[i][1]];
+                    walking_frame(d, e, a)
+                })
+            } else {
+                None
+            };
+            d = match walked {
+                Some((s, w)) => {
+                    let n = [-a[1], a[0]];
+                    let s = s.clamp(-reach, reach);
+                    [s * a[0] + w * n[0], s * a[1] + w * n[1]]
+                }
+                None => {
+                    let fwd = a[0] * d[0] + a[1] * d[1];
+                    let clamped = fwd.clamp(-reach, reach);
+                    [d[0] + (clamped - fwd) * a[0], d[1] + (clamped - fwd) * a[1]]
+                }
+            };
+            // the foot stays on its own side, `min_width` out
+            let n = [-a[1], a[0]];
+            let lat = n[0] * d[0] + n[1] * d[1];
+            let w = limit.min_width;
+            let kept = match f {
+                Side::Left => lat.max(w),
+                Side::Right => lat.min(-w),
+            };
+            d = [d[0] + (kept - lat) * n[0], d[1] + (kept - lat) * n[1]];
         }
     }
     Some(Footprint {
@@ -347,6 +412,27 @@ pub fn next_footprint(
         time: t,
     })
 }
+
+/// The step `d` split along and across the person's walking direction,
+/// that of the stride `d + e` (`e` the step before it): `(s, w)` with `s`
+/// the forward and `w` the leftward part. `None` unless both steps go
+/// forward along `a` (the support foot's axis) by at least
+/// [`STRIDE_MIN_STEP`]: the first step after standing, a step back or on
+/// the spot keep the support foot's axes.
+pub fn walking_frame(d: [f64; 2], e: [f64; 2], a: [f64; 2]) -> Option<(f64, f64)> {
+    let fwd = |v: [f64; 2]| v[0] * a[0] + v[1] * a[1];
+    if fwd(d) < STRIDE_MIN_STEP || fwd(e) < STRIDE_MIN_STEP {
+        return None;
+    }
+    let st = [d[0] + e[0], d[1] + e[1]];
+    let n = libm::sqrt(st[0] * st[0] + st[1] * st[1]);
+    let u = [st[0] / n, st[1] / n];
+    Some((u[0] * d[0] + u[1] * d[1], u[0] * d[1] - u[1] * d[0]))
+}
+
+/// Least forward length (m) of each of two steps that make a stride for
+/// [`walking_frame`].
+pub const STRIDE_MIN_STEP: f64 = 0.1;
 
 /// The initial footprint of `f` at `t`: the marionette's sole with its base
 /// at the human pelvis.

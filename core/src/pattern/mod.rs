@@ -79,9 +79,9 @@ pub use preview::{PREVIEW, PreviewParams};
 pub use stance::{Stance, StanceChange, StanceParams};
 pub use zmp::ZmpParams;
 
-use crate::human::{HumanSample, Segment, rot};
+use crate::human::{HumanSample, Segment, dof_index, rot};
 use crate::kinematics::{self, Data, KinematicsError, Pose};
-use crate::model::{Model, RobotInfo, Side, SoleRect};
+use crate::model::{HumanDof, Model, RobotInfo, Side, SoleRect};
 use footprints::{History, MarionetteSample};
 use nalgebra::{Rotation3, SVector, Translation3};
 use preview::{CartTable, PreviewGains};
@@ -145,6 +145,36 @@ pub struct PatternParams {
     /// Where the footprints' yaws come from (default
     /// [`FootYaw::Heading`]; the controller sets [`FootYaw::Turning`]).
     pub foot_yaw: FootYaw,
+    /// Which human hip abduction the robot's hip roll follows (default
+    /// [`Abduction::Thigh`]; the controller sets [`Abduction::LegLine`]).
+    pub abduction: Abduction,
+    /// Whether a step the step limit shortens takes its lateral offset
+    /// across the person's walking direction (their stride's) rather than
+    /// across the support foot's axis (default false; the controller sets
+    /// true; see [`footprints`]).
+    pub lateral_from_stride: bool,
+}
+
+/// Which human hip abduction the robot's hip roll (and so the marionette's
+/// feet, the footprints' lateral offsets) follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Abduction {
+    /// The thigh's, [`HumanDof::HipAbduction`](crate::model::HumanDof)
+    /// (anatomical).
+    Thigh,
+    /// The hip-to-ankle line's ([`crate::human::leg_line_abduction`]), when
+    /// the sample has the thigh segment (its origin the hip joint centre);
+    /// else the thigh's. A human knee is not a pure hinge: on the dataset-2
+    /// recordings the thighs stand abducted (mean 1.6 deg right, 3.7 deg
+    /// left) while the ankles come in under the hips (0.09 m apart, hip
+    /// joints 0.129 m), so the thigh angle on a robot leg whose knee only
+    /// flexes put the marionette's feet 0.24-0.31 m (right step) and
+    /// 0.37-0.49 m (left step) apart on dataset-2 walk 1, against the
+    /// robot's own 0.226 m hip spacing. The line keeps the person's step
+    /// width relative to the hips (with [`PatternParams::lateral_from_stride`]
+    /// 0.21/0.22 m there; dataset-1, whose person puts one foot almost
+    /// before the other, 0.11 m).
+    LegLine,
 }
 
 /// Where the footprints' yaws come from.
@@ -162,8 +192,9 @@ pub enum FootYaw {
     /// the right of it on the dataset-1/2 recordings, left 3-23 deg; with
     /// them the robot's feet pointed 8-23 deg apart on the straight BVH
     /// walks (5-13 deg now), and aligned on them the robot walked 16-19 deg
-    /// crabwise on every straight walk (the C3D walk too; 5-17 deg now, the
-    /// rest from the marionette's hip roll). Whole recordings, kinematic
+    /// crabwise on every straight walk (the C3D walk too; 5-17 deg with
+    /// these yaws, within 1 deg since [`Abduction::LegLine`] and
+    /// [`PatternParams::lateral_from_stride`]). Whole recordings, kinematic
     /// plant: balanced 99.8/92.9/93.8/89.6/87.0/96.5 % (99.5/86.4/90.2/
     /// 78.5/73.2/94.7 with the headings), knee mu 0.284/0.471/0.296/0.310/
     /// 0.413/0.301 (0.305/0.548/0.534/0.415/0.451/0.313). A foot's turn
@@ -205,6 +236,8 @@ impl PatternParams {
         walk_in: 0.0,
         stance_width: 0.0,
         foot_yaw: FootYaw::Heading,
+        abduction: Abduction::Thigh,
+        lateral_from_stride: false,
     };
 }
 
@@ -390,7 +423,7 @@ fn check_finite(field: InputField, v: &[f64]) -> Result<(), InputError> {
     }
 }
 
-fn validate(s: &HumanSample) -> Result<InputSample, InputError> {
+fn validate(s: &HumanSample, abduction: Abduction) -> Result<InputSample, InputError> {
     check_finite(InputField::Time, &[s.time])?;
     for side in Side::BOTH {
         let i = side.index();
@@ -415,9 +448,25 @@ fn validate(s: &HumanSample) -> Result<InputSample, InputError> {
     if norm < 0.5 {
         return Err(InputError::DegenerateOrientation { norm });
     }
+    let mut legs = s.legs;
+    if abduction == Abduction::LegLine {
+        let r = rot::quat_to_mat(q.map(|v| v / norm));
+        for side in Side::BOTH {
+            let thigh = Segment::upper_leg(side);
+            let hip = s.segment(thigh).position;
+            if !s.has_segment(thigh) || hip.iter().any(|v| !v.is_finite()) {
+                continue;
+            }
+            if let Some(a) =
+                crate::human::leg_line_abduction(side, &r, hip, s.feet[side.index()].position)
+            {
+                legs[side.index()][dof_index(HumanDof::HipAbduction)] = a;
+            }
+        }
+    }
     Ok(InputSample {
         time: s.time,
-        legs: s.legs,
+        legs,
         pelvis_q: q.map(|v| v / norm),
         pelvis_p: pelvis.position,
         feet: [s.feet[0].position, s.feet[1].position],
@@ -718,7 +767,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         // 1. Input.
         let status = match self.new_in {
             Some(n) if sample.time == n.time => InputStatus::Held,
-            _ => match validate(sample) {
+            _ => match validate(sample, self.params.abduction) {
                 Err(e) => InputStatus::Rejected(e),
                 Ok(inp) => match self.new_in {
                     Some(n) if inp.time < n.time => {
@@ -979,6 +1028,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                         prev_f.map(|p| p.yaw),
                         swung.map(|ph| c.time - ph.t_start),
                         &self.params.step_limit,
+                        self.params.lateral_from_stride,
                     );
                     if let Some(fp) = fp.as_mut() {
                         // the person's heading, continuous with the last
