@@ -282,7 +282,7 @@ pub fn csv_header() -> String {
 
 /// Number of columns of [`csv_header`].
 pub fn csv_columns() -> usize {
-    5 + 2 * NQ + 50
+    5 + 2 * NQ + 51
 }
 
 /// The axis-aligned extent `[x_min, x_max, y_min, y_max]` of the support
