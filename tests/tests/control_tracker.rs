@@ -307,3 +307,40 @@ fn saturated_knee_tracking_is_smooth() {
         "largest tick-to-tick joint velocity change {worst} rad/s"
     );
 }
+
+#[test]
+fn a_command_changed_after_the_tracker_is_where_it_continues() {
+    // The host's shaper may hold a joint back (acceleration limit); told
+    // so, the tracker starts the next tick from what was commanded, and its
+    // feedback brings the joint back to the standing pose.
+    let mut t = tracker(Mode::Imitation, 0.95);
+    let q0 = *t.q();
+    let frame = standing_frame(&t);
+    let knee = ROBOT.legs[0].knee;
+    let mut sent = q0;
+    sent[knee] += 0.01;
+    sent[0] = f64::NAN; // kept the tracker's
+    sent[1] = 1e3; // out of range: clamped into the limits
+    t.commanded(&sent);
+    assert_eq!(t.q()[knee], q0[knee] + 0.01);
+    assert_eq!(t.q()[0], q0[0]);
+    assert_eq!(t.q()[1], MODEL.joints[1].limits.upper);
+    // the same command again changes nothing
+    let before = *t.q();
+    t.commanded(&before);
+    assert_eq!(*t.q(), before);
+    // from there, back to standing
+    let mut restored = before;
+    restored[1] = q0[1];
+    t.commanded(&restored);
+    for _ in 0..1000 {
+        let m = Measurement {
+            q: *t.q(),
+            zmp: ZmpSource::None,
+        };
+        let (_, r) = t.step(&frame, &m).expect("tick");
+        assert!(!r.fallback, "{:?}", r.status);
+    }
+    let off = (t.q()[knee] - q0[knee]).abs();
+    assert!(off < 1e-3, "knee {off} rad off after 1 s");
+}

@@ -183,14 +183,6 @@ fn quality(e: &E2e) {
         "{}: the robot took {steps} steps, the person {}",
         e.name, e.strikes
     );
-    let within = r["zmp_within_2cm_ticks"].as_f64().unwrap() / r["zmp_ticks"].as_f64().unwrap();
-    assert!(
-        within >= 0.9,
-        "{}: measured ZMP within 2 cm of the support polygon on {:.1} % of the walking ticks (sim: {:.1} %)",
-        e.name,
-        100.0 * within,
-        100.0 * e.sim_zmp_within
-    );
     let mu = r["knee_mu"].as_f64().unwrap();
     assert!(
         (mu - e.sim_knee_mu).abs() <= 0.1 * e.sim_knee_mu,
@@ -198,6 +190,15 @@ fn quality(e: &E2e) {
         e.name,
         e.sim_knee_mu,
         100.0 * (mu - e.sim_knee_mu) / e.sim_knee_mu
+    );
+    // steps and knee mu first: they hold; the balance does not yet
+    let within = r["zmp_within_2cm_ticks"].as_f64().unwrap() / r["zmp_ticks"].as_f64().unwrap();
+    assert!(
+        within >= 0.9,
+        "{}: measured ZMP within 2 cm of the support polygon on {:.1} % of the walking ticks (sim: {:.1} %)",
+        e.name,
+        100.0 * within,
+        100.0 * e.sim_zmp_within
     );
 }
 
@@ -208,7 +209,7 @@ macro_rules! recordings {
             e2e($file);
         }
         #[test]
-        #[ignore = "walking quality of the controller (steps, balance, knee mu vs sim): being tuned; run with --ignored"]
+        #[ignore = "not met yet: the balance (measured ZMP within 2 cm of the support polygon on 42-62 % of the walking ticks, sim 96-99.5 %); the steps and the knee mu (within 10 % of sim) hold; run with --ignored"]
         fn $quality() {
             quality(&e2e($file));
         }

@@ -379,6 +379,14 @@ impl Controller {
         self.tracker.as_ref()
     }
 
+    /// What the robot was actually commanded this tick (see
+    /// [`Tracker::commanded`]); nothing before [`Controller::init`].
+    pub fn commanded(&mut self, q: &[f64; NQ]) {
+        if let Some(t) = self.tracker.as_mut() {
+            t.commanded(q);
+        }
+    }
+
     /// The pattern generator.
     pub fn pattern(&self) -> &Pattern<NQ, NV> {
         &self.pattern

@@ -544,6 +544,40 @@ impl Tracker {
         &self.q
     }
 
+    /// What the robot was actually commanded this tick, when a safety layer
+    /// after the tracker changed its command (the host's shaper holding a
+    /// joint to its acceleration limit): the next tick starts from it, so
+    /// the tasks' position feedback sees the difference instead of the
+    /// tracker's reference state drifting away from the robot. Joints given
+    /// as NaN keep the tracker's; positions are kept within the limits.
+    /// The joint velocities of the tick (and with them the previous COM
+    /// height rate and centroidal momentum the next tick's rows start
+    /// from) are those of the command; the base keeps the QP's.
+    pub fn commanded(&mut self, q: &[f64; NQ]) {
+        let dt = self.params.qp.dt;
+        let mut changed = false;
+        for (j, &qj) in q.iter().enumerate() {
+            let Some(joint) = MODEL.joints.get(j) else {
+                continue;
+            };
+            if !qj.is_finite() {
+                continue;
+            }
+            let qn = qj.clamp(joint.limits.lower, joint.limits.upper);
+            if qn != self.q[j] {
+                let before = self.q[j] - self.v_prev[6 + j] * dt;
+                self.v_prev[6 + j] = (qn - before) / dt;
+                self.q[j] = qn;
+                changed = true;
+            }
+        }
+        if changed {
+            let v = SVector::from(self.v_prev);
+            self.com_z_velocity_prev = (self.data.j_com.fixed_rows::<1>(2) * v)[0];
+            self.momentum_prev = (self.data.a_g * v).into();
+        }
+    }
+
     /// The reference base placement.
     pub fn base(&self) -> &Pose {
         &self.base

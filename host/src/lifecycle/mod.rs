@@ -57,6 +57,9 @@ pub trait Stepper {
     fn input_rejected(&self) -> bool {
         false
     }
+    /// The command the shaper let through when it differed from the
+    /// step's (see [`Controller::commanded`]).
+    fn commanded(&mut self, _q: &[f64; NQ]) {}
 }
 
 impl Stepper for Controller {
@@ -68,6 +71,9 @@ impl Stepper for Controller {
             self.pattern().last_input(),
             walkmimic_core::pattern::InputStatus::Rejected(_)
         )
+    }
+    fn commanded(&mut self, q: &[f64; NQ]) {
+        Controller::commanded(self, q)
     }
 }
 
@@ -89,6 +95,10 @@ pub struct LifecycleParams {
     pub max_deviation: f64,
     /// Stop when the QP falls back to the safe command.
     pub stop_on_qp_fallback: bool,
+    /// Whether a command the shaper changed is fed back to the controller
+    /// as what the robot was commanded ([`Stepper::commanded`]; default
+    /// true), so it continues from where the robot is sent.
+    pub feed_back_shaped: bool,
 }
 
 impl Default for LifecycleParams {
@@ -100,6 +110,7 @@ impl Default for LifecycleParams {
             double_support_hold: 0.0,
             max_deviation: 0.25,
             stop_on_qp_fallback: true,
+            feed_back_shaped: true,
         }
     }
 }
@@ -647,6 +658,9 @@ impl Supervisor {
                 let (q, s) = self.shape(&o.q_cmd);
                 out.q_cmd = q;
                 out.shaped = s;
+                if s.any() && self.params.feed_back_shaped {
+                    controller.commanded(&q);
+                }
                 for (joint, (&qs, &qc)) in q.iter().zip(&o.q_cmd).enumerate() {
                     let d = (qs - qc).abs();
                     self.counts.max_deviation = self.counts.max_deviation.max(d);
