@@ -209,7 +209,7 @@ macro_rules! recordings {
             e2e($file);
         }
         #[test]
-        #[ignore = "not met yet: the balance (measured ZMP within 2 cm of the support polygon on 42-62 % of the walking ticks, sim 96-99.5 %); the steps and the knee mu (within 10 % of sim) hold; run with --ignored"]
+        #[ignore = "not met yet: the balance (measured ZMP within 2 cm of the support polygon on 42-62 % of the walking ticks, sim 95.7-99.5 %); the steps and the knee mu (within 10 % of sim) hold; run with --ignored"]
         fn $quality() {
             quality(&e2e($file));
         }
