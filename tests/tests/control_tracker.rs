@@ -81,6 +81,19 @@ fn tracker(mode: Mode, com_height: f64) -> Tracker {
     t
 }
 
+/// `ticks` ticks of `frame` with the encoders at the tracker's command;
+/// none falls back.
+fn stand_for(t: &mut Tracker, frame: &PatternFrame, ticks: usize, what: &str) {
+    for _ in 0..ticks {
+        let m = Measurement {
+            q: *t.q(),
+            zmp: ZmpSource::None,
+        };
+        let (_, r) = t.step(frame, &m).expect("tick");
+        assert!(!r.fallback, "{what}: {:?}", r.status);
+    }
+}
+
 #[test]
 fn standing_pose_is_flat_and_balanced() {
     let (base, q) = standing_pose(0.95).unwrap();
@@ -109,14 +122,7 @@ fn standing_still_stays_still() {
         let mut t = tracker(mode, 0.95);
         let q0 = *t.q();
         let frame = standing_frame(&t);
-        for _ in 0..2000 {
-            let m = Measurement {
-                q: *t.q(),
-                zmp: ZmpSource::None,
-            };
-            let (_, r) = t.step(&frame, &m).expect("tick");
-            assert!(!r.fallback, "{mode:?}: {:?}", r.status);
-        }
+        stand_for(&mut t, &frame, 2000, &format!("{mode:?}"));
         let drift = t
             .q()
             .iter()
@@ -333,14 +339,7 @@ fn a_command_changed_after_the_tracker_is_where_it_continues() {
     let mut restored = before;
     restored[1] = q0[1];
     t.commanded(&restored);
-    for _ in 0..1000 {
-        let m = Measurement {
-            q: *t.q(),
-            zmp: ZmpSource::None,
-        };
-        let (_, r) = t.step(&frame, &m).expect("tick");
-        assert!(!r.fallback, "{:?}", r.status);
-    }
+    stand_for(&mut t, &frame, 1000, "after the changed command");
     let off = (t.q()[knee] - q0[knee]).abs();
     assert!(off < 1e-3, "knee {off} rad off after 1 s");
 }
