@@ -364,8 +364,7 @@ proptest! {
             0.0,
             -t * pitch.cos() - sh * (pitch - knee).cos(),
         ];
-        let r = rot::mat_mul(&pelvis, &rot::rx(sigma * roll));
-        let d = [0, 1, 2].map(|i| r[i][0] * in_plane[0] + r[i][1] * in_plane[1] + r[i][2] * in_plane[2]);
+        let d = rot::mat_vec(&rot::mat_mul(&pelvis, &rot::rx(sigma * roll)), in_plane);
         let ankle = [hip[0] + d[0], hip[1] + d[1], hip[2] + d[2]];
         let a = leg_line_abduction(side, &pelvis, hip, ankle).expect("the line points down");
         prop_assert!((a - roll).abs() < 1e-9, "{a} vs {roll}");
@@ -384,13 +383,12 @@ fn the_leg_line_differs_from_the_thigh_by_the_knees_frontal_angle() {
         let thigh = [0.0, sigma * 0.45 * abd.sin(), -0.45 * abd.cos()];
         let shank_a = abd - valgus;
         let shank = [0.0, sigma * 0.45 * shank_a.sin(), -0.45 * shank_a.cos()];
-        let w = rot::mat_mul(&pelvis, &rot::rx(0.0));
-        let local = [
+        let leg = [
             thigh[0] + shank[0],
             thigh[1] + shank[1],
             thigh[2] + shank[2],
         ];
-        let d = [0, 1, 2].map(|i| w[i][0] * local[0] + w[i][1] * local[1] + w[i][2] * local[2]);
+        let d = rot::mat_vec(&pelvis, leg);
         let ankle = [hip[0] + d[0], hip[1] + d[1], hip[2] + d[2]];
         let a = leg_line_abduction(side, &pelvis, hip, ankle).expect("points down");
         assert!(

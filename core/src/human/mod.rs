@@ -452,6 +452,16 @@ pub mod rot {
         m
     }
 
+    /// `m v`.
+    pub fn mat_vec(m: &Mat3, v: [f64; 3]) -> [f64; 3] {
+        [0, 1, 2].map(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
+    }
+
+    /// `mᵀ v`.
+    pub fn mat_tvec(m: &Mat3, v: [f64; 3]) -> [f64; 3] {
+        [0, 1, 2].map(|i| m[0][i] * v[0] + m[1][i] * v[1] + m[2][i] * v[2])
+    }
+
     /// `a b`.
     pub fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
         let mut m = [[0.0; 3]; 3];
@@ -521,6 +531,15 @@ pub mod rot {
     }
 }
 
+/// σ of the [module docs](self): +1 for the left leg, −1 for the right
+/// (the midline is at −Y for the left side, +Y for the right side).
+fn midline_sign(side: Side) -> f64 {
+    match side {
+        Side::Left => 1.0,
+        Side::Right => -1.0,
+    }
+}
+
 /// The six leg angles of `side` from anatomical segment orientations
 /// (pelvis, thigh, shank, foot; see the [module docs](self) for the
 /// convention).
@@ -531,10 +550,7 @@ pub fn leg_angles_from_orientations(
     shank: &rot::Mat3,
     foot: &rot::Mat3,
 ) -> [f64; 6] {
-    let sigma = match side {
-        Side::Left => 1.0,
-        Side::Right => -1.0,
-    };
+    let sigma = midline_sign(side);
     let (hy, hx, hz) = rot::cardan_yxz(&rot::mat_tmul(pelvis, thigh));
     let (ky, _, _) = rot::cardan_yxz(&rot::mat_tmul(thigh, shank));
     let (ay, ax, _) = rot::cardan_yxz(&rot::mat_tmul(shank, foot));
@@ -549,10 +565,7 @@ pub fn leg_orientations_from_angles(
     pelvis: &rot::Mat3,
     angles: &[f64; 6],
 ) -> (rot::Mat3, rot::Mat3, rot::Mat3) {
-    let sigma = match side {
-        Side::Left => 1.0,
-        Side::Right => -1.0,
-    };
+    let sigma = midline_sign(side);
     let [hf, ha, hi, kf, ad, ai] = *angles;
     let hip = rot::mat_mul(
         &rot::mat_mul(&rot::ry(-hf), &rot::rx(sigma * ha)),
@@ -582,15 +595,10 @@ pub fn leg_line_abduction(
     hip: [f64; 3],
     ankle: [f64; 3],
 ) -> Option<f64> {
-    let sigma = match side {
-        Side::Left => 1.0,
-        Side::Right => -1.0,
-    };
     let w = rot::sub(ankle, hip);
     rot::unit(w)?;
-    // pelvis axes: d = Rᵀ w
-    let d = [0, 1, 2].map(|k| pelvis[0][k] * w[0] + pelvis[1][k] * w[1] + pelvis[2][k] * w[2]);
-    (-d[2] > 1e-6).then(|| libm::atan2(sigma * d[1], -d[2]))
+    let d = rot::mat_tvec(pelvis, w);
+    (-d[2] > 1e-6).then(|| libm::atan2(midline_sign(side) * d[1], -d[2]))
 }
 
 /// Knee flexion (rad) from three joint centres: the angle between the thigh

@@ -339,6 +339,12 @@ pub fn mean_pelvis_heading(h: &History, t0: f64, t1: f64) -> Option<f64> {
     (libm::sqrt(sum[0] * sum[0] + sum[1] * sum[1]) > 1e-9).then(|| libm::atan2(sum[1], sum[0]))
 }
 
+/// `a` moved within π of `prev` when there is one ([`unwrap_near`]): a
+/// heading kept continuous with the last.
+pub fn continued(a: f64, prev: Option<f64>) -> f64 {
+    prev.map_or(a, |p| unwrap_near(a, p))
+}
+
 /// `a` moved by a multiple of 2π to be within π of `near`.
 pub fn unwrap_near(a: f64, near: f64) -> f64 {
     let tau = 2.0 * core::f64::consts::PI;
@@ -370,39 +376,28 @@ pub fn next_footprint(
     if let Some(ts) = swing_time {
         let reach = 0.5 * limit.swing_speed * ts.max(0.0);
         if reach.is_finite() {
+            // the support foot's forward and leftward axes
             let a = [libm::cos(support.yaw), libm::sin(support.yaw)];
+            let n = [-a[1], a[0]];
             // the support foot's own step: its strike, this foot standing
             // (within the history: older, the first sample would stand in)
-            let kept = h.get(0).is_some_and(|s0| s0.time <= support.time);
-            let walked = if stride && kept {
-                marionette_at(h, support.time).and_then(|p| {
+            let in_history = h.get(0).is_some_and(|s0| s0.time <= support.time);
+            let walked = (stride && in_history)
+                .then(|| marionette_at(h, support.time))
+                .flatten()
+                .and_then(|p| {
                     let e = [p.sole[j][0] - p.sole[i][0], p.sole[j][1] - p.sole[i][1]];
                     walking_frame(d, e, a)
-                })
-            } else {
-                None
-            };
-            d = match walked {
-                Some((s, w)) => {
-                    let n = [-a[1], a[0]];
-                    let s = s.clamp(-reach, reach);
-                    [s * a[0] + w * n[0], s * a[1] + w * n[1]]
-                }
-                None => {
-                    let fwd = a[0] * d[0] + a[1] * d[1];
-                    let clamped = fwd.clamp(-reach, reach);
-                    [d[0] + (clamped - fwd) * a[0], d[1] + (clamped - fwd) * a[1]]
-                }
-            };
+                });
+            // along and across the support foot, the forward part clamped
+            let (s, w) = walked.unwrap_or((dot2(a, d), dot2(n, d)));
+            let s = s.clamp(-reach, reach);
             // the foot stays on its own side, `min_width` out
-            let n = [-a[1], a[0]];
-            let lat = n[0] * d[0] + n[1] * d[1];
-            let w = limit.min_width;
-            let kept = match f {
-                Side::Left => lat.max(w),
-                Side::Right => lat.min(-w),
+            let w = match f {
+                Side::Left => w.max(limit.min_width),
+                Side::Right => w.min(-limit.min_width),
             };
-            d = [d[0] + (kept - lat) * n[0], d[1] + (kept - lat) * n[1]];
+            d = [s * a[0] + w * n[0], s * a[1] + w * n[1]];
         }
     }
     Some(Footprint {
@@ -420,14 +415,17 @@ pub fn next_footprint(
 /// [`STRIDE_MIN_STEP`]: the first step after standing, a step back or on
 /// the spot keep the support foot's axes.
 pub fn walking_frame(d: [f64; 2], e: [f64; 2], a: [f64; 2]) -> Option<(f64, f64)> {
-    let fwd = |v: [f64; 2]| v[0] * a[0] + v[1] * a[1];
-    if fwd(d) < STRIDE_MIN_STEP || fwd(e) < STRIDE_MIN_STEP {
+    if dot2(a, d) < STRIDE_MIN_STEP || dot2(a, e) < STRIDE_MIN_STEP {
         return None;
     }
     let st = [d[0] + e[0], d[1] + e[1]];
-    let n = libm::sqrt(st[0] * st[0] + st[1] * st[1]);
+    let n = libm::sqrt(dot2(st, st));
     let u = [st[0] / n, st[1] / n];
-    Some((u[0] * d[0] + u[1] * d[1], u[0] * d[1] - u[1] * d[0]))
+    Some((dot2(u, d), dot2([-u[1], u[0]], d)))
+}
+
+fn dot2(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
 }
 
 /// Least forward length (m) of each of two steps that make a stride for

@@ -448,9 +448,10 @@ fn validate(s: &HumanSample, abduction: Abduction) -> Result<InputSample, InputE
     if norm < 0.5 {
         return Err(InputError::DegenerateOrientation { norm });
     }
+    let pelvis_q = q.map(|v| v / norm);
     let mut legs = s.legs;
     if abduction == Abduction::LegLine {
-        let r = rot::quat_to_mat(q.map(|v| v / norm));
+        let r = rot::quat_to_mat(pelvis_q);
         for side in Side::BOTH {
             let thigh = Segment::upper_leg(side);
             let hip = s.segment(thigh).position;
@@ -467,7 +468,7 @@ fn validate(s: &HumanSample, abduction: Abduction) -> Result<InputSample, InputE
     Ok(InputSample {
         time: s.time,
         legs,
-        pelvis_q: q.map(|v| v / norm),
+        pelvis_q,
         pelvis_p: pelvis.position,
         feet: [s.feet[0].position, s.feet[1].position],
         toes: [s.toes[0].position, s.toes[1].position],
@@ -965,9 +966,8 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             if let Some(f) = c.strike
                 && let Some(m) = footprints::marionette_at(h, c.time)
             {
-                let psi = m.heading_angle(f);
                 let r = &mut self.toe_ref[f.index()];
-                *r = Some(r.map_or(psi, |p| footprints::unwrap_near(psi, p)));
+                *r = Some(footprints::continued(m.heading_angle(f), *r));
             }
             self.walked_in = true;
             return Ok(());
@@ -1033,7 +1033,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                     if let Some(fp) = fp.as_mut() {
                         // the person's heading, continuous with the last
                         let r = &mut self.toe_ref[f.index()];
-                        let psi = r.map_or(fp.yaw, |p| footprints::unwrap_near(fp.yaw, p));
+                        let psi = footprints::continued(fp.yaw, *r);
                         if self.params.foot_yaw == FootYaw::Turning
                             && let Some(p) = prev_f
                         {

@@ -112,22 +112,6 @@ fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
     a.map(|v| v * s)
 }
 
-fn mat_vec(m: &Mat3, v: [f64; 3]) -> [f64; 3] {
-    [
-        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
-        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
-        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
-    ]
-}
-
-fn mat_tvec(m: &Mat3, v: [f64; 3]) -> [f64; 3] {
-    [
-        m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
-        m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
-        m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2],
-    ]
-}
-
 fn transpose(m: &Mat3) -> Mat3 {
     [
         [m[0][0], m[1][0], m[2][0]],
@@ -513,13 +497,13 @@ impl Walk {
         let ankle = if pitch < 0.0 {
             // Rolling on the heel.
             let p = self.body.heel_point();
-            let heel = add(fp.ankle, mat_vec(&yaw_rot, p));
-            rot::sub(heel, mat_vec(&foot, p))
+            let heel = add(fp.ankle, rot::mat_vec(&yaw_rot, p));
+            rot::sub(heel, rot::mat_vec(&foot, p))
         } else if pitch > 0.0 {
             // Rolling over the ball, toes flat.
             let p = self.body.ball_point();
-            let ball = add(fp.ankle, mat_vec(&yaw_rot, p));
-            rot::sub(ball, mat_vec(&foot, p))
+            let ball = add(fp.ankle, rot::mat_vec(&yaw_rot, p));
+            rot::sub(ball, rot::mat_vec(&foot, p))
         } else {
             fp.ankle
         };
@@ -545,7 +529,10 @@ impl Walk {
             return prescribed;
         }
         let phase = (t - fp.t_ref) / self.stride;
-        let hip = add(pelvis.origin, mat_vec(&pelvis.rot, self.hip_offset(side)));
+        let hip = add(
+            pelvis.origin,
+            rot::mat_vec(&pelvis.rot, self.hip_offset(side)),
+        );
         let ankle_at = |pitch: f64| self.ball_roll_ankle(fp, pitch);
         // The pitch at which the hip-ankle distance is `l` (clamped to the
         // pitch range).
@@ -586,9 +573,9 @@ impl Walk {
     fn ball_roll_ankle(&self, fp: &Footprint, pitch: f64) -> [f64; 3] {
         let yaw_rot = rot::rz(fp.yaw);
         let p = self.body.ball_point();
-        let ball = add(fp.ankle, mat_vec(&yaw_rot, p));
+        let ball = add(fp.ankle, rot::mat_vec(&yaw_rot, p));
         let foot = rot::mat_mul(&yaw_rot, &rot::ry(pitch));
-        rot::sub(ball, mat_vec(&foot, p))
+        rot::sub(ball, rot::mat_vec(&foot, p))
     }
 
     /// Knee flexion (rad) the supporting leg on `fp` is given at `t`.
@@ -653,7 +640,7 @@ impl Walk {
                 Side::Right => w_right,
                 Side::Left => 1.0 - w_right,
             };
-            let off = mat_vec(&pelvis.rot, self.hip_offset(side));
+            let off = rot::mat_vec(&pelvis.rot, self.hip_offset(side));
             let height_for = |ankle: [f64; 3], knee: f64| {
                 let dx = pelvis.origin[0] + off[0] - ankle[0];
                 let dy = pelvis.origin[1] + off[1] - ankle[1];
@@ -728,7 +715,10 @@ impl Walk {
     /// The angles that put the foot of `side` on footprint `fp` at `t`.
     fn contact_angles(&self, side: Side, fp: &Footprint, t: f64) -> [f64; 6] {
         let pelvis = self.pelvis(t);
-        let hip = add(pelvis.origin, mat_vec(&pelvis.rot, self.hip_offset(side)));
+        let hip = add(
+            pelvis.origin,
+            rot::mat_vec(&pelvis.rot, self.hip_offset(side)),
+        );
         let target = self.contact_target_at(side, fp, t, &pelvis);
         leg_ik(
             side,
@@ -815,14 +805,17 @@ impl Walk {
         u: f64,
     ) -> ([f64; 6], f64) {
         let b = &self.body;
-        let hip = add(pelvis.origin, mat_vec(&pelvis.rot, self.hip_offset(side)));
+        let hip = add(
+            pelvis.origin,
+            rot::mat_vec(&pelvis.rot, self.hip_offset(side)),
+        );
         let wanted = CLEARANCE * (core::f64::consts::PI * u).sin().powi(2) - CLEARANCE_SMOOTH;
         let fk = |angles: &[f64; 6]| {
             let (thigh, shank, foot) =
                 human::leg_orientations_from_angles(side, &pelvis.rot, angles);
             let ankle = add(
-                add(hip, mat_vec(&thigh, [0.0, 0.0, -b.thigh])),
-                mat_vec(&shank, [0.0, 0.0, -b.shank]),
+                add(hip, rot::mat_vec(&thigh, [0.0, 0.0, -b.thigh])),
+                rot::mat_vec(&shank, [0.0, 0.0, -b.shank]),
             );
             (ankle, foot)
         };
@@ -831,20 +824,20 @@ impl Walk {
         let mut toe = toe;
         // Toe tip, by the toe joint.
         let (ankle, foot) = fk(&angles);
-        let ball = add(ankle, mat_vec(&foot, b.ball_point()));
+        let ball = add(ankle, rot::mat_vec(&foot, b.ball_point()));
         let tip = add(
             ball,
-            mat_vec(&rot::mat_mul(&foot, &rot::ry(toe)), b.toe_tip_in_toe()),
+            rot::mat_vec(&rot::mat_mul(&foot, &rot::ry(toe)), b.toe_tip_in_toe()),
         );
         let lift = smooth_positive(wanted - tip[2], CLEARANCE_SMOOTH);
         toe -= lift / horizontal(ball, tip);
         // Ball of the foot, by the ankle.
-        let sole = add(ankle, mat_vec(&foot, b.ball_sole_point()));
+        let sole = add(ankle, rot::mat_vec(&foot, b.ball_sole_point()));
         let lift = smooth_positive(wanted - sole[2], CLEARANCE_SMOOTH);
         angles[4] += lift / horizontal(ankle, sole);
         // Heel, by raising the ankle.
         let (ankle, foot) = fk(&angles);
-        let heel = add(ankle, mat_vec(&foot, b.heel_point()));
+        let heel = add(ankle, rot::mat_vec(&foot, b.heel_point()));
         let lift = smooth_positive(wanted - heel[2], CLEARANCE_SMOOTH);
         if lift > 0.0 {
             angles = leg_ik(
@@ -866,7 +859,10 @@ impl Walk {
         let contact = |i: usize| {
             let fp = fps.get(i).or(fps.first())?;
             let target = self.contact_target_at(side, fp, t, pelvis);
-            let hip = add(pelvis.origin, mat_vec(&pelvis.rot, self.hip_offset(side)));
+            let hip = add(
+                pelvis.origin,
+                rot::mat_vec(&pelvis.rot, self.hip_offset(side)),
+            );
             let angles = leg_ik(
                 side,
                 &self.body,
@@ -937,11 +933,14 @@ impl Walk {
         };
         for side in Side::BOTH {
             let (angles, toe_pitch, target) = self.leg(side, t, &pelvis);
-            let hip = add(pelvis.origin, mat_vec(&pelvis.rot, self.hip_offset(side)));
+            let hip = add(
+                pelvis.origin,
+                rot::mat_vec(&pelvis.rot, self.hip_offset(side)),
+            );
             let (thigh, shank, foot) =
                 human::leg_orientations_from_angles(side, &pelvis.rot, &angles);
-            let knee = add(hip, mat_vec(&thigh, [0.0, 0.0, -b.thigh]));
-            let ankle = add(knee, mat_vec(&shank, [0.0, 0.0, -b.shank]));
+            let knee = add(hip, rot::mat_vec(&thigh, [0.0, 0.0, -b.thigh]));
+            let ankle = add(knee, rot::mat_vec(&shank, [0.0, 0.0, -b.shank]));
             if let Some(target) = target {
                 let miss = rot::norm(rot::sub(ankle, target));
                 if miss.is_nan() || miss > REACH_TOLERANCE {
@@ -952,7 +951,7 @@ impl Walk {
                     });
                 }
             }
-            let ball = add(ankle, mat_vec(&foot, b.ball_point()));
+            let ball = add(ankle, rot::mat_vec(&foot, b.ball_point()));
             let toe = rot::mat_mul(&foot, &rot::ry(toe_pitch));
             put(Segment::upper_leg(side), hip, &thigh);
             put(Segment::lower_leg(side), knee, &shank);
@@ -991,7 +990,7 @@ impl Walk {
         let mut t8 = (pelvis.origin, pelvis.rot);
         let mut head = (pelvis.origin, pelvis.rot);
         for (s, m, len) in chain {
-            pos = add(pos, mat_vec(&below, [0.0, 0.0, len * hgt]));
+            pos = add(pos, rot::mat_vec(&below, [0.0, 0.0, len * hgt]));
             put(s, pos, &m);
             if s == Segment::T8 {
                 t8 = (pos, m);
@@ -1024,12 +1023,18 @@ impl Walk {
             let sg = sigma(side);
             // Right arm back when the right leg is forward (phase 0).
             let flex = if side == Side::Right { -swing } else { swing };
-            let sc = add(t8.0, mat_vec(&t8.1, [0.0, sg * 0.02 * hgt, 0.07 * hgt]));
-            let gh = add(t8.0, mat_vec(&t8.1, [0.0, sg * 0.10 * hgt, 0.07 * hgt]));
+            let sc = add(
+                t8.0,
+                rot::mat_vec(&t8.1, [0.0, sg * 0.02 * hgt, 0.07 * hgt]),
+            );
+            let gh = add(
+                t8.0,
+                rot::mat_vec(&t8.1, [0.0, sg * 0.10 * hgt, 0.07 * hgt]),
+            );
             let r_upper = rot::mat_mul(&t8.1, &rot::ry(-flex));
             let r_fore = rot::mat_mul(&r_upper, &rot::ry(-deg(ELBOW_DEG)));
-            let elbow = add(gh, mat_vec(&r_upper, [0.0, 0.0, -b.upper_arm]));
-            let wrist = add(elbow, mat_vec(&r_fore, [0.0, 0.0, -b.forearm]));
+            let elbow = add(gh, rot::mat_vec(&r_upper, [0.0, 0.0, -b.upper_arm]));
+            let wrist = add(elbow, rot::mat_vec(&r_fore, [0.0, 0.0, -b.forearm]));
             put(shoulder, sc, &t8.1);
             put(upper, gh, &r_upper);
             put(fore, elbow, &r_fore);
@@ -1047,7 +1052,7 @@ impl Walk {
                 mass::HAND,
                 add(
                     wrist,
-                    mat_vec(&r_fore, [0.0, 0.0, -mass::HAND_COM * 0.108 * hgt]),
+                    rot::mat_vec(&r_fore, [0.0, 0.0, -mass::HAND_COM * 0.108 * hgt]),
                 ),
             );
         }
@@ -1055,7 +1060,7 @@ impl Walk {
         add_mass(mass::TRUNK, scale(add(pelvis.origin, mid_shoulder), 0.5));
         add_mass(
             mass::HEAD_NECK,
-            add(head.0, mat_vec(&head.1, [0.0, 0.0, 0.04 * hgt])),
+            add(head.0, rot::mat_vec(&head.1, [0.0, 0.0, 0.04 * hgt])),
         );
         Ok(Kinematics {
             segments: seg,
@@ -1092,7 +1097,7 @@ pub(crate) fn leg_ik(
 ) -> [f64; 6] {
     let sg = sigma(side);
     let (lt, ls) = (body.thigh, body.shank);
-    let r = mat_tvec(foot, rot::sub(hip, ankle));
+    let r = rot::mat_tvec(foot, rot::sub(hip, ankle));
     let n2 = rot::dot(r, r);
     let cos_k = ((n2 - lt * lt - ls * ls) / (2.0 * lt * ls)).clamp(-1.0, 1.0);
     let knee = cos_k.acos();
