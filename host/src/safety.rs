@@ -50,11 +50,12 @@
 //! gives another (`walkmimic run --max-acceleration`).
 use walkmimic_core::robot::{MODEL, NQ};
 
-/// Default joint acceleration limit (rad/s²) for every joint. URDFs have
-/// none; 100 rad/s² is within what a humanoid leg drive delivers unloaded
-/// and above the peak joint accelerations of human walking (knee about
-/// 60 rad/s² at normal speed).
-pub const DEFAULT_ACCELERATION: f64 = 100.0;
+/// Default joint acceleration limit (rad/s²) for every joint: the
+/// controller's own
+/// ([`DEFAULT_JOINT_ACCELERATION`](walkmimic_core::control::imitation::DEFAULT_JOINT_ACCELERATION),
+/// which the imitation QP bounds its command to).
+pub const DEFAULT_ACCELERATION: f64 =
+    walkmimic_core::control::imitation::DEFAULT_JOINT_ACCELERATION;
 
 /// One joint's limits.
 #[derive(Clone, Copy, Debug, PartialEq)]

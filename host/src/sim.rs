@@ -77,6 +77,8 @@ impl TickRecord {
             com_height_released: false,
             zmp_released: false,
             zmp_widening: 0.0,
+            com_relaxed: false,
+            acceleration_scale: 1.0,
             loaded: [false; 2],
             tick_ns: 0,
         }
@@ -145,6 +147,11 @@ pub struct TickRecord {
     /// How far (m) the ZMP rows' edges were moved outward this tick (their
     /// margin, when it was spent).
     pub zmp_widening: f64,
+    /// Whether the COM x/y rows became a cost this tick.
+    pub com_relaxed: bool,
+    /// The factor the joint acceleration bounds were widened by this tick
+    /// (1: they held; `∞`: dropped).
+    pub acceleration_scale: f64,
     /// Which feet the robot's sensors find loaded (normal force above
     /// 10 N; both `false` without force sensing).
     pub loaded: [bool; 2],
@@ -374,6 +381,8 @@ pub fn simulate_on<J: JointInterface>(
             rec.com_height_released = r.com_height_released;
             rec.zmp_released = r.zmp_released;
             rec.zmp_widening = r.zmp_widening;
+            rec.com_relaxed = r.com_relaxed;
+            rec.acceleration_scale = r.acceleration_scale;
             for (i, (&c, &cp)) in rec.contact.iter().zip(&contact_prev).enumerate() {
                 if c && !cp {
                     steps[i] += 1;

@@ -68,13 +68,13 @@ fn assert_safe(name: &str, r: &SimResult) {
     // Infeasible QPs are handled (lifted COM-height row, relaxed
     // equalities) and reported; none falls back to the safe command.
     assert_eq!(m.qp_failures, 0, "{what}: QP failures");
-    // Bounded time: the worst tick runs three capped solves that fail (the
-    // COM-height row lifted, the ZMP margin spent, the ZMP rows lifted)
-    // and a short one; with the library's 500-iteration cap such ticks ran
-    // 1 000 iterations, 2.4 ms.
+    // Bounded time: a tick runs at most TRACKER_MAX_SOLVES capped solves
+    // (the fallback ladder and the relaxations); with the library's
+    // 500-iteration cap a tick once ran 1 000 iterations, 2.4 ms.
     let cap = walkmimic_core::control::TRACKER_MAX_ITER;
+    let solves = walkmimic_core::control::TRACKER_MAX_SOLVES;
     assert!(
-        m.qp_iterations_max <= 4 * cap,
+        m.qp_iterations_max <= solves * cap,
         "{what}: a tick ran {} QP iterations",
         m.qp_iterations_max
     );
@@ -193,18 +193,22 @@ fn the_commanded_zmp_keeps_its_margin_whenever_the_zmp_rows_hold() {
 #[test]
 fn balance_holds_on_most_ticks_of_the_steady_walks() {
     // Not yet the whole requirement (the ignored test below), but what the
-    // ZMP rows and the step limit reach now, held as a floor: the measured
-    // ZMP of the kinematic plant is at least 1 cm inside the support
-    // polygon on this share of the steady walking ticks (imitation).
+    // ZMP rows, the step limit and the acceleration-bounded QP reach now,
+    // held as a floor: the measured ZMP of the kinematic plant is at least
+    // 1 cm inside the support polygon on this share of the steady walking
+    // ticks (imitation; measured 100.0, 99.9, 98.3, 99.6, 99.9, 98.5 and
+    // 92.9 %).
     for (name, rec, floor) in [
-        ("built-in walk".to_string(), builtin_walk(), 0.985),
-        (RECORDINGS[0].to_string(), load(RECORDINGS[0]), 0.95),
-        (RECORDINGS[1].to_string(), load(RECORDINGS[1]), 0.85),
-        (RECORDINGS[5].to_string(), load(RECORDINGS[5]), 0.80),
+        ("built-in walk".to_string(), builtin_walk(), 0.995),
+        (RECORDINGS[0].to_string(), load(RECORDINGS[0]), 0.98),
+        (RECORDINGS[1].to_string(), load(RECORDINGS[1]), 0.95),
+        (RECORDINGS[2].to_string(), load(RECORDINGS[2]), 0.98),
+        (RECORDINGS[5].to_string(), load(RECORDINGS[5]), 0.98),
         // the 180° turn: the foot sensors' wrenches come in sole axes, so
         // the plant's heading, which drifts from the controller's on a
         // turn, does not leak into the measured ZMP (38 % with world axes)
-        (RECORDINGS[3].to_string(), load(RECORDINGS[3]), 0.55),
+        (RECORDINGS[3].to_string(), load(RECORDINGS[3]), 0.95),
+        (RECORDINGS[4].to_string(), load(RECORDINGS[4]), 0.88),
     ] {
         let r = sim(&rec, SimOptions::new(Mode::Imitation));
         let share = balanced_share(&r);
@@ -217,7 +221,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but a few ticks with the ZMP on the polygon edge, their margin spent), dataset-1 98.3 %, dataset-2 walk 1 96.0 %, walk 2 95.9 %, turn left 93.0 %, turn right 82.9 %, C3D 98.3 %; conventional 65-98 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but its closest tick 9 mm inside), dataset-1 99.9 %, dataset-2 walk 1 98.3 %, walk 2 99.6 %, turn left 98.5 %, turn right 92.9 %, C3D 99.9 %; conventional 68-98 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {
@@ -251,7 +255,7 @@ fn table_one_body_orientation_on_the_builtin_walk() {
 }
 
 #[test]
-#[ignore = "not met yet: COM height range 3.7 cm on the built-in walk (imitation); a range under 2 cm costs knee mu about 0.37 (QpParams::w_com_height)"]
+#[ignore = "not met yet: COM height range 3.8 cm on the built-in walk (imitation); a range under 2 cm costs knee mu about 0.37 (QpParams::w_com_height)"]
 fn table_one_com_height_range() {
     let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
     let range = r.metrics.com_height_range();
@@ -259,11 +263,17 @@ fn table_one_com_height_range() {
 }
 
 #[test]
-#[ignore = "not met yet: the largest jump is 0.459 rad/s with the buffer and 1.841 rad/s without (0.25 of it; a fifth asked): one tick of the built-in walk's closing step (11.28 s), where the person's knee is still at 57 deg as the landing phase starts, the landing asks the knee to straighten at its velocity limit and the QP, out of room even with the ZMP margin spent, lifts its ZMP rows; every other tick's jump is at most 0.33 rad/s (4.20 s)"]
+#[ignore = "not met yet: the buffer alone (both runs without the QP's acceleration bounds, which by themselves hold the jumps to 0.217 rad/s with the buffer and 0.100 without): the largest jump is 0.459 rad/s with the buffer and 1.841 rad/s without (0.25 of it; a fifth asked): one tick of the built-in walk's closing step (11.28 s), where the person's knee is still at 57 deg as the landing phase starts, the landing asks the knee to straighten at its velocity limit and the QP, out of room even with the ZMP margin spent, lifts its ZMP rows; every other tick's jump is at most 0.33 rad/s (4.20 s)"]
 fn the_activation_buffer_removes_the_joint_velocity_jumps() {
+    // The buffer on its own: the QP's joint acceleration bounds
+    // (QpParams::acceleration_max) hold every tick's change to 0.1 rad/s
+    // wherever they are feasible, with the buffer or without (with them:
+    // 0.217 rad/s with the buffer, one tick whose bounds were widened, and
+    // 0.100 without), so both runs here go without them.
     let rec = builtin_walk();
-    let with = sim(&rec, SimOptions::new(Mode::Imitation));
     let mut options = SimOptions::new(Mode::Imitation);
+    options.controller.tracker.qp.acceleration_max = None;
+    let with = sim(&rec, options);
     options.controller.tracker.switch_duration = 1e-9;
     let without = sim(&rec, options);
     let (a, b) = (

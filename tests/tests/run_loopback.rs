@@ -191,7 +191,7 @@ fn quality(e: &E2e) {
         e.sim_knee_mu,
         100.0 * (mu - e.sim_knee_mu) / e.sim_knee_mu
     );
-    // steps and knee mu first: they hold; the balance does not yet
+    // steps, knee mu, then the balance
     let within = r["zmp_within_2cm_ticks"].as_f64().unwrap() / r["zmp_ticks"].as_f64().unwrap();
     assert!(
         within >= 0.9,
@@ -209,7 +209,7 @@ macro_rules! recordings {
             e2e($file);
         }
         #[test]
-        #[ignore = "not met yet: the balance (measured ZMP within 2 cm of the support polygon on 42-62 % of the walking ticks, sim 95.7-99.5 %); the steps and the knee mu (within 10 % of sim) hold; run with --ignored"]
+        #[ignore = "not met yet: the balance (measured ZMP within 2 cm of the support polygon on 80-99.5 % of the walking ticks, 90 % asked: dataset-1 99.5, walk 1 83.0, walk 2 91.8, turn left 80.5, turn right 85.5, C3D 96.4 %; sim 96.7-100 %) and the knee mu (the run's 10-19 % below the sim's); the steps hold; run with --ignored"]
         fn $quality() {
             quality(&e2e($file));
         }

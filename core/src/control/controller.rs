@@ -290,6 +290,7 @@ impl Controller {
                     zmp_margin: None,
                     body_tilt_max: None,
                     body_yaw_max: None,
+                    acceleration_max: None,
                 },
                 balance: super::balance::BalanceGains {
                     k_p: 0.0,
@@ -302,6 +303,8 @@ impl Controller {
                 com_height: 0.0,
                 solver: crate::qp::Settings::DEFAULT,
                 relaxation_weight: 0.0,
+                com_relaxation_weight: 0.0,
+                com_yield: 0.0,
                 double_support_release: 0.0,
                 release_zmp_margin: 0.0,
                 touchdown_from_encoders: false,

@@ -18,7 +18,8 @@
 //!        n_e · p_ZMP(v) ≥ n_e · a_e + m,  f_z(v) ≥ 0.2 M g
 //!                                               (each support polygon edge e; not in [P])
 //!        lb ≤ v ≤ ub  (joint velocity and position limits, knee [P] eq. 7,
-//!                      body roll/pitch within ±θ_max; not in [P])
+//!                      body roll/pitch within ±θ_max, joint accelerations
+//!                      |q̇ − q̇_prev| ≤ a Δt; not in [P])
 //! ```
 //! Every velocity reference carries a position feedback term so the tasks
 //! do not drift: `ẋ_ref = ẋ_d + K (x_d − x)` (for orientations the error
@@ -69,8 +70,27 @@
 //!   on the recordings; [`QpParams::body_tilt_max`] (1.5°) bounds roll and
 //!   pitch as velocity bounds on the base.
 //!
-//! When a QP is infeasible, the COM-height row is lifted first
-//! ([`release_com_height`]), then the ZMP rows' margin is spent (their
+//! - **Joint accelerations.** [`QpParams::acceleration_max`] (default
+//!   100 rad/s², the limit `walkmimic run` shapes every command to) bounds
+//!   each joint's change from the previous command. Without it the
+//!   command jumped by up to 6 rad/s in a tick on 8–20 % of the walking
+//!   ticks (the active set of the ZMP, floor and limit rows switching),
+//!   which the live run's shaper clamped, so that run and simulation
+//!   parted (ZMP within 2 cm of the polygon on 50–67 % of a live run's
+//!   ticks).
+//!
+//! When a QP is infeasible, the first thing given up (imitation, with
+//! acceleration bounds) is the COM x/y equality: it becomes a cost of
+//! weight [`TrackerParams::com_relaxation_weight`](super::TrackerParams::com_relaxation_weight),
+//! but only while the reference-state COM is within
+//! [`TrackerParams::com_yield`](super::TrackerParams::com_yield) of the
+//! pattern's (a COM allowed to yield for good drifted 3–14 cm in MuJoCo
+//! and the robot fell). The ZMP rows bound how fast the COM velocity may
+//! change; with the accelerations bounded too, the balance command `u`
+//! often asks for more (it was infeasible on about half the ticks).
+//! Then the COM-height row is lifted
+//! ([`release_com_height`]), the acceleration bounds widened four-fold and
+//! then dropped, then the ZMP rows' margin is spent (their
 //! edges moved out onto the polygon's, [`widen_zmp`]), then the ZMP rows
 //! are lifted ([`release_zmp`]; the normal-force row with them); if that
 //! does not help, the equalities except those of the feet in contact
@@ -108,6 +128,13 @@ pub const MI: usize = 12;
 /// rows are the ZMP condition multiplied by `f_z`, which holds only while
 /// `f_z > 0` (and feet cannot pull on the ground).
 pub const MIN_NORMAL_FORCE_SHARE: f64 = 0.2;
+/// Default joint acceleration limit (rad/s²) of every joint: URDFs carry
+/// none. 100 rad/s² is within what a humanoid leg drive delivers unloaded
+/// and above the peak joint accelerations of human walking (knee about
+/// 60 rad/s² at normal speed). The host's command shaper holds the same
+/// limit by default.
+pub const DEFAULT_JOINT_ACCELERATION: f64 = 100.0;
+
 /// The QP type of the controller.
 pub type Qp = Problem<NV, ME, MI>;
 
@@ -210,6 +237,16 @@ pub struct QpParams {
     /// limit when a knee-led swing saturated). With the bound the body
     /// error stays under 2.3° on every walk (1.5° on the built-in one).
     pub body_yaw_max: Option<f64>,
+    /// Largest joint acceleration of the command (rad/s², imitation only;
+    /// default [`DEFAULT_JOINT_ACCELERATION`]; `None`: none): bounds
+    /// `q̇_prev ± a Δt` on every joint velocity, intersected with the
+    /// limits above. A QP infeasible within them first lets the COM x/y
+    /// rows become a cost, then widens the bounds, then drops them (see
+    /// the tracker's fallback ladder). Without them the QP's command
+    /// jumped by up to 6 rad/s within a tick (the active set of the ZMP,
+    /// floor and limit rows switching), which no drive follows and which
+    /// `walkmimic run` had to clamp.
+    pub acceleration_max: Option<f64>,
 }
 
 impl Default for QpParams {
@@ -239,6 +276,7 @@ impl Default for QpParams {
             zmp_margin: Some(0.015),
             body_tilt_max: Some(1.5_f64.to_radians()),
             body_yaw_max: Some(1.5_f64.to_radians()),
+            acceleration_max: Some(DEFAULT_JOINT_ACCELERATION),
         }
     }
 }
@@ -310,6 +348,9 @@ impl QpParams {
             ("w_com_height", self.w_com_height),
         ])
         .map_err(not_positive)?;
+        if let Some(a) = self.acceleration_max {
+            crate::param::positive(&[("acceleration_max", a)]).map_err(not_positive)?;
+        }
         if self.w_foot >= self.w_knee {
             return Err(QpParamError::FootWeightNotBelowKnee {
                 w_foot: self.w_foot,
@@ -535,6 +576,30 @@ pub fn joint_velocity_bounds(params: &QpParams, j: usize, q: f64) -> (f64, f64) 
     }
 }
 
+/// Sets the joint velocity bounds of `p`: the limits of
+/// [`joint_velocity_bounds`], narrowed to `q̇_prev ± s a Δt` with `a` the
+/// [`QpParams::acceleration_max`] and `s` the `scale` (`∞` or no limit:
+/// not narrowed). A joint whose limits leave no room within that keeps
+/// its limits: they come first.
+pub fn joint_bounds(params: &QpParams, rows: &Rows<'_>, scale: f64, p: &mut Qp) {
+    let dv = params
+        .acceleration_max
+        .filter(|_| scale.is_finite())
+        .map(|a| scale * a * params.dt);
+    for j in 0..NQ {
+        let (mut lo, mut hi) = joint_velocity_bounds(params, j, rows.q[j]);
+        if let Some(dv) = dv {
+            let prev = rows.v_prev[6 + j];
+            let (l, h) = (lo.max(prev - dv), hi.min(prev + dv));
+            if l <= h {
+                (lo, hi) = (l, h);
+            }
+        }
+        p.lb[6 + j] = lo;
+        p.ub[6 + j] = hi;
+    }
+}
+
 fn add_cost_rows<const R: usize>(p: &mut Qp, w: f64, jac: &SMatrix<f64, R, NV>, target: &[f64; R]) {
     for r in 0..R {
         for i in 0..NV {
@@ -659,12 +724,14 @@ pub fn assemble(
         }
     }
 
-    // Bounds: joint velocity and position limits, knee constraint.
-    for j in 0..NQ {
-        let (lo, hi) = joint_velocity_bounds(params, j, rows.q[j]);
-        p.lb[6 + j] = lo;
-        p.ub[6 + j] = hi;
-    }
+    // Bounds: joint velocity and position limits, knee constraint (and,
+    // in the imitation QP, the joint accelerations).
+    let scale = if mode == Mode::Imitation {
+        1.0
+    } else {
+        f64::INFINITY
+    };
+    joint_bounds(params, rows, scale, p);
 
     // COM x, y (balance).
     let mut com_row = [0.0; NV];

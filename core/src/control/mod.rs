@@ -151,6 +151,22 @@ pub struct TrackerParams {
     /// Weight of an equality row turned into a cost when the hard QP is
     /// infeasible (default 1e4).
     pub relaxation_weight: f64,
+    /// How far (m) the reference-state COM may be from the pattern's for
+    /// the COM x/y rows to become a cost (default 0.01; 0: never). Without
+    /// the guard the COM, once yielding, drifted 3–14 cm from the pattern
+    /// in MuJoCo and the robot fell on the built-in walk (11.7 s) and on
+    /// dataset 1 (7.3 s); with 1 cm both walk to the end, and the built-in
+    /// walk's sensor ZMP leaves the polygon on 62 ticks instead of 936.
+    pub com_yield: f64,
+    /// Weight of the COM x/y rows when they become a cost: the first
+    /// thing an imitation QP infeasible within its acceleration bounds
+    /// gives up (default 1e5; the balance feedback then pulls the COM back).
+    /// Measured without [`TrackerParams::com_yield`] (share of steady
+    /// ticks balanced on the recordings, turn right the most sensitive):
+    /// 1e4: 98.0 % but knee μ up to 0.39 and the COM height range to
+    /// 14 cm; 1e5: 95.0 %; 1e6: 87.9 %; 1e8: 82–95 %, dataset-1 down to
+    /// 82 % (a COM that cannot yield lets the ladder climb to the ZMP rows).
+    pub com_relaxation_weight: f64,
     /// How long after a strike the trailing foot stays on the ground (s,
     /// default 0.1). The human keeps the trailing foot on its toes through
     /// double support while the heel rises; a flat robot foot cannot, and
@@ -212,6 +228,14 @@ pub struct TrackerParams {
 /// metrics are unchanged.
 pub const TRACKER_MAX_ITER: u32 = 50;
 
+/// The most QP solves one tick runs: the two QPs of a switch climb one
+/// [`LADDER`] between them (its rungs and both first solves), then the
+/// relaxed equalities take at most three more (the conventional QP's
+/// swing foot, the feet in contact kept, everything). With
+/// [`TRACKER_MAX_ITER`] a tick's worst case is their product of
+/// iterations (550); the most measured on any walk here is 204.
+pub const TRACKER_MAX_SOLVES: u32 = LADDER.len() as u32 + 2 + 3;
+
 /// The longest double support treated as a step's (s): longer ones are
 /// standing, and both feet stay on the ground.
 pub const WALKING_DOUBLE_SUPPORT_MAX: f64 = 0.6;
@@ -230,6 +254,8 @@ impl TrackerParams {
                 ..Settings::DEFAULT
             },
             relaxation_weight: 1e4,
+            com_relaxation_weight: 1e5,
+            com_yield: 0.01,
             double_support_release: 0.1,
             release_zmp_margin: 0.01,
             touchdown_from_encoders: true,
@@ -344,6 +370,13 @@ pub struct TickReport {
     /// feasible: 0 when they held, their margin when it was spent (the
     /// commanded ZMP may then reach the polygon's edge).
     pub zmp_widening: f64,
+    /// Whether the COM x/y rows became a cost to make the QP feasible
+    /// within the acceleration bounds.
+    pub com_relaxed: bool,
+    /// The factor the joint acceleration bounds were widened by to make
+    /// the QP feasible (1: they held; `∞`: dropped; see
+    /// [`QpParams::acceleration_max`](imitation::QpParams::acceleration_max)).
+    pub acceleration_scale: f64,
     /// Activation `h` per foot.
     pub h: [f64; 2],
     /// Phase per foot.
@@ -482,13 +515,18 @@ impl Tracker {
             ("switch_duration", params.switch_duration),
             ("fallback_deceleration", params.fallback_deceleration),
             ("relaxation_weight", params.relaxation_weight),
+            ("com_relaxation_weight", params.com_relaxation_weight),
             ("double_support_release", params.double_support_release),
             ("release_zmp_margin", params.release_zmp_margin),
             ("knee_lead_in", params.knee_lead_in),
             ("com_lead_in", params.com_lead_in),
         ])
         .map_err(bad)?;
-        crate::param::nonnegative(&[("swing_clearance", params.swing_clearance)]).map_err(bad)?;
+        crate::param::nonnegative(&[
+            ("swing_clearance", params.swing_clearance),
+            ("com_yield", params.com_yield),
+        ])
+        .map_err(bad)?;
         let mut data = Data::new(&MODEL);
         forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q))?;
         com_jacobian(&MODEL, &mut data);
@@ -1005,8 +1043,18 @@ impl Tracker {
         };
         let cascaded = needs_cascade(self.mode, &reference);
         let mut iterations = 0;
-        // The COM-height row (eq. 13), then the ZMP rows, are what an
-        // infeasible QP gives up first; the equalities only after them.
+        let com_err = libm::hypot(
+            com_ref[0][0] - self.data.com.x,
+            com_ref[0][1] - self.data.com.y,
+        );
+        let tick = TickQp {
+            params: &self.params,
+            mode: self.mode,
+            rows: &rows,
+            may_yield: com_err < self.params.com_yield,
+        };
+        // What an infeasible QP gives up first (solve_lifting's ladder);
+        // the other equalities only after it all.
         let mut lifted = Lifted::default();
         let foot_rows;
         let mut ok;
@@ -1022,9 +1070,8 @@ impl Tracker {
             let s = solve_lifting(
                 &mut self.ws_static,
                 &mut self.qp,
-                &self.params,
-                self.mode,
-                static_rows.zmp,
+                &tick,
+                &static_rows,
                 &mut lifted,
                 &mut iterations,
             );
@@ -1054,9 +1101,8 @@ impl Tracker {
         let mut solution = solve_lifting(
             &mut self.ws_blend,
             &mut self.qp,
-            &self.params,
-            self.mode,
-            foot_rows.zmp,
+            &tick,
+            &foot_rows,
             &mut lifted,
             &mut iterations,
         );
@@ -1070,9 +1116,16 @@ impl Tracker {
             // The feet in contact stay hard (a relaxed stance foot slips);
             // only if that is still infeasible is everything relaxed.
             let mut keep = [(0, 0); 2];
+            // the balance rows are the first: once a cost, the rest moved up
+            let shift = if lifted.com_xy {
+                foot_rows.balance.1 - foot_rows.balance.0
+            } else {
+                0
+            };
             for (k, f) in keep.iter_mut().zip(Side::BOTH) {
                 if self.feet[f.index()].phase == FootPhase::Contact {
-                    *k = foot_rows.feet[f.index()];
+                    let (a, b) = foot_rows.feet[f.index()];
+                    *k = (a - shift, b - shift);
                 }
             }
             let mut first = None;
@@ -1194,6 +1247,8 @@ impl Tracker {
             com_height_released: lifted.com_height,
             zmp_released: lifted.zmp,
             zmp_widening: lifted.zmp_widening,
+            com_relaxed: lifted.com_xy,
+            acceleration_scale: lifted.acceleration.max(1.0),
             h: [reference.feet[0].h, reference.feet[1].h],
             phases: [self.feet[0].phase, self.feet[1].phase],
             zmp_measured: p_r,
@@ -1215,18 +1270,30 @@ impl Tracker {
 /// [`solve_lifting`]).
 #[derive(Clone, Copy, Debug, Default)]
 struct Lifted {
+    /// The balance equalities (COM x, y) became a cost.
+    com_xy: bool,
+    /// How many rungs of [`LADDER`] were climbed.
+    rungs: usize,
+    /// The factor the acceleration bounds were widened by (0: not).
+    acceleration: f64,
     com_height: bool,
     /// How far the ZMP rows' edges were moved outward (m).
     zmp_widening: f64,
     zmp: bool,
 }
 
-/// Solves `qp` with the rows already lifted this tick lifted again (a QP
-/// assembled afresh has them), then, while it is infeasible, lifts the
-/// COM-height row, spends the ZMP rows' margin (their edges moved out by
+/// Solves `qp` with what this tick already gave up given up again (a QP
+/// assembled afresh has it all), then, while it is infeasible, climbs the
+/// [`LADDER`], solving after each rung that changed the QP: the COM x/y
+/// rows become a cost (imitation with acceleration bounds, and only when
+/// `may_yield`: the COM is near the pattern's), the COM-height row is
+/// lifted, the joint acceleration bounds are widened and then dropped,
+/// the ZMP rows' margin is spent (their edges moved out by
 /// [`QpParams::zmp_margin`](imitation::QpParams::zmp_margin): the
-/// commanded ZMP may reach the polygon's edge, still inside it) and then
-/// lifts the ZMP rows (`zmp`), solving after each. Lifting the rows at
+/// commanded ZMP may reach the polygon's edge, still inside it) and the
+/// ZMP rows are lifted. A tick runs at most `LADDER.len() + 1` solves
+/// per QP (the rungs climbed for the static QP of a switch carry over to
+/// the blended one). Lifting the ZMP rows at
 /// once, the first fallback once was, left the commanded ZMP free on ticks
 /// a few millimetres of margin would have made feasible (on the built-in
 /// walk the ZMP of one such tick went metres outside, and the joint
@@ -1234,49 +1301,112 @@ struct Lifted {
 fn solve_lifting(
     ws: &mut Workspace<NV, ME, MI>,
     qp: &mut Qp,
-    params: &TrackerParams,
-    mode: Mode,
-    zmp: (usize, usize),
+    tick: &TickQp<'_>,
+    assembled: &imitation::Assembled,
     lifted: &mut Lifted,
     iterations: &mut u32,
 ) -> crate::qp::Solution {
+    let TickQp {
+        params,
+        mode,
+        rows,
+        may_yield,
+    } = *tick;
     let dt = params.qp.dt;
-    if lifted.com_height {
-        imitation::release_com_height(mode, &params.qp, qp);
-    }
-    if lifted.zmp_widening > 0.0 {
-        imitation::widen_zmp(qp, zmp, lifted.zmp_widening, dt);
-    }
-    if lifted.zmp {
-        imitation::release_zmp(qp, zmp);
+    let zmp = assembled.zmp;
+    let accel = params.qp.acceleration_max.is_some();
+    // one rung of the ladder: whether it changed the QP
+    let apply = |rung: Rung, qp: &mut Qp, lifted: &mut Lifted| -> bool {
+        match rung {
+            Rung::ComHeight => {
+                let r = imitation::release_com_height(mode, &params.qp, qp);
+                lifted.com_height |= r;
+                r
+            }
+            Rung::SoftCom => {
+                if mode != Mode::Imitation || !accel || assembled.balance.1 == 0 || !may_yield {
+                    return false;
+                }
+                imitation::relax_equalities_except(
+                    qp,
+                    params.com_relaxation_weight,
+                    &[(assembled.balance.1, ME)],
+                );
+                lifted.com_xy = true;
+                true
+            }
+            Rung::Acceleration(scale) => {
+                if !accel {
+                    return false;
+                }
+                imitation::joint_bounds(&params.qp, rows, scale, qp);
+                lifted.acceleration = scale;
+                true
+            }
+            Rung::WidenZmp => match params.qp.zmp_margin.filter(|m| *m > 0.0) {
+                Some(margin) if imitation::widen_zmp(qp, zmp, margin, dt) => {
+                    lifted.zmp_widening = margin;
+                    true
+                }
+                _ => false,
+            },
+            Rung::LiftZmp => {
+                let r = imitation::release_zmp(qp, zmp);
+                lifted.zmp |= r;
+                r
+            }
+        }
+    };
+    // a QP assembled afresh: give up again what this tick gave up
+    for &rung in &LADDER[..lifted.rungs] {
+        apply(rung, qp, lifted);
     }
     let mut s = ws.solve(qp, &params.solver);
     *iterations += s.iterations;
-    if s.status != Status::Optimal
-        && !lifted.com_height
-        && imitation::release_com_height(mode, &params.qp, qp)
-    {
-        lifted.com_height = true;
-        s = ws.solve(qp, &params.solver);
-        *iterations += s.iterations;
-    }
-    if s.status != Status::Optimal
-        && !lifted.zmp
-        && lifted.zmp_widening == 0.0
-        && let Some(margin) = params.qp.zmp_margin.filter(|m| *m > 0.0)
-        && imitation::widen_zmp(qp, zmp, margin, dt)
-    {
-        lifted.zmp_widening = margin;
-        s = ws.solve(qp, &params.solver);
-        *iterations += s.iterations;
-    }
-    if s.status != Status::Optimal && !lifted.zmp && imitation::release_zmp(qp, zmp) {
-        lifted.zmp = true;
-        s = ws.solve(qp, &params.solver);
-        *iterations += s.iterations;
+    while s.status != Status::Optimal && lifted.rungs < LADDER.len() {
+        let rung = LADDER[lifted.rungs];
+        lifted.rungs += 1;
+        if apply(rung, qp, lifted) {
+            s = ws.solve(qp, &params.solver);
+            *iterations += s.iterations;
+        }
     }
     s
 }
+
+/// What every QP of a tick is built from (see [`solve_lifting`]).
+#[derive(Clone, Copy)]
+struct TickQp<'a> {
+    params: &'a TrackerParams,
+    mode: Mode,
+    rows: &'a Rows<'a>,
+    /// The COM is near enough the pattern's to yield ([`Rung::SoftCom`]).
+    may_yield: bool,
+}
+
+/// What an infeasible QP gives up, in order (see [`solve_lifting`]).
+#[derive(Clone, Copy, Debug)]
+enum Rung {
+    /// The COM-height acceleration row (\[P\] eq. 13).
+    ComHeight,
+    /// The COM x/y equality becomes a cost.
+    SoftCom,
+    /// The acceleration bounds scaled (`∞`: none).
+    Acceleration(f64),
+    /// The ZMP rows' margin.
+    WidenZmp,
+    /// The ZMP rows.
+    LiftZmp,
+}
+
+const LADDER: [Rung; 6] = [
+    Rung::SoftCom,
+    Rung::ComHeight,
+    Rung::Acceleration(4.0),
+    Rung::Acceleration(f64::INFINITY),
+    Rung::WidenZmp,
+    Rung::LiftZmp,
+];
 
 /// Turns every equality row of `qp` outside `keep` into a cost
 /// ([`TrackerParams::relaxation_weight`]) and solves (its iterations added

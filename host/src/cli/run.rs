@@ -273,6 +273,8 @@ pub fn execute(
         ControllerKind::Conventional => Mode::Conventional,
     });
     params.tracker.qp.dt = dt;
+    // the QP plans within the limits the shaper holds
+    params.tracker.qp.acceleration_max = Some(a.max_acceleration);
     // the foot stabiliser acts on real (or simulated) foot sensors only
     params.tracker.stabilizer.enabled = !matches!(backend, Backend::Kinematic);
     let input = match (udp, &file) {

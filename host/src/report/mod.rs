@@ -262,6 +262,8 @@ pub fn csv_header() -> String {
         "com_height_released",
         "zmp_released",
         "zmp_widening",
+        "com_relaxed",
+        "acceleration_scale",
         "loaded_r",
         "loaded_l",
         "tick_ns",
@@ -282,7 +284,7 @@ pub fn csv_header() -> String {
 
 /// Number of columns of [`csv_header`].
 pub fn csv_columns() -> usize {
-    5 + 2 * NQ + 51
+    5 + 2 * NQ + 53
 }
 
 /// The axis-aligned extent `[x_min, x_max, y_min, y_max]` of the support
@@ -368,6 +370,8 @@ pub fn write_csv_to(out: &mut impl Write, runs: &[Run]) -> std::io::Result<usize
             put(f64::from(u8::from(t.com_height_released)));
             put(f64::from(u8::from(t.zmp_released)));
             put(t.zmp_widening);
+            put(f64::from(u8::from(t.com_relaxed)));
+            put(t.acceleration_scale);
             put(f64::from(u8::from(t.loaded[0])));
             put(f64::from(u8::from(t.loaded[1])));
             put(t.tick_ns as f64);
@@ -555,8 +559,19 @@ pub fn summary_table(runs: &[Run]) -> String {
             knee_limit * scale
         ));
     }
+    let has = |m: Mode| runs.iter().any(|r| r.result.mode == m);
+    let mut acc = Vec::new();
+    if has(Mode::Imitation) {
+        acc.push(format!(
+            "the imitation QP bounds its command to {DEFAULT_ACCELERATION} rad/s^2 where it can (a tick infeasible within that widens the bound: the ticks over the limit above)"
+        ));
+    }
+    if has(Mode::Conventional) {
+        acc.push("the conventional QP (all equalities) has no room for a bound".to_string());
+    }
     s.push_str(&format!(
-        "joint accelerations: not limited on the kinematic plant; `walkmimic run` shapes every command to {DEFAULT_ACCELERATION} rad/s^2\n"
+        "joint accelerations: {}; `walkmimic run` shapes every command to {DEFAULT_ACCELERATION} rad/s^2\n",
+        acc.join("; ")
     ));
     s
 }
