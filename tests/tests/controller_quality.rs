@@ -196,7 +196,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
     // ZMP rows, the step limit and the acceleration-bounded QP reach now,
     // held as a floor: the measured ZMP of the kinematic plant is at least
     // 1 cm inside the support polygon on this share of the steady walking
-    // ticks (imitation; measured 100.0, 99.9, 98.3, 99.6, 99.9, 98.5 and
+    // ticks (imitation; measured 100.0, 99.9, 97.8, 99.0, 99.8, 96.4 and
     // 92.9 %).
     for (name, rec, floor) in [
         ("built-in walk".to_string(), builtin_walk(), 0.995),
@@ -221,7 +221,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but its closest tick 9 mm inside), dataset-1 99.9 %, dataset-2 walk 1 98.3 %, walk 2 99.6 %, turn left 98.5 %, turn right 92.9 %, C3D 99.9 %; conventional 68-98 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but its closest tick 9 mm inside), dataset-1 99.9 %, dataset-2 walk 1 97.8 %, walk 2 99.0 %, turn left 96.4 %, turn right 92.9 %, C3D 99.8 %; conventional 68-98 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {
@@ -263,13 +263,13 @@ fn table_one_com_height_range() {
 }
 
 #[test]
-#[ignore = "not met yet: the buffer alone (both runs without the QP's acceleration bounds, which by themselves hold the jumps to 0.217 rad/s with the buffer and 0.100 without): the largest jump is 0.459 rad/s with the buffer and 1.841 rad/s without (0.25 of it; a fifth asked): one tick of the built-in walk's closing step (11.28 s), where the person's knee is still at 57 deg as the landing phase starts, the landing asks the knee to straighten at its velocity limit and the QP, out of room even with the ZMP margin spent, lifts its ZMP rows; every other tick's jump is at most 0.33 rad/s (4.20 s)"]
+#[ignore = "not met yet: the buffer alone (both runs without the QP's acceleration bounds, which by themselves hold the jumps to 0.100 rad/s with the buffer or without): the largest jump is 0.459 rad/s with the buffer and 1.841 rad/s without (0.25 of it; a fifth asked): one tick of the built-in walk's closing step (11.28 s), where the person's knee is still at 57 deg as the landing phase starts, the landing asks the knee to straighten at its velocity limit and the QP, out of room even with the ZMP margin spent, lifts its ZMP rows; every other tick's jump is at most 0.33 rad/s (4.20 s)"]
 fn the_activation_buffer_removes_the_joint_velocity_jumps() {
     // The buffer on its own: the QP's joint acceleration bounds
     // (QpParams::acceleration_max) hold every tick's change to 0.1 rad/s
-    // wherever they are feasible, with the buffer or without (with them:
-    // 0.217 rad/s with the buffer, one tick whose bounds were widened, and
-    // 0.100 without), so both runs here go without them.
+    // wherever they are feasible, with the buffer or without (with them
+    // the built-in walk's largest jump is 0.100 rad/s either way), so both
+    // runs here go without them.
     let rec = builtin_walk();
     let mut options = SimOptions::new(Mode::Imitation);
     options.controller.tracker.qp.acceleration_max = None;

@@ -96,6 +96,9 @@ struct E2e {
 /// replay sender and receiver threads) measure each other's contention.
 static ONE_RUN_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
+/// How long the stream may go without a sample before the run stops (s).
+const STALE_S: f64 = 0.4;
+
 fn e2e(name: &str) -> E2e {
     let _one = ONE_RUN_AT_A_TIME
         .lock()
@@ -106,7 +109,7 @@ fn e2e(name: &str) -> E2e {
     let sender = UdpSocket::bind("127.0.0.1:0").unwrap();
     let j = run_udp(
         sender.local_addr().unwrap(),
-        &["--stale-ms", "400"],
+        &["--stale-ms", &(STALE_S * 1e3).to_string()],
         |target| send(&stream, &sender, target),
     );
     let h0 = j["times"]["imitating_human_time"].as_f64().unwrap();
@@ -125,7 +128,13 @@ fn e2e(name: &str) -> E2e {
     // walkmimic sim on the stream from that sample on
     let mut from = stream.clone();
     from.samples.retain(|s| s.time >= h0 - 1e-9);
-    let sim = run_in_thread(move || simulate(&from, &SimOptions::new(Mode::Imitation)).unwrap());
+    // the run stops once the stream is stale, STALE_S after its last
+    // sample; the sim by default walks on 2.1 s with the last sample held
+    // (a person who stopped), whose knee error the run never sees: it made
+    // the sim's knee mu 10-19 % higher than the run's
+    let mut options = SimOptions::new(Mode::Imitation);
+    options.tail = STALE_S;
+    let sim = run_in_thread(move || simulate(&from, &options).unwrap());
     let walking: Vec<_> = sim.ticks.iter().filter(|t| t.walking).collect();
     let within = walking.iter().filter(|t| t.zmp_margin >= -0.02).count() as f64
         / walking.len().max(1) as f64;
@@ -209,7 +218,7 @@ macro_rules! recordings {
             e2e($file);
         }
         #[test]
-        #[ignore = "not met yet: the balance (measured ZMP within 2 cm of the support polygon on 80-99.5 % of the walking ticks, 90 % asked: dataset-1 99.5, walk 1 83.0, walk 2 91.8, turn left 80.5, turn right 85.5, C3D 96.4 %; sim 96.7-100 %) and the knee mu (the run's 10-19 % below the sim's); the steps hold; run with --ignored"]
+        #[ignore = "not met yet on the turns: the measured ZMP within 2 cm of the support polygon on 88.2 % (turn left) and 88.9 % (turn right) of the walking ticks, 90 % asked (sim 95.2 / 92.8 %; the straight walks 96.3-99.7 %); the steps and the knee mu (within 1.5 % of the sim) hold; run with --ignored"]
         fn $quality() {
             quality(&e2e($file));
         }

@@ -89,11 +89,14 @@
 //! change; with the accelerations bounded too, the balance command `u`
 //! often asks for more (it was infeasible on about half the ticks).
 //! Then the COM-height row is lifted
-//! ([`release_com_height`]), the acceleration bounds widened four-fold and
-//! then dropped, then the ZMP rows' margin is spent (their
+//! ([`release_com_height`]), then the ZMP rows' margin is spent (their
 //! edges moved out onto the polygon's, [`widen_zmp`]), then the ZMP rows
-//! are lifted ([`release_zmp`]; the normal-force row with them); if that
-//! does not help, the equalities except those of the feet in contact
+//! are lifted ([`release_zmp`]; the normal-force row with them), and only
+//! then are the acceleration bounds widened four-fold and dropped: a
+//! command beyond them is clamped by the live run's shaper anyway (with
+//! the bounds given up before the ZMP rows, a live run's ZMP was within
+//! 2 cm of the polygon on 80–99.5 % of its ticks; after them, 88–99.7 %).
+//! If that does not help, the equalities except those of the feet in contact
 //! become weighted costs
 //! ([`relax_equalities_except`]), and only then all of them
 //! ([`relax_equalities`]), which can let a stance foot move. Keeping the

@@ -233,7 +233,7 @@ pub const TRACKER_MAX_ITER: u32 = 50;
 /// relaxed equalities take at most three more (the conventional QP's
 /// swing foot, the feet in contact kept, everything). With
 /// [`TRACKER_MAX_ITER`] a tick's worst case is their product of
-/// iterations (550); the most measured on any walk here is 204.
+/// iterations (550); the most measured on any walk here is 118.
 pub const TRACKER_MAX_SOLVES: u32 = LADDER.len() as u32 + 2 + 3;
 
 /// The longest double support treated as a step's (s): longer ones are
@@ -1287,11 +1287,11 @@ struct Lifted {
 /// [`LADDER`], solving after each rung that changed the QP: the COM x/y
 /// rows become a cost (imitation with acceleration bounds, and only when
 /// `may_yield`: the COM is near the pattern's), the COM-height row is
-/// lifted, the joint acceleration bounds are widened and then dropped,
-/// the ZMP rows' margin is spent (their edges moved out by
+/// lifted, the ZMP rows' margin is spent (their edges moved out by
 /// [`QpParams::zmp_margin`](imitation::QpParams::zmp_margin): the
-/// commanded ZMP may reach the polygon's edge, still inside it) and the
-/// ZMP rows are lifted. A tick runs at most `LADDER.len() + 1` solves
+/// commanded ZMP may reach the polygon's edge, still inside it), the ZMP
+/// rows are lifted, and the joint acceleration bounds are widened and
+/// then dropped. A tick runs at most `LADDER.len() + 1` solves
 /// per QP (the rungs climbed for the static QP of a switch carry over to
 /// the blended one). Lifting the ZMP rows at
 /// once, the first fallback once was, left the commanded ZMP free on ticks
@@ -1402,10 +1402,10 @@ enum Rung {
 const LADDER: [Rung; 6] = [
     Rung::SoftCom,
     Rung::ComHeight,
-    Rung::Acceleration(4.0),
-    Rung::Acceleration(f64::INFINITY),
     Rung::WidenZmp,
     Rung::LiftZmp,
+    Rung::Acceleration(4.0),
+    Rung::Acceleration(f64::INFINITY),
 ];
 
 /// Turns every equality row of `qp` outside `keep` into a cost
