@@ -196,8 +196,8 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
     // ZMP rows, the step limit and the acceleration-bounded QP reach now,
     // held as a floor: the measured ZMP of the kinematic plant is at least
     // 1 cm inside the support polygon on this share of the steady walking
-    // ticks (imitation; measured 100.0, 99.9, 97.8, 99.0, 99.8, 96.4 and
-    // 92.9 %).
+    // ticks (imitation; measured 100.0, 99.9, 97.2, 99.2, 99.8, 95.6 and
+    // 99.3 %).
     for (name, rec, floor) in [
         ("built-in walk".to_string(), builtin_walk(), 0.995),
         (RECORDINGS[0].to_string(), load(RECORDINGS[0]), 0.98),
@@ -207,8 +207,8 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
         // the 180° turn: the foot sensors' wrenches come in sole axes, so
         // the plant's heading, which drifts from the controller's on a
         // turn, does not leak into the measured ZMP (38 % with world axes)
-        (RECORDINGS[3].to_string(), load(RECORDINGS[3]), 0.95),
-        (RECORDINGS[4].to_string(), load(RECORDINGS[4]), 0.88),
+        (RECORDINGS[3].to_string(), load(RECORDINGS[3]), 0.94),
+        (RECORDINGS[4].to_string(), load(RECORDINGS[4]), 0.97),
     ] {
         let r = sim(&rec, SimOptions::new(Mode::Imitation));
         let share = balanced_share(&r);
@@ -221,7 +221,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but its closest tick 9 mm inside), dataset-1 99.9 %, dataset-2 walk 1 97.8 %, walk 2 99.0 %, turn left 96.4 %, turn right 92.9 %, C3D 99.8 %; conventional 68-98 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but its closest tick 9 mm inside), dataset-1 99.9 %, dataset-2 walk 1 97.2 %, walk 2 99.2 %, turn left 95.6 %, turn right 99.3 %, C3D 99.8 %; conventional 77-97 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {
@@ -242,8 +242,9 @@ fn table_one_body_orientation_on_the_builtin_walk() {
     // [P] V-C: body orientation error under 2 degrees. Roll, pitch
     // (QpParams::body_tilt_max) and yaw (body_yaw_max) are each bounded at
     // 1.5 deg; the error is their combined rotation. On the recordings the
-    // largest error is 1.6 (dataset 1), 2.0 (dataset 2 walk 1), 2.1 (walk 2),
-    // 1.9 / 2.0 (turns) and 1.8 deg (C3D); without the yaw bound 4-14 deg.
+    // largest error is 1.55 (dataset 1), 1.53 (dataset 2 walk 1), 1.51
+    // (walk 2), 1.96 / 2.18 (turns) and 1.52 deg (C3D); without the yaw
+    // bound 4-14 deg.
     let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
     let e = r.metrics.body_orientation_error_max;
     println!("body orientation error at most {:.2} deg", e.to_degrees());

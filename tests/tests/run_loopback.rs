@@ -218,7 +218,7 @@ macro_rules! recordings {
             e2e($file);
         }
         #[test]
-        #[ignore = "not met yet on the turns: the measured ZMP within 2 cm of the support polygon on 88.2 % (turn left) and 88.9 % (turn right) of the walking ticks, 90 % asked (sim 95.2 / 92.8 %; the straight walks 96.3-99.7 %); the steps and the knee mu (within 1.5 % of the sim) hold; run with --ignored"]
+        #[ignore = "not met yet on the left turn: the measured ZMP within 2 cm of the support polygon on 88.5 % of its walking ticks, 90 % asked (sim 95.5 %; the other five 97.8-99.5 %); the steps and the knee mu (within 1.9 % of the sim) hold; run with --ignored"]
         fn $quality() {
             quality(&e2e($file));
         }

@@ -58,6 +58,22 @@
 //! last the one it lands on, and the height is zero at both ends and never
 //! below the ground (a marionette foot that grazes the ground mid-swing,
 //! as a shuffling human's does, gives height zero there, not a dip).
+//!
+//! A step the [`StepLimit`] shortened travels less than the human foot:
+//! along each horizontal axis where the human foot travels at least
+//! [`SWING_SCALE_MIN`] and the robot's travel `d_R` is a fraction
+//! `s = d_R / d_H` in `[0, 1]` of the human's `d_H = r(t_1) − r(t_0)`,
+//! the swing is the human's scaled, `xy_i = f_F,prev + s (r(t_i) − r(t_0))`,
+//! which keeps the human's speed profile at the robot's step (the linear
+//! correction above keeps the human's peak speed whatever the step: a
+//! 0.7 m human stride put on a 0.2 m robot step asked the swing foot for
+//! 2-3 m/s in mid-swing, beyond TORO's legs, and the conventional
+//! controller, whose swing is an equality, ran relaxed through most of
+//! every swing). Measured against the linear correction: the
+//! conventional controller's balanced share on the recordings went from
+//! 68-75 % to 77-82 %, the imitation's on the right turn from 92.9 % to
+//! 99.3 %; in MuJoCo the right turn now walks to the end with both
+//! controllers and every conventional walk lasts 0.03-3.1 s longer.
 use super::ring::Ring;
 use super::stance::Stance;
 use crate::model::Side;
@@ -153,6 +169,10 @@ impl StepLimit {
         }
     }
 }
+
+/// The least human foot travel along an axis (m) over a swing that the
+/// robot's travel is scaled from (see [`swing`]).
+pub const SWING_SCALE_MIN: f64 = 0.05;
 
 /// Number of swing via points.
 pub const VIA_POINTS: usize = 8;
@@ -517,6 +537,20 @@ pub fn swing(
         yaw: 0.0,
     }; VIA_POINTS];
     let last = (VIA_POINTS - 1) as f64;
+    // per horizontal axis: the human's travel scaled to the robot's where
+    // the robot's is the shorter one in the same direction (a limited
+    // step), the linear correction otherwise
+    let scale = |k: usize| {
+        let human = r1[k] - r0[k];
+        let robot = human + corr1[k] - corr[k];
+        let s = robot / human;
+        (libm::fabs(human) >= SWING_SCALE_MIN && (0.0..=1.0).contains(&s)).then_some(s)
+    };
+    let (sx, sy) = (scale(0), scale(1));
+    let horizontal = |k: usize, s: Option<f64>, r: &[f64; 3], u: f64| match s {
+        Some(s) => support.position[k] + r0[k] + corr[k] + s * (r[k] - r0[k]),
+        None => support.position[k] + r[k] + (1.0 - u) * corr[k] + u * corr1[k],
+    };
     for (k, v) in via.iter_mut().enumerate() {
         let u = k as f64 / last;
         let t = t0 + u * (t1 - t0);
@@ -524,8 +558,8 @@ pub fn swing(
         *v = ViaPoint {
             time: t,
             position: [
-                support.position[0] + r[0] + (1.0 - u) * corr[0] + u * corr1[0],
-                support.position[1] + r[1] + (1.0 - u) * corr[1] + u * corr1[1],
+                horizontal(0, sx, &r, u),
+                horizontal(1, sy, &r, u),
                 // never below the ground the foot lifts from and lands on
                 (r[2] - ((1.0 - u) * r0[2] + u * r1[2])).max(0.0),
             ],
