@@ -733,6 +733,29 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
             }
         }
         assert!(n >= 4, "{name}: {n} limited steps");
+        // a shortened step's swing is the human's foot path scaled down,
+        // not the human's with a linear correction (which keeps the human's
+        // peak speed): the swings' fastest horizontal speed between via
+        // points drops with the steps
+        let peak = |r: &PatternRun| {
+            r.phases
+                .iter()
+                .filter_map(|ph| ph.swing.as_ref())
+                .flat_map(|sw| sw.via.windows(2))
+                .map(|w| {
+                    (w[1].position[0] - w[0].position[0]).hypot(w[1].position[1] - w[0].position[1])
+                        / (w[1].time - w[0].time)
+                })
+                .fold(0.0_f64, f64::max)
+        };
+        let (p_limited, p_free) = (peak(&limited), peak(&free));
+        println!("{name}: swing speed at most {p_limited:.2} m/s (unlimited {p_free:.2} m/s)");
+        // measured 0.44-0.61 of the unlimited swing's; with the linear
+        // correction 0.60-0.75 (2.7-3.6 m/s)
+        assert!(
+            p_limited <= 0.65 * p_free,
+            "{name}: the shortened steps swing at up to {p_limited:.2} m/s, the person's at {p_free:.2} m/s"
+        );
         assert!(clamped > 0, "{name}: no step was limited");
         // unlimited, the same recording steps further
         let free_longest = free
