@@ -244,8 +244,9 @@ pub struct QpParams {
     /// default [`DEFAULT_JOINT_ACCELERATION`]; `None`: none): bounds
     /// `q̇_prev ± a Δt` on every joint velocity, intersected with the
     /// limits above. A QP infeasible within them first lets the COM x/y
-    /// rows become a cost, then widens the bounds, then drops them (see
-    /// the tracker's fallback ladder). Without them the QP's command
+    /// rows become a cost, then gives up the COM-height and the ZMP rows,
+    /// and only then widens the bounds four-fold and drops them (the
+    /// tracker's fallback ladder). Without them the QP's command
     /// jumped by up to 6 rad/s within a tick (the active set of the ZMP,
     /// floor and limit rows switching), which no drive follows and which
     /// `walkmimic run` had to clamp.

@@ -229,7 +229,9 @@ pub struct TrackerParams {
 pub const TRACKER_MAX_ITER: u32 = 50;
 
 /// The most QP solves one tick runs: the two QPs of a switch climb one
-/// [`LADDER`] between them (its rungs and both first solves), then the
+/// fallback ladder between them (its six rungs: the COM x/y rows as a
+/// cost, the COM-height row, the ZMP margin, the ZMP rows, the
+/// acceleration bounds widened and dropped; and both first solves), then the
 /// relaxed equalities take at most three more (the conventional QP's
 /// swing foot, the feet in contact kept, everything). With
 /// [`TRACKER_MAX_ITER`] a tick's worst case is their product of
