@@ -696,6 +696,26 @@ pub struct Assembled {
     pub feet: FootEqualityRows,
     /// The ZMP rows `start..end` (general rows, the last ones).
     pub zmp: (usize, usize),
+    /// Whether the joint velocity bounds hold the accelerations
+    /// ([`QpParams::acceleration_max`], imitation only).
+    pub acceleration_bounded: bool,
+}
+
+/// Turns the balance rows of `p` (`rows.balance`, the first equalities)
+/// into the cost `w ‖a v − b‖²` and moves `rows`' foot ranges up with the
+/// rows that follow them. Returns whether there were balance rows.
+pub fn relax_balance(p: &mut Qp, w: f64, rows: &mut Assembled) -> bool {
+    let (s, e) = rows.balance;
+    if e <= s {
+        return false;
+    }
+    relax_equalities_except(p, w, &[(0, s), (e, ME)]);
+    let n = e - s;
+    for f in rows.feet.iter_mut().filter(|f| f.0 >= e) {
+        *f = (f.0 - n, f.1 - n);
+    }
+    rows.balance = (s, s);
+    true
 }
 
 /// Fills `p` with the QP of `mode` for this tick; returns where each
@@ -730,12 +750,17 @@ pub fn assemble(
 
     // Bounds: joint velocity and position limits, knee constraint (and,
     // in the imitation QP, the joint accelerations).
-    let scale = if mode == Mode::Imitation {
-        1.0
-    } else {
-        f64::INFINITY
-    };
-    joint_bounds(params, rows, scale, p);
+    let acceleration_bounded = mode == Mode::Imitation && params.acceleration_max.is_some();
+    joint_bounds(
+        params,
+        rows,
+        if acceleration_bounded {
+            1.0
+        } else {
+            f64::INFINITY
+        },
+        p,
+    );
 
     // COM x, y (balance).
     let mut com_row = [0.0; NV];
@@ -917,6 +942,7 @@ pub fn assemble(
         balance,
         feet: ranges,
         zmp: (zmp_start, p.mi),
+        acceleration_bounded,
     }
 }
 

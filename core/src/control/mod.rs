@@ -1058,10 +1058,10 @@ impl Tracker {
         // What an infeasible QP gives up first (solve_lifting's ladder);
         // the other equalities only after it all.
         let mut lifted = Lifted::default();
-        let foot_rows;
+        let mut foot_rows;
         let mut ok;
         if cascaded {
-            let static_rows = assemble(
+            let mut static_rows = assemble(
                 self.mode,
                 &self.params.qp,
                 &rows,
@@ -1073,7 +1073,7 @@ impl Tracker {
                 &mut self.ws_static,
                 &mut self.qp,
                 &tick,
-                &static_rows,
+                &mut static_rows,
                 &mut lifted,
                 &mut iterations,
             );
@@ -1104,7 +1104,7 @@ impl Tracker {
             &mut self.ws_blend,
             &mut self.qp,
             &tick,
-            &foot_rows,
+            &mut foot_rows,
             &mut lifted,
             &mut iterations,
         );
@@ -1118,16 +1118,9 @@ impl Tracker {
             // The feet in contact stay hard (a relaxed stance foot slips);
             // only if that is still infeasible is everything relaxed.
             let mut keep = [(0, 0); 2];
-            // the balance rows are the first: once a cost, the rest moved up
-            let shift = if lifted.com_xy {
-                foot_rows.balance.1 - foot_rows.balance.0
-            } else {
-                0
-            };
             for (k, f) in keep.iter_mut().zip(Side::BOTH) {
                 if self.feet[f.index()].phase == FootPhase::Contact {
-                    let (a, b) = foot_rows.feet[f.index()];
-                    *k = (a - shift, b - shift);
+                    *k = foot_rows.feet[f.index()];
                 }
             }
             let mut first = None;
@@ -1304,7 +1297,7 @@ fn solve_lifting(
     ws: &mut Workspace<NV, ME, MI>,
     qp: &mut Qp,
     tick: &TickQp<'_>,
-    assembled: &imitation::Assembled,
+    assembled: &mut imitation::Assembled,
     lifted: &mut Lifted,
     iterations: &mut u32,
 ) -> crate::qp::Solution {
@@ -1316,9 +1309,13 @@ fn solve_lifting(
     } = *tick;
     let dt = params.qp.dt;
     let zmp = assembled.zmp;
-    let accel = params.qp.acceleration_max.is_some();
+    let accel = assembled.acceleration_bounded;
     // one rung of the ladder: whether it changed the QP
-    let apply = |rung: Rung, qp: &mut Qp, lifted: &mut Lifted| -> bool {
+    let apply = |rung: Rung,
+                 qp: &mut Qp,
+                 rows_at: &mut imitation::Assembled,
+                 lifted: &mut Lifted|
+     -> bool {
         match rung {
             Rung::ComHeight => {
                 let r = imitation::release_com_height(mode, &params.qp, qp);
@@ -1326,16 +1323,11 @@ fn solve_lifting(
                 r
             }
             Rung::SoftCom => {
-                if mode != Mode::Imitation || !accel || assembled.balance.1 == 0 || !may_yield {
-                    return false;
-                }
-                imitation::relax_equalities_except(
-                    qp,
-                    params.com_relaxation_weight,
-                    &[(assembled.balance.1, ME)],
-                );
-                lifted.com_xy = true;
-                true
+                let r = accel
+                    && may_yield
+                    && imitation::relax_balance(qp, params.com_relaxation_weight, rows_at);
+                lifted.com_xy |= r;
+                r
             }
             Rung::Acceleration(scale) => {
                 if !accel {
@@ -1361,14 +1353,14 @@ fn solve_lifting(
     };
     // a QP assembled afresh: give up again what this tick gave up
     for &rung in &LADDER[..lifted.rungs] {
-        apply(rung, qp, lifted);
+        apply(rung, qp, assembled, lifted);
     }
     let mut s = ws.solve(qp, &params.solver);
     *iterations += s.iterations;
     while s.status != Status::Optimal && lifted.rungs < LADDER.len() {
         let rung = LADDER[lifted.rungs];
         lifted.rungs += 1;
-        if apply(rung, qp, lifted) {
+        if apply(rung, qp, assembled, lifted) {
             s = ws.solve(qp, &params.solver);
             *iterations += s.iterations;
         }
