@@ -221,7 +221,33 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but its closest tick 9 mm inside), dataset-1 99.9 %, dataset-2 walk 1 97.2 %, walk 2 99.2 %, turn left 95.6 %, turn right 99.3 %, C3D 99.8 %; conventional 77-97 %"]
+fn conventional_balance_holds_on_most_ticks_of_every_walk() {
+    // The conventional baseline plans a rest-to-rest swing to the
+    // footprint (TrackerParams::conventional_swing_ramp). Taken over from
+    // the person's foot path, which already moves at toe-off, its swing
+    // knee reached the velocity limit within 40 ms of lift-off and the
+    // steady ticks were 77-82 % balanced on the recordings (96.6 % built
+    // in). Measured now: 97.9 (built-in), 96.1, 95.7, 96.2, 92.9 (turn
+    // left), 91.8 (turn right), 96.7 % (C3D); the rest are the first 50 ms
+    // of single support, where the swing leg speeds up and the pattern's
+    // pendulum does not know its inertia.
+    for (name, rec) in every_walk() {
+        let r = sim(&rec, SimOptions::new(Mode::Conventional));
+        let share = balanced_share(&r);
+        println!(
+            "{name}: {:.1} % of the steady ticks balanced (conventional)",
+            100.0 * share
+        );
+        assert!(
+            share >= 0.9,
+            "{name}: {:.1} % balanced (conventional)",
+            100.0 * share
+        );
+    }
+}
+
+#[test]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but its closest tick 9 mm inside), dataset-1 99.9 %, dataset-2 walk 1 97.2 %, walk 2 99.2 %, turn left 95.6 %, turn right 99.3 %, C3D 99.8 %; conventional 91.8-97.9 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {

@@ -311,6 +311,8 @@ impl Controller {
                 knee_lead_in: 0.0,
                 com_lead_in: 0.0,
                 swing_clearance: 0.0,
+                conventional_swing_height: 0.0,
+                conventional_swing_ramp: 0.0,
                 stabilizer: super::stabilizer::StabilizerParams::DEFAULT,
             },
         },

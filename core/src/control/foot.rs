@@ -160,3 +160,109 @@ pub fn cosine_blend(s: f64) -> (f64, f64) {
         PI * libm::sin(PI * s) / 2.0,
     )
 }
+
+/// A rest-to-rest 0 → 1 blend of `s ∈ [0, 1]` whose rate speeds up along
+/// a cosine over the first share `ramp` (in `(0, 0.5]`), holds, and slows
+/// down over the last `ramp`: its value and its derivative with respect
+/// to `s`. Rate and acceleration are zero at both ends; the peak rate is
+/// `1 / (1 − ramp)` (a quintic's is 1.875), the peak acceleration
+/// `π / (2 ramp (1 − ramp))`.
+pub fn ramped_blend(s: f64, ramp: f64) -> (f64, f64) {
+    let s = s.clamp(0.0, 1.0);
+    let r = ramp.clamp(f64::EPSILON, 0.5);
+    // the speed-up ramp: integral and rate at x in [0, r]
+    let up = |x: f64| {
+        (
+            x / 2.0 - r / (2.0 * PI) * libm::sin(PI * x / r),
+            (1.0 - libm::cos(PI * x / r)) / 2.0,
+        )
+    };
+    let (g, gd) = if s < r {
+        up(s)
+    } else if s > 1.0 - r {
+        let (a, b) = up(1.0 - s);
+        (1.0 - r - a, b)
+    } else {
+        (s - r / 2.0, 1.0)
+    };
+    (g / (1.0 - r), gd / (1.0 - r))
+}
+
+/// The bump `64 (s (1 − s))³` of `s ∈ [0, 1]`, 0 at both ends with zero
+/// rate and acceleration, 1 at `s = 1/2`, and its derivative with
+/// respect to `s`.
+pub fn swing_bump(s: f64) -> (f64, f64) {
+    let s = s.clamp(0.0, 1.0);
+    let u = s * (1.0 - s);
+    (64.0 * u * u * u, 192.0 * u * u * (1.0 - 2.0 * s))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Value, rate (by central difference) and acceleration of `f` at `s`.
+    fn numeric(f: impl Fn(f64) -> (f64, f64), s: f64) -> (f64, f64) {
+        let h = 1e-6;
+        (
+            (f(s + h).0 - f(s - h).0) / (2.0 * h),
+            (f(s + h).1 - f(s - h).1) / (2.0 * h),
+        )
+    }
+
+    #[test]
+    fn ramped_blend_goes_from_rest_to_rest_with_its_documented_peaks() {
+        for ramp in [0.05, 0.1, 0.25, 0.5] {
+            let f = |s| ramped_blend(s, ramp);
+            assert_eq!(f(0.0), (0.0, 0.0));
+            let (end, end_rate) = f(1.0);
+            assert!(
+                (end - 1.0).abs() < 1e-12 && end_rate.abs() < 1e-12,
+                "{ramp}: {end} {end_rate}"
+            );
+            let (mut rate_max, mut acc_max, mut prev) = (0.0f64, 0.0f64, 0.0);
+            for k in 1..2000 {
+                let s = k as f64 / 2000.0;
+                let (v, rate) = f(s);
+                assert!(v >= prev, "{ramp}: not monotone at {s}");
+                prev = v;
+                let (d, acc) = numeric(f, s);
+                assert!((d - rate).abs() < 1e-5, "{ramp}: rate {rate} vs {d} at {s}");
+                rate_max = rate_max.max(rate);
+                acc_max = acc_max.max(acc.abs());
+            }
+            assert!(
+                (rate_max - 1.0 / (1.0 - ramp)).abs() < 1e-6,
+                "{ramp}: peak rate {rate_max}"
+            );
+            let acc = PI / (2.0 * ramp * (1.0 - ramp));
+            assert!(
+                (acc_max - acc).abs() < 1e-3 * acc,
+                "{ramp}: peak acceleration {acc_max} vs {acc}"
+            );
+            // zero acceleration at both ends
+            assert!(
+                numeric(f, 1e-5).1.abs() < 1e-3 * acc
+                    && numeric(f, 1.0 - 1e-5).1.abs() < 1e-3 * acc
+            );
+        }
+    }
+
+    #[test]
+    fn swing_bump_rises_to_one_and_back_from_rest() {
+        assert_eq!(swing_bump(0.0), (0.0, 0.0));
+        assert_eq!(swing_bump(1.0), (0.0, 0.0));
+        assert!((swing_bump(0.5).0 - 1.0).abs() < 1e-12 && swing_bump(0.5).1.abs() < 1e-12);
+        for k in 1..1000 {
+            let s = k as f64 / 1000.0;
+            let (v, rate) = swing_bump(s);
+            assert!((0.0..=1.0).contains(&v));
+            let (d, _) = numeric(swing_bump, s);
+            assert!((d - rate).abs() < 1e-5, "rate {rate} vs {d} at {s}");
+        }
+        assert!(
+            numeric(swing_bump, 1e-5).1.abs() < 1e-2
+                && numeric(swing_bump, 1.0 - 1e-5).1.abs() < 1e-2
+        );
+    }
+}

@@ -32,7 +32,7 @@ use crate::model::Side;
 use crate::qp::{Settings, Status, Workspace};
 use crate::robot::{MODEL, NQ, NV, ROBOT};
 use balance::{Balance, BalanceGains, FootWrench, SupportPolygon, zmp_from_wrenches};
-use foot::{Activation, MonotoneCubic, cosine_blend};
+use foot::{Activation, MonotoneCubic, cosine_blend, ramped_blend, swing_bump};
 use imitation::{
     Dynamic, FootTarget, ME, MI, Mode, Qp, QpParams, Rows, SoleKinematics, TaskReference, assemble,
     needs_cascade, rotation_vector,
@@ -214,6 +214,25 @@ pub struct TrackerParams {
     /// a foot that lands already flat on the ground while still moving
     /// forward. Human minimum toe clearance is 1–2 cm.
     pub swing_clearance: f64,
+    /// Peak height (m, default 0.04) of the conventional controller's
+    /// swing foot: [`swing_bump`](foot::swing_bump) over the single
+    /// support, with zero vertical speed and acceleration at lift-off.
+    pub conventional_swing_height: f64,
+    /// Share of the single support (in `(0, 0.5]`, default 0.1) over which
+    /// the conventional swing foot speeds up towards its footprint, and
+    /// again slows down ([`ramped_blend`](foot::ramped_blend)). The
+    /// conventional walker's swing is a rest-to-rest trajectory from the
+    /// foot's stance to its footprint, as ZMP walking plans it, not the
+    /// person's foot path: taken over from the person's path (which
+    /// already moves at toe-off) the swing knee reached its velocity limit
+    /// within 40 ms of lift-off, the equalities were relaxed on 900-2 900
+    /// ticks a walk, and the commanded ZMP left the polygon on 18-23 % of
+    /// the steady ticks (MuJoCo: six of seven walks fell). A minimum-jerk
+    /// profile (peak speed 1.875 times the mean) still met the hip's
+    /// velocity limit mid-swing; with a 0.1 ramp (peak 1.11 times the
+    /// mean) the steady ticks are 92-98 % balanced and every walk reaches
+    /// its end in MuJoCo (ramps 0.2-0.4: 87-96 %, and falls).
+    pub conventional_swing_ramp: f64,
     /// The foot stabiliser (acts only on measured foot wrenches).
     pub stabilizer: stabilizer::StabilizerParams,
 }
@@ -264,6 +283,8 @@ impl TrackerParams {
             knee_lead_in: 0.4,
             com_lead_in: 0.4,
             swing_clearance: 0.01,
+            conventional_swing_height: 0.04,
+            conventional_swing_ramp: 0.1,
             stabilizer: stabilizer::StabilizerParams::DEFAULT,
         }
     }
@@ -527,8 +548,16 @@ impl Tracker {
         crate::param::nonnegative(&[
             ("swing_clearance", params.swing_clearance),
             ("com_yield", params.com_yield),
+            (
+                "conventional_swing_height",
+                params.conventional_swing_height,
+            ),
         ])
         .map_err(bad)?;
+        let ramp = params.conventional_swing_ramp;
+        if !(ramp > 0.0 && ramp <= 0.5) {
+            return Err(bad(("conventional_swing_ramp", ramp)));
+        }
         let mut data = Data::new(&MODEL);
         forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q))?;
         com_jacobian(&MODEL, &mut data);
@@ -788,7 +817,7 @@ impl Tracker {
                         // row (always an equality) follows the swing too
                         let (s, c) = (libm::sin(fp.yaw), libm::cos(fp.yaw));
                         // the y row takes the swing over from where the
-                        // foot stood, as the conventional swing does
+                        // foot stood
                         let [sp, sv] = take_over(hold, frame.swing[i], frame.phase_elapsed, switch);
                         // task x along the footprint heading, y across it
                         let along = |v: [f64; 3]| c * v[0] + s * v[1];
@@ -801,15 +830,19 @@ impl Tracker {
                         t.clearance = clearance(self.params.swing_clearance, frame);
                     } else if foot.phase == FootPhase::Swing {
                         // conventional: the swing is an equality throughout,
-                        // taken over from where the foot stood
-                        [t.position, t.velocity] =
-                            take_over(hold, frame.swing[i], frame.phase_elapsed, switch);
-                        // the human's foot may come down a little below
-                        // the support sole's level; the robot's stays on the floor
-                        if t.position[2] < fp_ground() {
-                            t.position[2] = fp_ground();
-                            t.velocity[2] = t.velocity[2].max(0.0);
+                        // from rest where the foot stood towards its
+                        // footprint (the landing phase re-plans the rest)
+                        let duration = frame.phase_duration.max(dt);
+                        let sphase = frame.phase_elapsed / duration;
+                        let (b, db) = ramped_blend(sphase, self.params.conventional_swing_ramp);
+                        for (k, (&from, &to)) in hold.iter().zip(&fp.position).enumerate() {
+                            t.position[k] = from + b * (to - from);
+                            t.velocity[k] = db / duration * (to - from);
                         }
+                        let (z, dz) = swing_bump(sphase);
+                        let height = self.params.conventional_swing_height;
+                        t.position[2] = hold[2] + height * z;
+                        t.velocity[2] = height * dz / duration;
                     } else {
                         let (s, c) = (libm::sin(fp.yaw), libm::cos(fp.yaw));
                         let mut pt = [0.0; 3];
