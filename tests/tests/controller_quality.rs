@@ -196,8 +196,8 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
     // ZMP rows, the step limit and the acceleration-bounded QP reach now,
     // held as a floor: the measured ZMP of the kinematic plant is at least
     // 1 cm inside the support polygon on this share of the steady walking
-    // ticks (imitation; measured 100.0, 99.9, 97.2, 99.2, 99.8, 95.6 and
-    // 99.3 %).
+    // ticks (imitation; measured 99.9, 99.9, 98.5, 99.6, 99.8, 96.1 and
+    // 99.4 %).
     for (name, rec, floor) in [
         ("built-in walk".to_string(), builtin_walk(), 0.995),
         (RECORDINGS[0].to_string(), load(RECORDINGS[0]), 0.98),
@@ -247,7 +247,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (but its closest tick 9 mm inside), dataset-1 99.9 %, dataset-2 walk 1 97.2 %, walk 2 99.2 %, turn left 95.6 %, turn right 99.3 %, C3D 99.8 %; conventional 91.8-97.9 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.9 %, dataset-1 99.9 %, dataset-2 walk 1 98.5 %, walk 2 99.6 %, turn left 96.1 %, turn right 99.4 %, C3D 99.8 %; conventional 91.8-97.9 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {

@@ -218,7 +218,7 @@ macro_rules! recordings {
             e2e($file);
         }
         #[test]
-        #[ignore = "not met yet on the left turn: the measured ZMP within 2 cm of the support polygon on 88.5 % of its walking ticks, 90 % asked (sim 95.5 %; the other five 97.8-99.5 %); the steps and the knee mu (within 1.9 % of the sim) hold; run with --ignored"]
+        #[ignore = "not met yet on the left turn: the measured ZMP within 2 cm of the support polygon on 86.9 % of its walking ticks, 90 % asked (sim 96.1 %; the other five 97.2-99.6 %); the steps and the knee mu (within 2.8 % of the sim) hold; run with --ignored"]
         fn $quality() {
             quality(&e2e($file));
         }

@@ -41,12 +41,30 @@
 //! ```text
 //! (T_f + K_p/ω²) ë_c + (1 + K_c T_f) ė_c + (K_c − K_p) e_c = 0,
 //! ```
-//! stable under the same condition `K_c > K_p > 0` for every `T_f ≥ 0`;
-//! the one-tick delay needs in addition `T_f > K_p / ω²` (the filter must
-//! be slower than the ZMP's response to a velocity change), which
-//! [`BalanceGains::validate`] checks. Defaults: `K_p = 0.3`, `K_c = 6`,
-//! `T_f = 0.05 s`; at `c_z = 0.92 m` (`ω = 3.27/s`) the poles are
-//! `−4.9 ± 6.4 i`.
+//! stable under the same condition `K_c > K_p > 0` for every `T_f ≥ 0`.
+//! The one-tick delay asks in addition, as a guide, for `T_f > K_p / ω²`
+//! (the filter slower than the ZMP's response to a velocity change) where
+//! the commanded COM velocity moves the ZMP unbounded: the conventional
+//! controller, whose COM velocity is an equality, went from 96-98 % of its
+//! steady ticks balanced to 0.2-4 % on the kinematic plant with
+//! `K_p = 1`, `T_f = 0.05 s` (`K_p / ω² = 0.094 s`). The imitation QP
+//! bounds the ZMP of its own command to the support polygon and every
+//! joint's acceleration, so the guide does not bind it, and
+//! [`BalanceGains::validate`] checks only the LIPM condition.
+//!
+//! # Defaults
+//! * Conventional ([`BalanceGains::CONVENTIONAL`], also `Default`):
+//!   `K_p = 0.3`, `K_c = 6`, `T_f = 0.05 s`; at `c_z = 0.92 m`
+//!   (`ω = 3.27/s`) the poles are `−8.3 ± 1.9 i`.
+//! * Imitation ([`BalanceGains::IMITATION`]): `K_p = 1.2`, `K_c = 6`,
+//!   `T_f = 0.1 s`; at `c_z = 1.0 m` (`ω = 3.13/s`) the poles are
+//!   `−3.6 ± 2.9 i`. On the kinematic plant the balanced share is the
+//!   same as with the conventional gains (within 1.3 points, both ways);
+//!   on MuJoCo, where the stance foot rolls on its edge and the encoders
+//!   do not see it, the ZMP feedback is what brings the COM back: with
+//!   `K_p = 0.3` three of the seven walks fell (5.7, 5.8 and 4.6 s),
+//!   with 0.6 three, with 1.0 one, with 1.2 none (1.35 or `T_f` 0.09 /
+//!   0.12 s: one, dataset-2 walk 1 at 9.3 s; `T_f = 0.15 s`: two).
 use crate::model::SoleRect;
 use nalgebra::Matrix3;
 
@@ -71,13 +89,25 @@ pub struct BalanceGains {
 
 impl Default for BalanceGains {
     fn default() -> Self {
-        BalanceGains {
-            k_p: 0.3,
-            k_c: 6.0,
-            error_limit: 0.05,
-            zmp_filter: 0.05,
-        }
+        Self::CONVENTIONAL
     }
+}
+
+impl BalanceGains {
+    /// The conventional controller's gains (see the module docs).
+    pub const CONVENTIONAL: Self = BalanceGains {
+        k_p: 0.3,
+        k_c: 6.0,
+        error_limit: 0.05,
+        zmp_filter: 0.05,
+    };
+    /// The imitation controller's gains (see the module docs).
+    pub const IMITATION: Self = BalanceGains {
+        k_p: 1.2,
+        k_c: 6.0,
+        error_limit: 0.05,
+        zmp_filter: 0.1,
+    };
 }
 
 /// Gains that violate the stability condition, with the values.
@@ -440,5 +470,30 @@ impl SupportPolygon {
             }
         }
         if is_inside { inside } else { -outside }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_default_gains_are_stable_with_the_documented_poles() {
+        use crate::control::controller::{CONVENTIONAL_COM_HEIGHT, IMITATION_COM_HEIGHT};
+        for (gains, c_z, re, im) in [
+            (
+                BalanceGains::CONVENTIONAL,
+                CONVENTIONAL_COM_HEIGHT,
+                -8.3,
+                1.9,
+            ),
+            (BalanceGains::IMITATION, IMITATION_COM_HEIGHT, -3.6, 2.9),
+        ] {
+            assert_eq!(gains.validate(c_z), Ok(()));
+            let [(r, i), (r2, i2)] = gains.poles(c_z);
+            assert!((r - re).abs() < 0.05 && (i - im).abs() < 0.05, "{r} {i}");
+            assert!(r2 < 0.0 && (i2 + i).abs() < 1e-12);
+        }
+        assert_eq!(BalanceGains::default(), BalanceGains::CONVENTIONAL);
     }
 }

@@ -8,6 +8,7 @@
 //! marionette) is aligned once with the robot's: the planar rigid motion
 //! that takes the midpoint and heading of the first footprints onto the
 //! midpoint of the robot's soles, heading zero.
+use super::balance::BalanceGains;
 use super::imitation::Mode;
 use super::pose::{PoseError, standing_pose};
 use super::{
@@ -53,7 +54,9 @@ pub struct ControllerParams {
 impl ControllerParams {
     /// Defaults for `mode`: the imitation stands with its COM at
     /// [`IMITATION_COM_HEIGHT`], the conventional controller at
-    /// [`CONVENTIONAL_COM_HEIGHT`] (\[P\] V-A: 0.92 m for TORO).
+    /// [`CONVENTIONAL_COM_HEIGHT`] (\[P\] V-A: 0.92 m for TORO); each
+    /// has its balance gains ([`BalanceGains::IMITATION`],
+    /// [`BalanceGains::CONVENTIONAL`]).
     pub fn new(mode: Mode) -> Self {
         let com_height = match mode {
             Mode::Imitation => IMITATION_COM_HEIGHT,
@@ -71,7 +74,13 @@ impl ControllerParams {
             },
             limit_steps: true,
             stand_as_robot: true,
-            tracker: TrackerParams::new(com_height),
+            tracker: TrackerParams {
+                balance: match mode {
+                    Mode::Imitation => BalanceGains::IMITATION,
+                    Mode::Conventional => BalanceGains::CONVENTIONAL,
+                },
+                ..TrackerParams::new(com_height)
+            },
         }
     }
 }
