@@ -78,6 +78,7 @@ impl TickRecord {
             zmp_released: false,
             zmp_widening: 0.0,
             com_relaxed: false,
+            swing_foot_relaxed: false,
             acceleration_scale: 1.0,
             loaded: [false; 2],
             tick_ns: 0,
@@ -149,6 +150,8 @@ pub struct TickRecord {
     pub zmp_widening: f64,
     /// Whether the COM x/y rows became a cost this tick.
     pub com_relaxed: bool,
+    /// Whether a swinging foot's equalities became a cost this tick.
+    pub swing_foot_relaxed: bool,
     /// The factor the joint acceleration bounds were widened by this tick
     /// (1: they held; `∞`: dropped).
     pub acceleration_scale: f64,
@@ -382,6 +385,7 @@ pub fn simulate_on<J: JointInterface>(
             rec.zmp_released = r.zmp_released;
             rec.zmp_widening = r.zmp_widening;
             rec.com_relaxed = r.com_relaxed;
+            rec.swing_foot_relaxed = r.swing_foot_relaxed;
             rec.acceleration_scale = r.acceleration_scale;
             for (i, (&c, &cp)) in rec.contact.iter().zip(&contact_prev).enumerate() {
                 if c && !cp {

@@ -196,18 +196,18 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
     // ZMP rows, the step limit and the acceleration-bounded QP reach now,
     // held as a floor: the measured ZMP of the kinematic plant is at least
     // 1 cm inside the support polygon on this share of the steady walking
-    // ticks (imitation; measured 99.9, 99.9, 98.5, 99.6, 99.8, 96.1 and
+    // ticks (imitation; measured 99.9, 99.9, 99.1, 99.7, 99.8, 99.2 and
     // 99.4 %).
     for (name, rec, floor) in [
         ("built-in walk".to_string(), builtin_walk(), 0.995),
         (RECORDINGS[0].to_string(), load(RECORDINGS[0]), 0.98),
-        (RECORDINGS[1].to_string(), load(RECORDINGS[1]), 0.95),
+        (RECORDINGS[1].to_string(), load(RECORDINGS[1]), 0.98),
         (RECORDINGS[2].to_string(), load(RECORDINGS[2]), 0.98),
         (RECORDINGS[5].to_string(), load(RECORDINGS[5]), 0.98),
         // the 180° turn: the foot sensors' wrenches come in sole axes, so
         // the plant's heading, which drifts from the controller's on a
         // turn, does not leak into the measured ZMP (38 % with world axes)
-        (RECORDINGS[3].to_string(), load(RECORDINGS[3]), 0.94),
+        (RECORDINGS[3].to_string(), load(RECORDINGS[3]), 0.98),
         (RECORDINGS[4].to_string(), load(RECORDINGS[4]), 0.97),
     ] {
         let r = sim(&rec, SimOptions::new(Mode::Imitation));
@@ -247,7 +247,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.9 %, dataset-1 99.9 %, dataset-2 walk 1 98.5 %, walk 2 99.6 %, turn left 96.1 %, turn right 99.4 %, C3D 99.8 %; conventional 91.8-97.9 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.9 %, dataset-1 99.9 %, dataset-2 walk 1 99.1 %, walk 2 99.7 %, turn left 99.2 %, turn right 99.4 %, C3D 99.8 %; conventional 91.8-97.9 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {

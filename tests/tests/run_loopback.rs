@@ -218,7 +218,7 @@ macro_rules! recordings {
             e2e($file);
         }
         #[test]
-        #[ignore = "not met yet on the left turn: the measured ZMP within 2 cm of the support polygon on 86.9 % of its walking ticks, 90 % asked (sim 96.1 %; the other five 97.2-99.6 %); the steps and the knee mu (within 2.8 % of the sim) hold; run with --ignored"]
+        #[ignore = "not met reliably on the left turn: the measured ZMP within 2 cm of the support polygon on 92.7, 90.8 and 89.4 % of its walking ticks in three runs, 90 % asked (sim 97.6 %; the shaper clamps 128-176 of its ticks, the QP's fourfold acceleration bound on a few landing switches); the other five 97.5-99.7 %, the steps and the knee mu (within 1.8 % of the sim) hold on all six; run with --ignored"]
         fn $quality() {
             quality(&e2e($file));
         }

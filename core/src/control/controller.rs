@@ -313,6 +313,7 @@ impl Controller {
                 solver: crate::qp::Settings::DEFAULT,
                 relaxation_weight: 0.0,
                 com_relaxation_weight: 0.0,
+                swing_relaxation_weight: 0.0,
                 com_yield: 0.0,
                 double_support_release: 0.0,
                 release_zmp_margin: 0.0,

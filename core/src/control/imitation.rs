@@ -244,9 +244,9 @@ pub struct QpParams {
     /// default [`DEFAULT_JOINT_ACCELERATION`]; `None`: none): bounds
     /// `q̇_prev ± a Δt` on every joint velocity, intersected with the
     /// limits above. A QP infeasible within them first lets the COM x/y
-    /// rows become a cost, then gives up the COM-height and the ZMP rows,
-    /// and only then widens the bounds four-fold and drops them (the
-    /// tracker's fallback ladder). Without them the QP's command
+    /// rows become a cost, then gives up the COM-height row, a swinging
+    /// foot's equalities and the ZMP rows, and only then widens the bounds
+    /// four-fold and drops them (the tracker's fallback ladder). Without them the QP's command
     /// jumped by up to 6 rad/s within a tick (the active set of the ZMP,
     /// floor and limit rows switching), which no drive follows and which
     /// `walkmimic run` had to clamp.
@@ -705,16 +705,41 @@ pub struct Assembled {
 /// into the cost `w ‖a v − b‖²` and moves `rows`' foot ranges up with the
 /// rows that follow them. Returns whether there were balance rows.
 pub fn relax_balance(p: &mut Qp, w: f64, rows: &mut Assembled) -> bool {
-    let (s, e) = rows.balance;
+    let range = rows.balance;
+    relax_rows(p, w, rows, range)
+}
+
+/// Turns the equality rows of `side`'s foot into the cost `w ‖a v − b‖²`
+/// and moves `rows`' other ranges with the rows that follow them. Returns
+/// whether the foot had rows.
+pub fn relax_foot(p: &mut Qp, w: f64, rows: &mut Assembled, side: Side) -> bool {
+    let range = rows.feet[side.index()];
+    relax_rows(p, w, rows, range)
+}
+
+/// Relaxes the equality rows `s..e` of `p` and keeps the ranges of `rows`
+/// pointing at the same rows (the relaxed range becomes empty).
+fn relax_rows(p: &mut Qp, w: f64, rows: &mut Assembled, (s, e): (usize, usize)) -> bool {
     if e <= s {
         return false;
     }
     relax_equalities_except(p, w, &[(0, s), (e, ME)]);
     let n = e - s;
-    for f in rows.feet.iter_mut().filter(|f| f.0 >= e) {
-        *f = (f.0 - n, f.1 - n);
+    // where row index i (or a range's end) is after the compaction
+    let map = |i: usize| {
+        if i <= s {
+            i
+        } else if i >= e {
+            i - n
+        } else {
+            s
+        }
+    };
+    let shift = |r: &mut (usize, usize)| *r = (map(r.0), map(r.1));
+    shift(&mut rows.balance);
+    for f in rows.feet.iter_mut() {
+        shift(f);
     }
-    rows.balance = (s, s);
     true
 }
 
@@ -1115,6 +1140,44 @@ mod tests {
     use crate::control::pose::standing_pose;
     use crate::kinematics::{centroidal_map, forward_kinematics};
     use nalgebra::SVector;
+
+    #[test]
+    fn relaxing_a_foot_keeps_the_other_ranges_on_their_rows() {
+        // rows: balance 0..2, right foot 2..6, left foot 6..12; row r has a
+        // 1 in column r and target r
+        let mut p = Qp::new();
+        p.me = 12;
+        for r in 0..12 {
+            p.a_eq[r] = [0.0; NV];
+            p.a_eq[r][r] = 1.0;
+            p.b_eq[r] = r as f64;
+        }
+        let mut rows = Assembled {
+            balance: (0, 2),
+            feet: [(2, 6), (6, 12)],
+            zmp: (0, 0),
+            acceleration_bounded: true,
+        };
+        assert!(relax_foot(&mut p, 10.0, &mut rows, Side::Right));
+        assert_eq!(p.me, 8);
+        assert_eq!((rows.balance, rows.feet), ((0, 2), [(2, 2), (2, 8)]));
+        // the left foot's rows moved down with their targets
+        for (k, r) in (6..12).enumerate() {
+            assert_eq!(p.a_eq[2 + k][r], 1.0);
+            assert_eq!(p.b_eq[2 + k], r as f64);
+        }
+        // the right foot's rows are a cost now: w a'a on the diagonal
+        assert_eq!(p.h[3][3], 10.0);
+        assert_eq!(p.f[3], -30.0);
+        // nothing left to relax
+        assert!(!relax_foot(&mut p, 10.0, &mut rows, Side::Right));
+        assert!(relax_balance(&mut p, 10.0, &mut rows));
+        assert_eq!(
+            (rows.balance, rows.feet, p.me),
+            ((0, 0), [(0, 0), (0, 6)], 6)
+        );
+        assert_eq!(p.b_eq[0], 6.0);
+    }
 
     /// The ZMP rows of the standing robot over a 20 cm square around its
     /// COM, with a previous momentum that is not zero (so every term of

@@ -167,6 +167,18 @@ pub struct TrackerParams {
     /// 14 cm; 1e5: 95.0 %; 1e6: 87.9 %; 1e8: 82–95 %, dataset-1 down to
     /// 82 % (a COM that cannot yield lets the ladder climb to the ZMP rows).
     pub com_relaxation_weight: f64,
+    /// Weight (default 3e5) of a swinging foot's equalities (its y and
+    /// orientation; its x/z are off in the swing phase) when an
+    /// infeasible imitation QP gives them up (the fallback ladder's third
+    /// rung: after the COM x/y and COM-height rows, before the ZMP rows and
+    /// the acceleration bounds). In the 180° turn the swing leg's ankle roll reaches its
+    /// limit (0.34 rad) while the foot is to stay flat: the QP lifted its
+    /// ZMP rows, then dropped the acceleration bounds, and the joints
+    /// jumped 3 rad/s in one tick (the live run's shaper clamped them on
+    /// 229 ticks and its balance fell to 87 %). The landing foot keeps
+    /// its equalities. Weights 1e4 and 1e6 (instead of 3e5) let one or
+    /// two MuJoCo walks fall; 1e5 one at 10.3 s.
+    pub swing_relaxation_weight: f64,
     /// How long after a strike the trailing foot stays on the ground (s,
     /// default 0.1). The human keeps the trailing foot on its toes through
     /// double support while the heel rises; a flat robot foot cannot, and
@@ -248,9 +260,10 @@ pub struct TrackerParams {
 pub const TRACKER_MAX_ITER: u32 = 50;
 
 /// The most QP solves one tick runs: the two QPs of a switch climb one
-/// fallback ladder between them (its six rungs: the COM x/y rows as a
-/// cost, the COM-height row, the ZMP margin, the ZMP rows, the
-/// acceleration bounds widened and dropped; and both first solves), then the
+/// fallback ladder between them (its seven rungs: the COM x/y rows as a
+/// cost, the COM-height row, a swinging foot's equalities as a cost, the
+/// ZMP margin, the ZMP rows, the acceleration bounds widened and dropped;
+/// and both first solves), then the
 /// relaxed equalities take at most three more (the conventional QP's
 /// swing foot, the feet in contact kept, everything). With
 /// [`TRACKER_MAX_ITER`] a tick's worst case is their product of
@@ -276,6 +289,7 @@ impl TrackerParams {
             },
             relaxation_weight: 1e4,
             com_relaxation_weight: 1e5,
+            swing_relaxation_weight: 3e5,
             com_yield: 0.01,
             double_support_release: 0.1,
             release_zmp_margin: 0.01,
@@ -396,6 +410,9 @@ pub struct TickReport {
     /// Whether the COM x/y rows became a cost to make the QP feasible
     /// within the acceleration bounds.
     pub com_relaxed: bool,
+    /// Whether a swinging foot's equalities became a cost to make the QP
+    /// feasible (before the ZMP rows and the acceleration bounds).
+    pub swing_foot_relaxed: bool,
     /// The factor the joint acceleration bounds were widened by to make
     /// the QP feasible (1: they held; `∞`: dropped; see
     /// [`QpParams::acceleration_max`](imitation::QpParams::acceleration_max)).
@@ -539,6 +556,7 @@ impl Tracker {
             ("fallback_deceleration", params.fallback_deceleration),
             ("relaxation_weight", params.relaxation_weight),
             ("com_relaxation_weight", params.com_relaxation_weight),
+            ("swing_relaxation_weight", params.swing_relaxation_weight),
             ("double_support_release", params.double_support_release),
             ("release_zmp_margin", params.release_zmp_margin),
             ("knee_lead_in", params.knee_lead_in),
@@ -1087,6 +1105,7 @@ impl Tracker {
             mode: self.mode,
             rows: &rows,
             may_yield: com_err < self.params.com_yield,
+            swinging: [0, 1].map(|i| self.feet[i].phase == FootPhase::Swing),
         };
         // What an infeasible QP gives up first (solve_lifting's ladder);
         // the other equalities only after it all.
@@ -1276,6 +1295,7 @@ impl Tracker {
             zmp_released: lifted.zmp,
             zmp_widening: lifted.zmp_widening,
             com_relaxed: lifted.com_xy,
+            swing_foot_relaxed: lifted.swing_foot,
             acceleration_scale: lifted.acceleration.max(1.0),
             h: [reference.feet[0].h, reference.feet[1].h],
             phases: [self.feet[0].phase, self.feet[1].phase],
@@ -1308,6 +1328,8 @@ struct Lifted {
     /// How far the ZMP rows' edges were moved outward (m).
     zmp_widening: f64,
     zmp: bool,
+    /// A swinging foot's equalities became a cost.
+    swing_foot: bool,
 }
 
 /// Solves `qp` with what this tick already gave up given up again (a QP
@@ -1315,7 +1337,9 @@ struct Lifted {
 /// [`LADDER`], solving after each rung that changed the QP: the COM x/y
 /// rows become a cost (imitation with acceleration bounds, and only when
 /// `may_yield`: the COM is near the pattern's), the COM-height row is
-/// lifted, the ZMP rows' margin is spent (their edges moved out by
+/// lifted, a swinging foot's equalities become a cost
+/// ([`TrackerParams::swing_relaxation_weight`]; imitation with
+/// acceleration bounds), the ZMP rows' margin is spent (their edges moved out by
 /// [`QpParams::zmp_margin`](imitation::QpParams::zmp_margin): the
 /// commanded ZMP may reach the polygon's edge, still inside it), the ZMP
 /// rows are lifted, and the joint acceleration bounds are widened and
@@ -1339,6 +1363,7 @@ fn solve_lifting(
         mode,
         rows,
         may_yield,
+        swinging,
     } = *tick;
     let dt = params.qp.dt;
     let zmp = assembled.zmp;
@@ -1382,6 +1407,23 @@ fn solve_lifting(
                 lifted.zmp |= r;
                 r
             }
+            Rung::SwingFoot => {
+                let mut r = false;
+                if accel {
+                    for side in Side::BOTH {
+                        if swinging[side.index()] {
+                            r |= imitation::relax_foot(
+                                qp,
+                                params.swing_relaxation_weight,
+                                rows_at,
+                                side,
+                            );
+                        }
+                    }
+                }
+                lifted.swing_foot |= r;
+                r
+            }
         }
     };
     // a QP assembled afresh: give up again what this tick gave up
@@ -1409,6 +1451,8 @@ struct TickQp<'a> {
     rows: &'a Rows<'a>,
     /// The COM is near enough the pattern's to yield ([`Rung::SoftCom`]).
     may_yield: bool,
+    /// Which feet are in their swing phase ([`Rung::SwingFoot`]).
+    swinging: [bool; 2],
 }
 
 /// What an infeasible QP gives up, in order (see [`solve_lifting`]).
@@ -1424,11 +1468,15 @@ enum Rung {
     WidenZmp,
     /// The ZMP rows.
     LiftZmp,
+    /// The equalities of a foot in its swing phase become a cost
+    /// ([`TrackerParams::swing_relaxation_weight`]).
+    SwingFoot,
 }
 
-const LADDER: [Rung; 6] = [
+const LADDER: [Rung; 7] = [
     Rung::SoftCom,
     Rung::ComHeight,
+    Rung::SwingFoot,
     Rung::WidenZmp,
     Rung::LiftZmp,
     Rung::Acceleration(4.0),

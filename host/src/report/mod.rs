@@ -263,6 +263,7 @@ pub fn csv_header() -> String {
         "zmp_released",
         "zmp_widening",
         "com_relaxed",
+        "swing_foot_relaxed",
         "acceleration_scale",
         "loaded_r",
         "loaded_l",
@@ -284,7 +285,7 @@ pub fn csv_header() -> String {
 
 /// Number of columns of [`csv_header`].
 pub fn csv_columns() -> usize {
-    5 + 2 * NQ + 53
+    5 + 2 * NQ + 54
 }
 
 /// The axis-aligned extent `[x_min, x_max, y_min, y_max]` of the support
@@ -371,6 +372,7 @@ pub fn write_csv_to(out: &mut impl Write, runs: &[Run]) -> std::io::Result<usize
             put(f64::from(u8::from(t.zmp_released)));
             put(t.zmp_widening);
             put(f64::from(u8::from(t.com_relaxed)));
+            put(f64::from(u8::from(t.swing_foot_relaxed)));
             put(t.acceleration_scale);
             put(f64::from(u8::from(t.loaded[0])));
             put(f64::from(u8::from(t.loaded[1])));
