@@ -29,58 +29,9 @@ mod run_common;
 use run_common::*;
 use serde_json::Value;
 use std::net::UdpSocket;
-use walkmimic::recording::Recording;
 use walkmimic::safety::DEFAULT_ACCELERATION;
 use walkmimic::sim::{SimOptions, run_in_thread, simulate};
-use walkmimic_core::control::controller::ROBOT_WALK_IN;
 use walkmimic_core::control::imitation::Mode;
-use walkmimic_core::pattern::stance::{StanceEstimator, StanceParams};
-
-/// The person's stance changes: (time, is double support).
-fn stance_changes(rec: &Recording) -> Vec<(f64, bool)> {
-    let mut est = StanceEstimator::new(&StanceParams::DEFAULT).unwrap();
-    let mut out = Vec::new();
-    for s in &rec.samples {
-        est.push(s, |c| out.push((c.time, c.state.is_double())))
-            .unwrap();
-    }
-    out
-}
-
-/// The stream: up to the middle of the last double support, then 2.5 s of
-/// standing still.
-fn stream_of(rec: &Recording) -> Recording {
-    let ch = stance_changes(rec);
-    let mut cut = rec.samples.last().unwrap().time;
-    for w in ch.windows(2) {
-        if w[0].1 && !w[1].1 {
-            cut = 0.5 * (w[0].0 + w[1].0);
-        }
-    }
-    if let Some(l) = ch.last()
-        && l.1
-    {
-        cut = cut.max(l.0 + 0.05).min(rec.samples.last().unwrap().time);
-    }
-    let mut out = rec.clone();
-    out.samples.retain(|s| s.time <= cut);
-    let mut last = *out.samples.last().unwrap();
-    for p in last.feet.iter_mut().chain(last.toes.iter_mut()) {
-        p.velocity = [0.0; 3];
-    }
-    if let Some(c) = last.com.as_mut() {
-        c.velocity = [0.0; 3];
-    }
-    let dt = 1.0 / rec.rate_hz;
-    let n = (2.5 / dt).ceil() as usize;
-    let t0 = last.time;
-    for k in 1..=n {
-        let mut s = last;
-        s.time = t0 + k as f64 * dt;
-        out.samples.push(s);
-    }
-    out
-}
 
 struct E2e {
     name: String,
@@ -96,9 +47,6 @@ struct E2e {
 /// replay sender and receiver threads) measure each other's contention.
 static ONE_RUN_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-/// How long the stream may go without a sample before the run stops (s).
-const STALE_S: f64 = 0.4;
-
 fn e2e(name: &str) -> E2e {
     let _one = ONE_RUN_AT_A_TIME
         .lock()
@@ -113,21 +61,9 @@ fn e2e(name: &str) -> E2e {
         |target| send(&stream, &sender, target),
     );
     let h0 = j["times"]["imitating_human_time"].as_f64().unwrap();
-    // the person's strikes the robot takes: those after its walk-in (it
-    // joins the walk standing, and stands until the person's first
-    // foot-off ROBOT_WALK_IN after imitation began; see PatternParams::walk_in)
-    let changes = stance_changes(&stream);
-    let walked_in = changes
-        .iter()
-        .find(|(t, double)| !*double && *t >= h0 + ROBOT_WALK_IN - 1e-9)
-        .map_or(f64::INFINITY, |c| c.0);
-    let strikes = changes
-        .iter()
-        .filter(|(t, double)| *double && *t > walked_in)
-        .count();
+    let strikes = strikes_taken(&stream, h0);
     // walkmimic sim on the stream from that sample on
-    let mut from = stream.clone();
-    from.samples.retain(|s| s.time >= h0 - 1e-9);
+    let from = stream_from(&stream, h0);
     // the run stops once the stream is stale, STALE_S after its last
     // sample; the sim by default walks on 2.1 s with the last sample held
     // (a person who stopped), whose knee error the run never sees: it made

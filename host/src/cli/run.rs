@@ -369,7 +369,15 @@ pub fn execute(
                     .map_err(|e| format!("--robot mujoco: {e}"))?;
                 let report = run_live(&mut robot, &mut controller, input, &opts)
                     .map_err(|e| e.to_string())?;
-                let json = report_json(&report, robot.name(), &input_name);
+                let mut json = report_json(&report, robot.name(), &input_name);
+                // what only a simulated robot can say: whether it fell
+                // (pelvis low, or a contact other than the soles)
+                json["mujoco"] = serde_json::json!({
+                    "fall": robot.fall().map(|f| serde_json::json!({
+                        "time_s": f.time,
+                        "reason": f.reason.to_string(),
+                    })),
+                });
                 (report, json)
             }
             #[cfg(feature = "ethercat")]

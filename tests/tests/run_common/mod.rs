@@ -10,6 +10,8 @@ use std::time::{Duration, Instant};
 use walkmimic::lifecycle::Phase;
 use walkmimic::mvn_net::{ReplayOptions, replay};
 use walkmimic::recording::{self, Recording};
+use walkmimic_core::control::controller::ROBOT_WALK_IN;
+use walkmimic_core::pattern::stance::{StanceEstimator, StanceParams};
 
 /// A recording of `$WALKMIMIC_DATA`.
 pub fn load(name: &str) -> Recording {
@@ -33,6 +35,16 @@ static LIVE_RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
 /// its start pose, `stream(target)` is called (on this thread) to send the
 /// human. Returns the JSON summary.
 pub fn run_udp(sender: SocketAddr, extra: &[&str], stream: impl FnOnce(SocketAddr)) -> Value {
+    run_udp_on("kinematic", sender, extra, stream)
+}
+
+/// [`run_udp`] with `--robot robot`.
+pub fn run_udp_on(
+    robot: &str,
+    sender: SocketAddr,
+    extra: &[&str],
+    stream: impl FnOnce(SocketAddr),
+) -> Value {
     // One live run at a time: each pins a SCHED_FIFO control thread to the
     // same CPU, and two of them at once (the test harness runs tests in
     // parallel) starve each other's receivers on a 2-core machine.
@@ -44,7 +56,7 @@ pub fn run_udp(sender: SocketAddr, extra: &[&str], stream: impl FnOnce(SocketAdd
         "--input",
         &format!("udp://{target}"),
         "--robot",
-        "kinematic",
+        robot,
         "--json",
         "--no-mlock",
         "--sender",
@@ -160,4 +172,78 @@ pub fn assert_walked_until_the_stream_ended(j: &Value, last_time: f64) {
     );
     assert_eq!(j["final_phase"], "stopped");
     assert_eq!(j["ok"], true);
+}
+
+/// How long the stream of the end-to-end runs may go without a sample
+/// before the run stops (s; see `run_loopback.rs`).
+pub const STALE_S: f64 = 0.4;
+
+/// The person's stance changes: (time, is double support).
+pub fn stance_changes(rec: &Recording) -> Vec<(f64, bool)> {
+    let mut est = StanceEstimator::new(&StanceParams::DEFAULT).unwrap();
+    let mut out = Vec::new();
+    for s in &rec.samples {
+        est.push(s, |c| out.push((c.time, c.state.is_double())))
+            .unwrap();
+    }
+    out
+}
+
+/// The stream: up to the middle of the last double support, then 2.5 s of
+/// standing still.
+pub fn stream_of(rec: &Recording) -> Recording {
+    let ch = stance_changes(rec);
+    let mut cut = rec.samples.last().unwrap().time;
+    for w in ch.windows(2) {
+        if w[0].1 && !w[1].1 {
+            cut = 0.5 * (w[0].0 + w[1].0);
+        }
+    }
+    if let Some(l) = ch.last()
+        && l.1
+    {
+        cut = cut.max(l.0 + 0.05).min(rec.samples.last().unwrap().time);
+    }
+    let mut out = rec.clone();
+    out.samples.retain(|s| s.time <= cut);
+    let mut last = *out.samples.last().unwrap();
+    for p in last.feet.iter_mut().chain(last.toes.iter_mut()) {
+        p.velocity = [0.0; 3];
+    }
+    if let Some(c) = last.com.as_mut() {
+        c.velocity = [0.0; 3];
+    }
+    let dt = 1.0 / rec.rate_hz;
+    let n = (2.5 / dt).ceil() as usize;
+    let t0 = last.time;
+    for k in 1..=n {
+        let mut s = last;
+        s.time = t0 + k as f64 * dt;
+        out.samples.push(s);
+    }
+    out
+}
+
+/// The person's strikes in `stream` the robot takes when it began imitating
+/// at the person's time `h0`: those after its walk-in (it joins the walk
+/// standing, and stands until the person's first foot-off
+/// `ROBOT_WALK_IN` after imitation began; see `PatternParams::walk_in`).
+pub fn strikes_taken(stream: &Recording, h0: f64) -> usize {
+    let changes = stance_changes(stream);
+    let walked_in = changes
+        .iter()
+        .find(|(t, double)| !*double && *t >= h0 + ROBOT_WALK_IN - 1e-9)
+        .map_or(f64::INFINITY, |c| c.0);
+    changes
+        .iter()
+        .filter(|(t, double)| *double && *t > walked_in)
+        .count()
+}
+
+/// `stream` from the person's time `h0` on (what `walkmimic sim` is given
+/// to compare with a live run that began imitating there).
+pub fn stream_from(stream: &Recording, h0: f64) -> Recording {
+    let mut from = stream.clone();
+    from.samples.retain(|s| s.time >= h0 - 1e-9);
+    from
 }
