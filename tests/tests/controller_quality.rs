@@ -290,13 +290,16 @@ fn table_one_com_height_range() {
 }
 
 #[test]
-#[ignore = "not met yet: the buffer alone (both runs without the QP's acceleration bounds, which by themselves hold the jumps to 0.100 rad/s with the buffer or without): the largest jump is 0.459 rad/s with the buffer and 1.841 rad/s without (0.25 of it; a fifth asked): one tick of the built-in walk's closing step (11.28 s), where the person's knee is still at 57 deg as the landing phase starts, the landing asks the knee to straighten at its velocity limit and the QP, out of room even with the ZMP margin spent, lifts its ZMP rows; every other tick's jump is at most 0.33 rad/s (4.20 s)"]
 fn the_activation_buffer_removes_the_joint_velocity_jumps() {
     // The buffer on its own: the QP's joint acceleration bounds
     // (QpParams::acceleration_max) hold every tick's change to 0.1 rad/s
     // wherever they are feasible, with the buffer or without (with them
     // the built-in walk's largest jump is 0.100 rad/s either way), so both
-    // runs here go without them.
+    // runs here go without them. Measured: 0.313 rad/s with the buffer,
+    // 1.838 without (0.17). It was 0.459 (0.25) with the conventional
+    // balance gains: one tick of the closing step (11.28 s) where the
+    // landing asked the knee to straighten at its velocity limit and the
+    // QP lifted its ZMP rows.
     let rec = builtin_walk();
     let mut options = SimOptions::new(Mode::Imitation);
     options.controller.tracker.qp.acceleration_max = None;
