@@ -168,11 +168,11 @@ pub struct TrackerParams {
     /// 82 % (a COM that cannot yield lets the ladder climb to the ZMP rows).
     pub com_relaxation_weight: f64,
     /// Weight (default 3e5) of a swinging foot's equalities (its y and
-    /// orientation; its x/z are off in the swing phase) when an
-    /// infeasible imitation QP gives them up (the fallback ladder's third
-    /// rung: after the COM x/y and COM-height rows, before the ZMP rows and
-    /// the acceleration bounds). In the 180° turn the swing leg's ankle roll reaches its
-    /// limit (0.34 rad) while the foot is to stay flat: the QP lifted its
+    /// orientation, and its x/z while they switch off) when an infeasible
+    /// imitation QP gives them up (the fallback ladder's third rung: after
+    /// the COM x/y and COM-height rows, before the ZMP rows and the
+    /// acceleration bounds). In the 180° turn the swing leg's ankle roll
+    /// reaches its limit (0.34 rad) while the foot is to stay flat: the QP lifted its
     /// ZMP rows, then dropped the acceleration bounds, and the joints
     /// jumped 3 rad/s in one tick (the live run's shaper clamped them on
     /// 229 ticks and its balance fell to 87 %). The landing foot keeps
