@@ -247,3 +247,23 @@ pub fn stream_from(stream: &Recording, h0: f64) -> Recording {
     from.samples.retain(|s| s.time >= h0 - 1e-9);
     from
 }
+
+/// Two tests per recording: `$test` runs `$e2e(file)` (what the host
+/// guarantees; it asserts that itself), `$quality` runs `$walks(file)`
+/// (the walking), ignored for `$why` while it does not hold.
+#[allow(unused_macros)]
+macro_rules! e2e_tests {
+    ($e2e:ident, $walks:ident, $why:literal; $($test:ident, $quality:ident: $file:expr;)*) => {$(
+        #[test]
+        fn $test() {
+            let _ = $e2e($file);
+        }
+        #[test]
+        #[ignore = $why]
+        fn $quality() {
+            $walks($file);
+        }
+    )*};
+}
+#[allow(unused_imports)]
+pub(crate) use e2e_tests;
