@@ -20,39 +20,24 @@ mod mujoco_common;
 mod run_common;
 use mujoco_common::mujoco_with;
 use run_common::*;
-use std::net::UdpSocket;
 use walkmimic::mujoco::run::PhysicsOptions;
 use walkmimic::safety::DEFAULT_ACCELERATION;
-use walkmimic::sim::SimOptions;
-use walkmimic_core::control::imitation::Mode;
 
 /// The live run and its comparison; asserts the host's guarantees and
 /// returns what of the walking failed.
 fn e2e(name: &str) -> Vec<String> {
-    let rec = load(name);
-    let stream = stream_of(&rec);
-    let last = stream.samples.last().unwrap().time;
-    let sender = UdpSocket::bind("127.0.0.1:0").unwrap();
-    let j = run_udp_on(
-        "mujoco",
-        sender.local_addr().unwrap(),
-        &["--stale-ms", &(STALE_S * 1e3).to_string()],
-        |target| send(&stream, &sender, target),
-    );
-    let h0 = j["times"]["imitating_human_time"].as_f64().unwrap();
-    let strikes = strikes_taken(&stream, h0);
-    let mut options = SimOptions::new(Mode::Imitation);
-    options.tail = STALE_S;
+    let live = live_run("mujoco", name);
     let sim = mujoco_with(
-        &stream_from(&stream, h0),
-        options,
+        &live.from,
+        live.sim_options,
         PhysicsOptions {
             frame_interval: 0,
             ..PhysicsOptions::default()
         },
     );
+    let (j, last, strikes) = (&live.json, live.last, live.strikes);
     let sim_mu = sim.metrics.knee.knee_mu();
-    let steps = j["steps"]["right"].as_u64().unwrap() + j["steps"]["left"].as_u64().unwrap();
+    let steps = run_steps(j);
     let mu = j["knee_mu"].as_f64().unwrap_or(f64::NAN);
     let within = j["zmp_within_2cm_ticks"].as_f64().unwrap_or(0.0)
         / j["zmp_ticks"].as_f64().unwrap_or(0.0).max(1.0);
@@ -73,8 +58,8 @@ fn e2e(name: &str) -> Vec<String> {
         j["cpu_us"]["p99"],
     );
     // what the real-time host guarantees, whatever the physics does
-    assert_walked_until_the_stream_ended(&j, last);
-    assert_within_limits(&j, DEFAULT_ACCELERATION);
+    assert_walked_until_the_stream_ended(j, last);
+    assert_within_limits(j, DEFAULT_ACCELERATION);
     // then the walking
     let mut failures = Vec::new();
     if !j["mujoco"]["fall"].is_null() {

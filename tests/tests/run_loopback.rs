@@ -28,10 +28,8 @@
 mod run_common;
 use run_common::*;
 use serde_json::Value;
-use std::net::UdpSocket;
 use walkmimic::safety::DEFAULT_ACCELERATION;
-use walkmimic::sim::{SimOptions, run_in_thread, simulate};
-use walkmimic_core::control::imitation::Mode;
+use walkmimic::sim::{run_in_thread, simulate};
 
 struct E2e {
     name: String,
@@ -42,35 +40,12 @@ struct E2e {
     sim_zmp_within: f64,
 }
 
-/// The live runs go one at a time: each asserts its ticks' CPU time, and
-/// on a two-core machine several 1 kHz runs side by side (each with its
-/// replay sender and receiver threads) measure each other's contention.
-static ONE_RUN_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
 fn e2e(name: &str) -> E2e {
-    let _one = ONE_RUN_AT_A_TIME
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
-    let rec = load(name);
-    let stream = stream_of(&rec);
-    let last = stream.samples.last().unwrap().time;
-    let sender = UdpSocket::bind("127.0.0.1:0").unwrap();
-    let j = run_udp(
-        sender.local_addr().unwrap(),
-        &["--stale-ms", &(STALE_S * 1e3).to_string()],
-        |target| send(&stream, &sender, target),
-    );
-    let h0 = j["times"]["imitating_human_time"].as_f64().unwrap();
-    let strikes = strikes_taken(&stream, h0);
-    // walkmimic sim on the stream from that sample on
-    let from = stream_from(&stream, h0);
-    // the run stops once the stream is stale, STALE_S after its last
-    // sample; the sim by default walks on 2.1 s with the last sample held
-    // (a person who stopped), whose knee error the run never sees: it made
-    // the sim's knee mu 10-19 % higher than the run's
-    let mut options = SimOptions::new(Mode::Imitation);
-    options.tail = STALE_S;
+    let live = live_run("kinematic", name);
+    // walkmimic sim on the stream from the sample the run began imitating at
+    let (from, options) = (live.from, live.sim_options);
     let sim = run_in_thread(move || simulate(&from, &options).unwrap());
+    let (j, last, strikes) = (live.json, live.last, live.strikes);
     let walking: Vec<_> = sim.ticks.iter().filter(|t| t.walking).collect();
     let within = walking.iter().filter(|t| t.zmp_margin >= -0.02).count() as f64
         / walking.len().max(1) as f64;
@@ -122,7 +97,7 @@ fn e2e(name: &str) -> E2e {
 
 fn quality(e: &E2e) {
     let r = &e.run;
-    let steps = r["steps"]["right"].as_u64().unwrap() + r["steps"]["left"].as_u64().unwrap();
+    let steps = run_steps(r);
     assert_eq!(
         steps as usize, e.strikes,
         "{}: the robot took {steps} steps, the person {}",

@@ -58,9 +58,9 @@ impl ControllerParams {
     /// has its balance gains ([`BalanceGains::IMITATION`],
     /// [`BalanceGains::CONVENTIONAL`]).
     pub fn new(mode: Mode) -> Self {
-        let com_height = match mode {
-            Mode::Imitation => IMITATION_COM_HEIGHT,
-            Mode::Conventional => CONVENTIONAL_COM_HEIGHT,
+        let (com_height, balance) = match mode {
+            Mode::Imitation => (IMITATION_COM_HEIGHT, BalanceGains::IMITATION),
+            Mode::Conventional => (CONVENTIONAL_COM_HEIGHT, BalanceGains::CONVENTIONAL),
         };
         ControllerParams {
             mode,
@@ -75,10 +75,7 @@ impl ControllerParams {
             limit_steps: true,
             stand_as_robot: true,
             tracker: TrackerParams {
-                balance: match mode {
-                    Mode::Imitation => BalanceGains::IMITATION,
-                    Mode::Conventional => BalanceGains::CONVENTIONAL,
-                },
+                balance,
                 ..TrackerParams::new(com_height)
             },
         }

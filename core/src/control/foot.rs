@@ -170,12 +170,11 @@ pub fn cosine_blend(s: f64) -> (f64, f64) {
 pub fn ramped_blend(s: f64, ramp: f64) -> (f64, f64) {
     let s = s.clamp(0.0, 1.0);
     let r = ramp.clamp(f64::EPSILON, 0.5);
-    // the speed-up ramp: integral and rate at x in [0, r]
+    // the speed-up ramp at x in [0, r]: the rate is the cosine blend of
+    // x / r, the value its integral
     let up = |x: f64| {
-        (
-            x / 2.0 - r / (2.0 * PI) * libm::sin(PI * x / r),
-            (1.0 - libm::cos(PI * x / r)) / 2.0,
-        )
+        let (rate, d) = cosine_blend(x / r);
+        (x / 2.0 - r / (PI * PI) * d, rate)
     };
     let (g, gd) = if s < r {
         up(s)
@@ -201,7 +200,7 @@ pub fn swing_bump(s: f64) -> (f64, f64) {
 mod tests {
     use super::*;
 
-    /// Value, rate (by central difference) and acceleration of `f` at `s`.
+    /// The derivatives of `f`'s value and rate at `s` (central differences).
     fn numeric(f: impl Fn(f64) -> (f64, f64), s: f64) -> (f64, f64) {
         let h = 1e-6;
         (

@@ -89,7 +89,10 @@
 //! change; with the accelerations bounded too, the balance command `u`
 //! often asks for more (it was infeasible on about half the ticks).
 //! Then the COM-height row is lifted
-//! ([`release_com_height`]), then the ZMP rows' margin is spent (their
+//! ([`release_com_height`]), then a foot in its swing phase gives up its
+//! equalities as a cost ([`relax_foot`];
+//! [`TrackerParams::swing_relaxation_weight`](super::TrackerParams::swing_relaxation_weight)),
+//! then the ZMP rows' margin is spent (their
 //! edges moved out onto the polygon's, [`widen_zmp`]), then the ZMP rows
 //! are lifted ([`release_zmp`]; the normal-force row with them), and only
 //! then are the acceleration bounds widened four-fold and dropped: a
@@ -246,8 +249,9 @@ pub struct QpParams {
     /// limits above. A QP infeasible within them first lets the COM x/y
     /// rows become a cost, then gives up the COM-height row, a swinging
     /// foot's equalities and the ZMP rows, and only then widens the bounds
-    /// four-fold and drops them (the tracker's fallback ladder). Without them the QP's command
-    /// jumped by up to 6 rad/s within a tick (the active set of the ZMP,
+    /// four-fold and drops them (the tracker's fallback ladder). Without
+    /// them the QP's command jumped by up to 6 rad/s within a tick (the
+    /// active set of the ZMP,
     /// floor and limit rows switching), which no drive follows and which
     /// `walkmimic run` had to clamp.
     pub acceleration_max: Option<f64>,

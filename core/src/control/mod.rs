@@ -172,8 +172,8 @@ pub struct TrackerParams {
     /// imitation QP gives them up (the fallback ladder's third rung: after
     /// the COM x/y and COM-height rows, before the ZMP rows and the
     /// acceleration bounds). In the 180° turn the swing leg's ankle roll
-    /// reaches its limit (0.34 rad) while the foot is to stay flat: the QP lifted its
-    /// ZMP rows, then dropped the acceleration bounds, and the joints
+    /// reaches its limit (0.34 rad) while the foot is to stay flat: the QP
+    /// lifted its ZMP rows, then dropped the acceleration bounds, and the joints
     /// jumped 3 rad/s in one tick (the live run's shaper clamped them on
     /// 229 ticks and its balance fell to 87 %). The landing foot keeps
     /// its equalities. Weights 1e4 and 1e6 (instead of 3e5) let one or
@@ -1339,8 +1339,8 @@ struct Lifted {
 /// `may_yield`: the COM is near the pattern's), the COM-height row is
 /// lifted, a swinging foot's equalities become a cost
 /// ([`TrackerParams::swing_relaxation_weight`]; imitation with
-/// acceleration bounds), the ZMP rows' margin is spent (their edges moved out by
-/// [`QpParams::zmp_margin`](imitation::QpParams::zmp_margin): the
+/// acceleration bounds), the ZMP rows' margin is spent (their edges moved
+/// out by [`QpParams::zmp_margin`](imitation::QpParams::zmp_margin): the
 /// commanded ZMP may reach the polygon's edge, still inside it), the ZMP
 /// rows are lifted, and the joint acceleration bounds are widened and
 /// then dropped. A tick runs at most `LADDER.len() + 1` solves
@@ -1409,17 +1409,11 @@ fn solve_lifting(
             }
             Rung::SwingFoot => {
                 let mut r = false;
-                if accel {
-                    for side in Side::BOTH {
-                        if swinging[side.index()] {
-                            r |= imitation::relax_foot(
-                                qp,
-                                params.swing_relaxation_weight,
-                                rows_at,
-                                side,
-                            );
-                        }
-                    }
+                for side in Side::BOTH
+                    .into_iter()
+                    .filter(|s| accel && swinging[s.index()])
+                {
+                    r |= imitation::relax_foot(qp, params.swing_relaxation_weight, rows_at, side);
                 }
                 lifted.swing_foot |= r;
                 r

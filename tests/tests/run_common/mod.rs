@@ -10,7 +10,9 @@ use std::time::{Duration, Instant};
 use walkmimic::lifecycle::Phase;
 use walkmimic::mvn_net::{ReplayOptions, replay};
 use walkmimic::recording::{self, Recording};
+use walkmimic::sim::SimOptions;
 use walkmimic_core::control::controller::ROBOT_WALK_IN;
+use walkmimic_core::control::imitation::Mode;
 use walkmimic_core::pattern::stance::{StanceEstimator, StanceParams};
 
 /// A recording of `$WALKMIMIC_DATA`.
@@ -240,12 +242,68 @@ pub fn strikes_taken(stream: &Recording, h0: f64) -> usize {
         .count()
 }
 
-/// `stream` from the person's time `h0` on (what `walkmimic sim` is given
-/// to compare with a live run that began imitating there).
-pub fn stream_from(stream: &Recording, h0: f64) -> Recording {
+/// The end-to-end runs go one at a time, each with the simulation it is
+/// compared with: each asserts its ticks' CPU time, and on a two-core
+/// machine several 1 kHz runs (each with its replay sender and receiver
+/// threads), or a run beside a simulation, measure each other's
+/// contention.
+fn one_e2e_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static ONE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    ONE.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// A recording streamed over loopback to `walkmimic run --robot robot`
+/// (see `run_loopback.rs`), and what its comparison needs; the next one
+/// waits until this one is dropped ([`one_e2e_at_a_time`]).
+pub struct LiveRun {
+    _turn: std::sync::MutexGuard<'static, ()>,
+    /// The run's JSON summary.
+    pub json: Value,
+    /// The stream's last sample time (s).
+    pub last: f64,
+    /// The person's strikes the robot takes ([`strikes_taken`]).
+    pub strikes: usize,
+    /// The stream from the sample the run began imitating at, for
+    /// `walkmimic sim` on the same input.
+    pub from: Recording,
+    /// The simulation's options: the imitation, stopping [`STALE_S`] after
+    /// the stream's end as the run does (the sim by default walks on
+    /// 2.1 s with the last sample held, a person who stopped, whose knee
+    /// error the run never sees: it made the sim's knee mu 10-19 % higher
+    /// than the run's).
+    pub sim_options: SimOptions,
+}
+
+/// Runs [`LiveRun`] for the recording `name` of `$WALKMIMIC_DATA`.
+pub fn live_run(robot: &str, name: &str) -> LiveRun {
+    let turn = one_e2e_at_a_time();
+    let stream = stream_of(&load(name));
+    let sender = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let json = run_udp_on(
+        robot,
+        sender.local_addr().unwrap(),
+        &["--stale-ms", &(STALE_S * 1e3).to_string()],
+        |target| send(&stream, &sender, target),
+    );
+    let h0 = json["times"]["imitating_human_time"].as_f64().unwrap();
     let mut from = stream.clone();
     from.samples.retain(|s| s.time >= h0 - 1e-9);
-    from
+    let mut sim_options = SimOptions::new(Mode::Imitation);
+    sim_options.tail = STALE_S;
+    LiveRun {
+        _turn: turn,
+        last: stream.samples.last().unwrap().time,
+        strikes: strikes_taken(&stream, h0),
+        from,
+        sim_options,
+        json,
+    }
+}
+
+/// The steps a run's JSON summary counts (both feet).
+pub fn run_steps(j: &Value) -> u64 {
+    j["steps"]["right"].as_u64().unwrap() + j["steps"]["left"].as_u64().unwrap()
 }
 
 /// Two tests per recording: `$test` runs `$e2e(file)` (what the host
