@@ -166,3 +166,49 @@ fn a_hard_shove_is_a_fall() {
     let quiet = mujoco(&rec, Mode::Conventional, PhysicsOptions::default());
     assert!(quiet.metrics.fall.is_none(), "{:?}", quiet.metrics.fall);
 }
+
+#[test]
+fn slip_is_measured_at_the_contacts() {
+    // A sideways push (30 N s) on a slippery floor (sliding friction 0.05)
+    // slides the flat feet: the slip at the contacts sees it, as much as
+    // the soles' travel. On the default floor the same push slides the
+    // feet less than a fifth of that (MuJoCo's soft contacts creep a
+    // little).
+    let rec = standing_recording(4.0).expect("standing recording");
+    let push = Push {
+        start: 2.0,
+        duration: 0.3,
+        force: [0.0, 100.0, 0.0],
+    };
+    let run_on = |sliding: f64| {
+        let mut physics = PhysicsOptions {
+            push: Some(push),
+            ..PhysicsOptions::default()
+        };
+        physics.physics.friction[0] = sliding;
+        mujoco(&rec, Mode::Conventional, physics).metrics
+    };
+    let ice = run_on(0.05);
+    let floor = run_on(PhysicsOptions::default().physics.friction[0]);
+    for (n, m) in [("ice", &ice), ("floor", &floor)] {
+        eprintln!(
+            "{n}: slip {:.4} / {:.4} m, sole travel {:.4} / {:.4} m, fall {:?}",
+            m.slip_max[0], m.slip_max[1], m.sole_travel_max[0], m.sole_travel_max[1], m.fall
+        );
+    }
+    let travel =
+        |m: &walkmimic::mujoco::run::PhysicsMetrics| m.sole_travel_max[0].max(m.sole_travel_max[1]);
+    assert!(ice.slip() > 0.01, "slip on ice {} m", ice.slip());
+    assert!(
+        (ice.slip() - travel(&ice)).abs() < 0.25 * travel(&ice),
+        "a foot sliding flat: slip {} m, sole travel {} m",
+        ice.slip(),
+        travel(&ice)
+    );
+    assert!(
+        floor.slip() < 0.2 * ice.slip(),
+        "slip on the floor {} m, on ice {} m",
+        floor.slip(),
+        ice.slip()
+    );
+}

@@ -129,6 +129,7 @@ pub fn physics_json(r: &PhysicsReport) -> Value {
         "normal_force_max_n": [num(m.normal_force_max[0]), num(m.normal_force_max[1])],
         "friction_use_max": [num(m.friction_use_max[0]), num(m.friction_use_max[1])],
         "stance_slip_max_m": [num(m.slip_max[0]), num(m.slip_max[1])],
+        "sole_travel_max_m": [num(m.sole_travel_max[0]), num(m.sole_travel_max[1])],
         "knee_mu_measured": num(m.knee.knee_mu()),
         "knee_mu_commanded": num(r.knee_mu_commanded),
         "com_drift_max_m": num(m.com_drift_max),
@@ -297,6 +298,12 @@ pub fn table(runs: &[PhysicsReport]) -> String {
         )
     });
     row(&mut s, "stance slip max (m)", &|r| g(r.metrics.slip(), 4));
+    row(&mut s, "sole travel max (m)", &|r| {
+        g(
+            r.metrics.sole_travel_max[0].max(r.metrics.sole_travel_max[1]),
+            4,
+        )
+    });
     row(&mut s, "knee mu measured (rad)", &|r| {
         g(r.metrics.knee.knee_mu(), 4)
     });

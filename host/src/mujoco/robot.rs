@@ -104,6 +104,13 @@ pub struct ContactState {
     pub sole_yaw: [f64; 2],
     /// Largest sole tilt from horizontal (rad) per foot.
     pub sole_tilt: [f64; 2],
+    /// Sole axes per foot: world from sole, rows as MuJoCo stores them
+    /// (`axes[r][c]`, column `c` the sole's axis `c` in the world).
+    pub sole_axes: [[[f64; 3]; 3]; 2],
+    /// Centre of pressure of each sole's own ground contacts on the ground
+    /// plane (None when the sole carries less than
+    /// `balance::MIN_NORMAL_FORCE`).
+    pub foot_cop: [Option<[f64; 2]>; 2],
     /// Centre of pressure of all ground contacts (None in the air).
     pub cop: Option<[f64; 2]>,
     /// The ZMP from the F/T sensors, with the true sole positions.
@@ -325,6 +332,8 @@ impl MujocoRobot {
                 sole: [[0.0; 3]; 2],
                 sole_yaw: [0.0; 2],
                 sole_tilt: [0.0; 2],
+                sole_axes: [[[0.0; 3]; 3]; 2],
+                foot_cop: [None; 2],
                 cop: None,
                 zmp_sensor: None,
                 other_contacts: 0,
@@ -537,9 +546,11 @@ impl MujocoRobot {
         let mut sole = [[0.0; 3]; 2];
         let mut yaw = [0.0; 2];
         let mut tilt = [0.0; 2];
+        let mut axes = [[[0.0; 3]; 3]; 2];
         for i in 0..2 {
             sole[i] = site_xpos[self.ix.sole_site[i]];
             let r = mat(&site_xmat[self.ix.sole_site[i]]);
+            axes[i] = r;
             yaw[i] = r[1][0].atan2(r[0][0]);
             tilt[i] = r[2][2].clamp(-1.0, 1.0).acos();
         }
@@ -578,6 +589,8 @@ impl MujocoRobot {
             points[i] += 1;
         }
         let cop = zmp_from_wrenches(sole, wrench, 0.0);
+        let foot_cop =
+            [0, 1].map(|i| zmp_from_wrenches([sole[i]; 2], [wrench[i], FootWrench::ZERO], 0.0));
         let sensor = self.sensor_wrenches();
         let zmp_sensor = zmp_from_wrenches(sole, sensor, 0.0);
         let pelvis = self.data.xpos()[self.ix.base_body];
@@ -588,6 +601,8 @@ impl MujocoRobot {
             sole,
             sole_yaw: yaw,
             sole_tilt: tilt,
+            sole_axes: axes,
+            foot_cop,
             cop,
             zmp_sensor,
             other_contacts: other,

@@ -15,8 +15,15 @@
 //!   walking (RMS and largest);
 //! * **contact forces**: per foot the largest normal force and the largest
 //!   friction use `|f_t| / f_n` while loaded;
-//! * **foot slip**: per loaded period of a sole, the largest horizontal
-//!   displacement of the sole origin from where the period began;
+//! * **foot slip**, measured at the contacts: while a sole is loaded, the
+//!   material point of the sole under its centre of pressure (from
+//!   MuJoCo's contact forces on that sole) is followed from one tick to
+//!   the next, and its horizontal displacements are summed; the slip is
+//!   the largest length of that sum within one loaded period. A foot
+//!   rolling about an edge, whose centre of pressure sits on the edge that
+//!   stays put, does not slip; a foot sliding does. Beside it, the **sole travel**:
+//!   per loaded period, the largest horizontal displacement of the sole
+//!   origin from where the period began (slip plus rolling);
 //! * **knee μ** (\[P\] eq. 16) of the *measured* knees (encoders) against
 //!   the human reference;
 //! * **drift**: largest horizontal displacement of the pelvis from its
@@ -129,8 +136,11 @@ pub struct PhysicsMetrics {
     pub normal_force_max: [f64; 2],
     /// Largest |f_t| / f_n per loaded sole.
     pub friction_use_max: [f64; 2],
-    /// Largest slip of a loaded sole (m) per foot.
+    /// Largest slip of a loaded sole at its contacts (m) per foot.
     pub slip_max: [f64; 2],
+    /// Largest horizontal travel of a loaded sole's origin within one
+    /// loaded period (m) per foot: slip plus rolling on an edge.
+    pub sole_travel_max: [f64; 2],
     /// Knee tracking of the measured knees.
     pub knee: Metrics,
     /// Largest horizontal displacement of the pelvis from its start (m).
@@ -196,6 +206,9 @@ struct Tracker {
     start_com: [f64; 2],
     start_sole: [[f64; 2]; 2],
     loaded_since: [Option<[f64; 2]>; 2],
+    // per sole while loaded: last tick's centre of pressure in the sole's
+    // axes and in the world, and the slide summed over the loaded period
+    cop_slide: [Option<([f64; 3], [f64; 3], [f64; 2])>; 2],
     err2: f64,
     err_n: u64,
     step_times: Vec<u64>,
@@ -225,6 +238,7 @@ impl Tracker {
                 normal_force_max: [0.0; 2],
                 friction_use_max: [0.0; 2],
                 slip_max: [0.0; 2],
+                sole_travel_max: [0.0; 2],
                 knee: Metrics::new(),
                 pelvis_drift_max: 0.0,
                 pelvis_tilt_max: [0.0; 2],
@@ -238,6 +252,7 @@ impl Tracker {
             start_com: [c.com[0], c.com[1]],
             start_sole: [[c.sole[0][0], c.sole[0][1]], [c.sole[1][0], c.sole[1][1]]],
             loaded_since: [None; 2],
+            cop_slide: [None; 2],
             err2: 0.0,
             err_n: 0,
             step_times: Vec::with_capacity(capacity),
@@ -325,9 +340,30 @@ impl Tracker {
                 let ft = (f[0] * f[0] + f[1] * f[1]).sqrt();
                 m.friction_use_max[i] = m.friction_use_max[i].max(ft / fz[i]);
                 let start = *self.loaded_since[i].get_or_insert(sole);
-                m.slip_max[i] = m.slip_max[i].max(horizontal(sole, start));
+                m.sole_travel_max[i] = m.sole_travel_max[i].max(horizontal(sole, start));
             } else {
                 self.loaded_since[i] = None;
+            }
+            match (loaded[i], c.foot_cop[i]) {
+                (true, Some(cop)) => {
+                    let (o, r) = (c.sole[i], &c.sole_axes[i]);
+                    let p = [cop[0], cop[1], 0.0];
+                    if let Some((local, world, total)) = &mut self.cop_slide[i] {
+                        // where last tick's contact point of the sole is now
+                        let now: [f64; 3] = core::array::from_fn(|k| {
+                            o[k] + r[k][0] * local[0] + r[k][1] * local[1] + r[k][2] * local[2]
+                        });
+                        total[0] += now[0] - world[0];
+                        total[1] += now[1] - world[1];
+                        m.slip_max[i] = m.slip_max[i].max(horizontal(*total, [0.0; 2]));
+                    }
+                    let d = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
+                    let local: [f64; 3] =
+                        core::array::from_fn(|k| r[0][k] * d[0] + r[1][k] * d[1] + r[2][k] * d[2]);
+                    let total = self.cop_slide[i].map_or([0.0; 2], |s| s.2);
+                    self.cop_slide[i] = Some((local, p, total));
+                }
+                _ => self.cop_slide[i] = None,
             }
             m.sole_drift_max = m.sole_drift_max.max(horizontal(sole, self.start_sole[i]));
         }

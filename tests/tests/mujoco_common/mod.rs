@@ -42,7 +42,7 @@ pub fn summary(run: &PhysicsRun) -> String {
     let m = &run.metrics;
     format!(
         "fall {}; ZMP margin steady {:.4} m (at {:.2} s, {} ticks outside), all {:.4} m, loaded soles {:.4} m; \
-         ZMP error rms {:.4} m max {:.4} m; slip {:.4} / {:.4} m; normal force max {:.0} / {:.0} N; \
+         ZMP error rms {:.4} m max {:.4} m; slip {:.4} / {:.4} m (sole travel {:.4} / {:.4} m); normal force max {:.0} / {:.0} N; \
          friction use {:.2} / {:.2}; knee mu (measured) {:.4} rad; drift COM {:.4} pelvis {:.4} soles {:.4} m; \
          pelvis roll/pitch max {:.2} / {:.2} deg; physics per tick p50 {:.1} us",
         m.fall
@@ -58,6 +58,8 @@ pub fn summary(run: &PhysicsRun) -> String {
         m.zmp_error_max,
         m.slip_max[0],
         m.slip_max[1],
+        m.sole_travel_max[0],
+        m.sole_travel_max[1],
         m.normal_force_max[0],
         m.normal_force_max[1],
         m.friction_use_max[0],
