@@ -52,8 +52,9 @@ fn a_short_walk_on_mujoco_through_the_joint_interface() {
     let o = SimOptions::new(Mode::Conventional);
     assert_eq!(
         ticks.len(),
-        ((span + o.tail) / o.controller.tracker.qp.dt).ceil() as usize,
-        "the run must go to its end"
+        ((span + o.tail + PhysicsOptions::default().rest) / o.controller.tracker.qp.dt).ceil()
+            as usize,
+        "the run must go to its end (and stand on for the rest)"
     );
     assert_eq!(physics.ticks.len(), ticks.len());
     let fall_t = physics

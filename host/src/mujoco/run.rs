@@ -65,6 +65,11 @@ pub struct PhysicsOptions {
     /// Window around a support change of the pattern left out of the ZMP
     /// check (s).
     pub support_change_window: f64,
+    /// How long the robot stands on after the run's tail (s, default 2):
+    /// the tail ends when the delayed pattern has reached the end of the
+    /// recording, which leaves a robot toppling off its last step still
+    /// on its feet when the run stops; this shows whether it stands.
+    pub rest: f64,
 }
 
 impl Default for PhysicsOptions {
@@ -76,6 +81,7 @@ impl Default for PhysicsOptions {
             push: None,
             frame_interval: 20,
             support_change_window: 0.05,
+            rest: 2.0,
         }
     }
 }
@@ -206,15 +212,24 @@ struct Tracker {
     start_com: [f64; 2],
     start_sole: [[f64; 2]; 2],
     loaded_since: [Option<[f64; 2]>; 2],
-    // per sole while loaded: last tick's centre of pressure in the sole's
-    // axes and in the world, and the slide summed over the loaded period
-    cop_slide: [Option<([f64; 3], [f64; 3], [f64; 2])>; 2],
+    // per sole while loaded (see `Slide`)
+    cop_slide: [Option<Slide>; 2],
     err2: f64,
     err_n: u64,
     step_times: Vec<u64>,
     // planned margins (t, margin, support) for the windowed check afterwards
     planned: Vec<(f64, f64)>,
     support: Vec<u8>,
+}
+
+/// A loaded sole's slide: last tick's centre of pressure in the sole's
+/// axes (from the sole origin) and in the world, and the horizontal slide
+/// summed over the loaded period.
+#[derive(Clone, Copy)]
+struct Slide {
+    local: [f64; 3],
+    world: [f64; 2],
+    total: [f64; 2],
 }
 
 fn horizontal(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -348,7 +363,12 @@ impl Tracker {
                 (true, Some(cop)) => {
                     let (o, r) = (c.sole[i], &c.sole_axes[i]);
                     let p = [cop[0], cop[1], 0.0];
-                    if let Some((local, world, total)) = &mut self.cop_slide[i] {
+                    if let Some(Slide {
+                        local,
+                        world,
+                        total,
+                    }) = &mut self.cop_slide[i]
+                    {
                         // where last tick's contact point of the sole is now
                         let now: [f64; 3] = core::array::from_fn(|k| {
                             o[k] + r[k][0] * local[0] + r[k][1] * local[1] + r[k][2] * local[2]
@@ -360,8 +380,12 @@ impl Tracker {
                     let d = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
                     let local: [f64; 3] =
                         core::array::from_fn(|k| r[0][k] * d[0] + r[1][k] * d[1] + r[2][k] * d[2]);
-                    let total = self.cop_slide[i].map_or([0.0; 2], |s| s.2);
-                    self.cop_slide[i] = Some((local, p, total));
+                    let total = self.cop_slide[i].map_or([0.0; 2], |s| s.total);
+                    self.cop_slide[i] = Some(Slide {
+                        local,
+                        world: cop,
+                        total,
+                    });
                 }
                 _ => self.cop_slide[i] = None,
             }
@@ -433,6 +457,10 @@ pub fn simulate_mujoco(
     physics: &PhysicsOptions,
     mut observe: impl FnMut(&TickRecord, &MujocoRobot),
 ) -> Result<PhysicsRun, SimError> {
+    let options = &SimOptions {
+        tail: options.tail + physics.rest.max(0.0),
+        ..*options
+    };
     let mut params = options.controller;
     params.tracker.stabilizer.enabled = physics.stabilizer;
     let mut controller = Box::new(Controller::EMPTY);
