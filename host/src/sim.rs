@@ -26,8 +26,11 @@ pub struct SimOptions {
     pub noise: PlantNoise,
     /// Window around a support change left out of the steady ZMP margin (s).
     pub support_change_window: f64,
-    /// Extra time after the recording's end (s; default: the preview delay
-    /// plus 0.5 s, so the delayed pattern reaches the end).
+    /// Extra time after the recording's end (s; default 3: the preview
+    /// delay 1.6 s, the longest closing step
+    /// (`PatternParams::closing_swing` 0.4 s) and 1 s standing after it,
+    /// so the delayed pattern reaches the end of the walk and the robot
+    /// is seen to stand).
     pub tail: f64,
 }
 
@@ -38,7 +41,7 @@ impl SimOptions {
             controller: ControllerParams::new(mode),
             noise: PlantNoise::default(),
             support_change_window: 0.02,
-            tail: 2.1,
+            tail: 3.0,
         }
     }
 }
@@ -344,6 +347,10 @@ pub fn simulate_on<J: JointInterface>(
         let start = Instant::now();
         let out = controller.step(current, &m)?;
         let tick_ns = start.elapsed().as_nanos() as u64;
+        if next == samples.len() && !controller.pattern().finished() {
+            // the recording has ended: the walk ends on both feet
+            controller.finish()?;
+        }
         robot.write(&out.q_cmd)?;
         let mut rec = TickRecord {
             walking: out.state == ControllerState::Walking,
@@ -359,7 +366,13 @@ pub fn simulate_on<J: JointInterface>(
         if let (Some(r), Some(po), Some(frame)) = (out.report, out.pattern, out.frame) {
             tick_times.push(tick_ns);
             rec.t_pattern = po.time;
-            rec.knee_ref = frame.knee.map(|k| k[0]);
+            // past the person's last sample there is no human knee to
+            // compare with (the knee metrics cover the person's motion)
+            rec.knee_ref = if po.human_ended {
+                [f64::NAN; 2]
+            } else {
+                frame.knee.map(|k| k[0])
+            };
             rec.com = r.com;
             rec.com_ref = po.com;
             rec.zmp_ref = po.zmp_ref;

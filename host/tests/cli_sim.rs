@@ -194,15 +194,24 @@ fn csv_has_a_row_per_tick_and_controller() {
         v["imitation"]["ticks"].as_u64().unwrap()
     );
     // time at 1 kHz from zero; the knee reference waits for the delayed
-    // pattern (NaN) before it is a number
+    // pattern (NaN) before it is a number, and is none again once the
+    // delayed pattern has passed the person's last sample
     assert_eq!(imitation[0][t], "0");
     assert_eq!(imitation[1000][t], "1");
     assert_eq!(imitation[0][knee], "NaN");
+    let finite: Vec<bool> = imitation
+        .iter()
+        .map(|r| r[knee].parse::<f64>().unwrap().is_finite())
+        .collect();
+    let first = finite.iter().position(|&f| f).expect("a knee reference");
+    let last = finite.iter().rposition(|&f| f).unwrap();
     assert!(
-        imitation.last().unwrap()[knee]
-            .parse::<f64>()
-            .unwrap()
-            .is_finite()
+        finite[first..=last].iter().all(|&f| f),
+        "a gap in the knee reference"
+    );
+    assert!(
+        last + 1 < finite.len(),
+        "the knee reference goes on past the person's end"
     );
 }
 

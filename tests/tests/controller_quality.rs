@@ -145,6 +145,34 @@ fn balanced_share(r: &SimResult) -> f64 {
     r.metrics.zmp_balanced_fraction()
 }
 
+/// The walk ends standing (the person's motion ends mid-step on every
+/// recording: the pattern's closing step): on the last tick both feet are
+/// on the ground in double support, the measured ZMP at least 1 cm inside,
+/// and the joints come to rest.
+fn assert_ends_standing(name: &str, r: &SimResult) {
+    let last = r.ticks.last().expect("ticks");
+    let vmax = last.qd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    println!(
+        "{name}: ends in support {} contact {:?}, ZMP {:.3} m inside, joints at most {vmax:.4} rad/s",
+        last.support, last.contact, last.zmp_margin
+    );
+    assert!(
+        last.walking && last.support == 0 && last.contact == [true, true],
+        "{name}: ends in support {} with contacts {:?}",
+        last.support,
+        last.contact
+    );
+    assert!(
+        last.zmp_margin >= BALANCE_MARGIN,
+        "{name}: ends with the ZMP {:.3} m inside",
+        last.zmp_margin
+    );
+    assert!(
+        vmax < 0.02,
+        "{name}: a joint still moves at {vmax:.3} rad/s at the end"
+    );
+}
+
 #[test]
 fn the_commanded_zmp_keeps_its_margin_whenever_the_zmp_rows_hold() {
     // The imitation QP bounds the multibody ZMP of its own command to the
@@ -196,8 +224,9 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
     // ZMP rows, the step limit and the acceleration-bounded QP reach now,
     // held as a floor: the measured ZMP of the kinematic plant is at least
     // 1 cm inside the support polygon on this share of the steady walking
-    // ticks (imitation; measured 99.9, 99.9, 99.1, 99.7, 99.8, 99.2 and
-    // 99.4 %).
+    // ticks (imitation; measured 99.9, 99.9, 99.0, 99.6, 99.8, 99.0 and
+    // 99.2 %, in the order below; the run's tail includes the closing step
+    // and 1 s of standing after it).
     for (name, rec, floor) in [
         ("built-in walk".to_string(), builtin_walk(), 0.995),
         (RECORDINGS[0].to_string(), load(RECORDINGS[0]), 0.98),
@@ -217,6 +246,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
             100.0 * share
         );
         assert!(share >= floor, "{name}: {:.1} % balanced", 100.0 * share);
+        assert_ends_standing(&name, &r);
     }
 }
 
@@ -227,8 +257,8 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
     // the person's foot path, which already moves at toe-off, its swing
     // knee reached the velocity limit within 40 ms of lift-off and the
     // steady ticks were 77-82 % balanced on the recordings (96.6 % built
-    // in). Measured now: 97.9 (built-in), 96.1, 95.7, 96.2, 92.9 (turn
-    // left), 91.8 (turn right), 96.7 % (C3D); the rest are the first 50 ms
+    // in). Measured now: 98.1 (built-in), 96.3, 95.9, 96.4, 94.0 (turn
+    // left), 92.8 (turn right), 96.9 % (C3D); the rest are the first 50 ms
     // of single support, where the swing leg speeds up and the pattern's
     // pendulum does not know its inertia.
     for (name, rec) in every_walk() {
@@ -243,11 +273,12 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
             "{name}: {:.1} % balanced (conventional)",
             100.0 * share
         );
+        assert_ends_standing(&format!("{name} (conventional)"), &r);
     }
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.9 %, dataset-1 99.9 %, dataset-2 walk 1 99.1 %, walk 2 99.7 %, turn left 99.2 %, turn right 99.4 %, C3D 99.8 %; conventional 91.8-97.9 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.9 %, dataset-1 99.9 %, dataset-2 walk 1 99.0 %, walk 2 99.6 %, turn left 99.0 %, turn right 99.2 %, C3D 99.8 %; conventional 92.8-98.1 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {

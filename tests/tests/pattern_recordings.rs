@@ -851,3 +851,146 @@ fn a_step_splits_along_and_across_the_stride() {
     assert_eq!(walking_frame([STRIDE_MIN_STEP / 2.0, 0.2], right, a), None);
     assert_eq!(walking_frame([-0.3, 0.2], [-0.3, -0.2], a), None);
 }
+
+#[test]
+fn a_walk_ended_mid_step_closes_on_both_feet_and_comes_to_rest() {
+    // Pattern::finish after each recording's last sample (and the built-in
+    // human's): the step in progress closes beside the support foot, no
+    // sooner than `closing_swing` after its lift-off; the pattern ends in
+    // double support, its reference ZMP and COM at rest between the feet;
+    // a sample after the end is refused.
+    use walkmimic_core::pattern::{InputError, InputStatus};
+    let params = PatternParams {
+        walk_in: 0.8,
+        stance_width: 0.226,
+        foot_yaw: FootYaw::Turning,
+        ..PatternParams::DEFAULT
+    };
+    let builtin = walkmimic::builtin::generate(&walkmimic::builtin::GaitParams::default())
+        .expect("built-in human");
+    let mut inputs: Vec<(String, Recording)> = vec![("built-in".into(), builtin)];
+    for name in BVH.iter().chain(&[C3D]) {
+        inputs.push((name.to_string(), load(name)));
+    }
+    let mut closed = 0;
+    for (name, rec) in &inputs {
+        let mut pattern = walkmimic::patterns::boxed_pattern(&params).expect("pattern");
+        let samples = &rec.samples;
+        let t0 = samples[0].time;
+        let t_end = samples.last().unwrap().time;
+        let mut j = 0;
+        let mut outputs = Vec::new();
+        let n =
+            ((t_end - t0) / params.dt).ceil() as usize + walkmimic_core::pattern::PREVIEW + 3000;
+        for k in 0..n {
+            let t = t0 + k as f64 * params.dt;
+            while j + 1 < samples.len() && samples[j + 1].time <= t + 1e-9 {
+                j += 1;
+            }
+            if let Some(out) = pattern.step(&samples[j]).expect("pattern step") {
+                outputs.push(out);
+            }
+            if j + 1 == samples.len() && !pattern.finished() {
+                pattern.finish().expect("finish");
+            }
+        }
+        let last = *outputs.last().expect("outputs");
+        let phases: Vec<_> = pattern.phases().copied().collect();
+        let ph = *phases.last().unwrap();
+        let (Some(r), Some(l)) = (last.feet[0], last.feet[1]) else {
+            panic!("{name}: a foot without a footprint at the end");
+        };
+        assert!(last.stance.is_double(), "{name}: ends in {:?}", last.stance);
+        assert!(last.human_ended, "{name}: the output never passed the end");
+        assert!(
+            ph.standing,
+            "{name}: the last phase is not the standing one"
+        );
+        let before = phases[phases.len() - 2];
+        if let Some(f) = ph.strike {
+            // the closing step
+            closed += 1;
+            assert_eq!(before.state.swing(), Some(f), "{name}: closing strike");
+            assert!(
+                ph.t_start >= before.t_start + params.closing_swing - 1e-9
+                    && ph.t_start >= t_end - params.marionette_period - 1e-9,
+                "{name}: closing strike at {:.3} s, lift-off {:.3} s, last sample {:.3} s",
+                ph.t_start,
+                before.t_start,
+                t_end
+            );
+            let (sup, fp) = match f {
+                Side::Left => (r, l),
+                Side::Right => (l, r),
+            };
+            let d = [
+                fp.position[0] - sup.position[0],
+                fp.position[1] - sup.position[1],
+            ];
+            let (c, s) = (sup.yaw.cos(), sup.yaw.sin());
+            let (along, left) = (c * d[0] + s * d[1], -s * d[0] + c * d[1]);
+            let want = if f == Side::Left { 0.226 } else { -0.226 };
+            assert!(
+                along.abs() < 1e-9 && (left - want).abs() < 1e-9 && (fp.yaw - sup.yaw).abs() < 1e-9,
+                "{name}: closing footprint {along:.3} m along, {left:.3} m across the support"
+            );
+            println!(
+                "{name}: closing {:?} step {:.3} s after lift-off (last sample {:.3} s after it)",
+                f,
+                ph.t_start - before.t_start,
+                t_end - before.t_start
+            );
+        } else {
+            println!("{name}: ended in {:?}, no closing step", before.state);
+        }
+        let mid = [
+            (r.position[0] + l.position[0]) / 2.0,
+            (r.position[1] + l.position[1]) / 2.0,
+        ];
+        let off = |p: [f64; 2]| ((p[0] - mid[0]).powi(2) + (p[1] - mid[1]).powi(2)).sqrt();
+        let speed = (last.com_velocity[0].powi(2) + last.com_velocity[1].powi(2)).sqrt();
+        println!(
+            "{name}: at the end ZMP ref {:.4} m, COM {:.4} m from the feet's midpoint, COM speed {:.4} m/s",
+            off(last.zmp_ref),
+            off(last.com),
+            speed
+        );
+        assert!(
+            off(last.zmp_ref) < 0.01,
+            "{name}: ZMP ref {:.3} m off",
+            off(last.zmp_ref)
+        );
+        assert!(
+            off(last.com) < 0.01 && speed < 0.01,
+            "{name}: COM not at rest"
+        );
+        // a sample after the end is refused, by name
+        let mut late = *samples.last().unwrap();
+        late.time += 0.1;
+        let out = pattern.step(&late).expect("step").expect("output");
+        assert!(
+            matches!(
+                out.input,
+                InputStatus::Rejected(InputError::AfterFinish { .. })
+            ),
+            "{name}: {:?}",
+            out.input
+        );
+    }
+    assert!(
+        closed >= 2,
+        "only {closed} walks ended mid-step: the closing step is not tested"
+    );
+    // a bad closing swing is refused by name
+    let bad = PatternParams {
+        closing_swing: -0.1,
+        ..params
+    };
+    assert!(matches!(
+        walkmimic::patterns::boxed_pattern(&bad).err(),
+        Some(walkmimic_core::pattern::PatternError::BadParameter {
+            name: "closing_swing",
+            ..
+        })
+    ));
+}

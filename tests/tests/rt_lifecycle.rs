@@ -135,6 +135,7 @@ fn drive(
                 sample: have.then_some(&sample),
                 new,
                 age: t - last_new,
+                last: false,
             },
             &m,
             stepper,

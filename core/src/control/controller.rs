@@ -404,6 +404,13 @@ impl Controller {
         &self.pattern
     }
 
+    /// The person's motion has ended (the end of a recording): the robot
+    /// finishes the step in progress and stands on both feet (see
+    /// [`Pattern::finish`]). Later ticks go on with the newest sample held.
+    pub fn finish(&mut self) -> Result<(), ControllerError> {
+        self.pattern.finish().map_err(ControllerError::Pattern)
+    }
+
     /// One 1 kHz tick: `human` is the newest human sample (the same again
     /// when none is new), `m` what the robot measured.
     pub fn step(
@@ -559,10 +566,16 @@ fn frame_from_pattern(
         Stance::Dsr => Some(Side::Right),
         _ => None,
     };
-    let knee = [
-        [po.q[ROBOT.legs[0].knee], po.qd[ROBOT.legs[0].knee]],
-        [po.q[ROBOT.legs[1].knee], po.qd[ROBOT.legs[1].knee]],
-    ];
+    let knee = ROBOT.legs.map(|leg| {
+        if po.human_ended {
+            // past the person's last sample there is no knee motion to
+            // follow: the knees hold where they are (their task keeps them
+            // still unless the feet and the COM need them)
+            [tracker.q()[leg.knee], 0.0]
+        } else {
+            [po.q[leg.knee], po.qd[leg.knee]]
+        }
+    });
     Ok(PatternFrame {
         support,
         phase_elapsed: po.time_in_phase.max(0.0),

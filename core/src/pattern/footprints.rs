@@ -244,6 +244,10 @@ pub struct Phase {
     pub swing: Option<Swing>,
     /// Whether this is the initial phase (at the first sample).
     pub initial: bool,
+    /// Whether this is the standing phase that ends a walk
+    /// ([`super::Pattern::finish`]): a double support whose reference ZMP
+    /// shifts to the middle between both feet and stays there.
+    pub standing: bool,
 }
 
 /// One marionette sample.

@@ -153,6 +153,11 @@ pub struct PatternParams {
     /// across the support foot's axis (default false; the controller sets
     /// true; see [`footprints`]).
     pub lateral_from_stride: bool,
+    /// The shortest single support of the closing step (s, default 0.4,
+    /// about a person's single support at a normal pace): when the
+    /// person's motion ends mid-step ([`Pattern::finish`]), the airborne
+    /// foot lands this long after its lift-off at the earliest.
+    pub closing_swing: f64,
 }
 
 /// Which human hip abduction the robot's hip roll (and so the marionette's
@@ -238,6 +243,7 @@ impl PatternParams {
         foot_yaw: FootYaw::Heading,
         abduction: Abduction::Thigh,
         lateral_from_stride: false,
+        closing_swing: 0.4,
     };
 }
 
@@ -294,6 +300,11 @@ pub enum InputError {
         time: f64,
         /// The last accepted time.
         last: f64,
+    },
+    /// A new sample after [`Pattern::finish`] (the walk has ended).
+    AfterFinish {
+        /// The sample's time.
+        time: f64,
     },
 }
 
@@ -403,6 +414,10 @@ pub struct PatternOutput<const NQ: usize> {
     pub com_height: f64,
     /// What happened to this tick's input sample.
     pub input: InputStatus,
+    /// Whether `time` lies past the person's last sample after
+    /// [`Pattern::finish`]: `q`, `q̇` then hold the person's last pose,
+    /// which is no motion to imitate.
+    pub human_ended: bool,
 }
 
 /// The parts of a human sample the pattern uses.
@@ -545,6 +560,11 @@ pub struct Pattern<const NQ: usize, const NV: usize> {
     last_adapt: AdaptReport,
     last_input: InputStatus,
     delayed_time: Option<f64>,
+    // Whether the person's motion has ended (see [`Pattern::finish`]).
+    finished: bool,
+    // When the standing phase that ends the walk begins (the closing
+    // step's strike, or a change to the double support going on).
+    standing_at: Option<f64>,
 }
 
 const NO_SOLE: SoleRect = SoleRect {
@@ -590,6 +610,8 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         },
         last_input: InputStatus::Held,
         delayed_time: None,
+        finished: false,
+        standing_at: None,
     };
 
     /// Sets the pattern up in place for the robot `model`/`robot` (clears
@@ -617,6 +639,12 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             return Err(PatternError::BadParameter {
                 name: "walk_in",
                 value: params.walk_in,
+            });
+        }
+        if !(params.closing_swing.is_finite() && params.closing_swing >= 0.0) {
+            return Err(PatternError::BadParameter {
+                name: "closing_swing",
+                value: params.closing_swing,
             });
         }
         if !(params.stance_width.is_finite() && params.stance_width >= 0.0) {
@@ -671,6 +699,8 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         self.last_adapt = AdaptReport::default();
         self.last_input = InputStatus::Held;
         self.delayed_time = None;
+        self.finished = false;
+        self.standing_at = None;
         self.model = Some(model);
         self.robot = Some(robot);
         Ok(())
@@ -768,6 +798,9 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         // 1. Input.
         let status = match self.new_in {
             Some(n) if sample.time == n.time => InputStatus::Held,
+            _ if self.finished => {
+                InputStatus::Rejected(InputError::AfterFinish { time: sample.time })
+            }
             _ => match validate(sample, self.params.abduction) {
                 Err(e) => InputStatus::Rejected(e),
                 Ok(inp) => match self.new_in {
@@ -789,7 +822,12 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             return Ok(None);
         };
         // 2. Front clock and upsampling.
-        self.tau = (self.tau + dt).min(new.time);
+        self.tau = if self.finished {
+            // the person stands frozen at the newest sample
+            self.tau + dt
+        } else {
+            (self.tau + dt).min(new.time)
+        };
         let u = if new.time > prev.time {
             ((self.tau - prev.time) / (new.time - prev.time)).clamp(0.0, 1.0)
         } else {
@@ -833,6 +871,77 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         let out = self.output(status);
         self.pop_slot();
         Ok(out)
+    }
+
+    /// The person's motion has ended (the end of a recording): the walk
+    /// ends standing on both feet. From now on the front clock runs on
+    /// past the newest sample, which is held (the person stands frozen),
+    /// so the delayed output goes on through the rest of the walk. A step
+    /// in progress ends with a *closing step*: the airborne foot lands
+    /// beside the support foot (parallel to it,
+    /// [`PatternParams::stance_width`] apart, or the person's lateral
+    /// offset with width 0) at the newest sample's time, or
+    /// [`PatternParams::closing_swing`] after its lift-off if that is
+    /// later. That double support (or a new phase of the double support
+    /// going on, from the newest sample) is the walk's *standing* phase:
+    /// its reference ZMP shifts to the middle between both feet and stays
+    /// there, so the COM comes to rest between them. Stance
+    /// changes the estimator has not settled yet are dropped. Later
+    /// samples with a new time are rejected ([`InputError::AfterFinish`]).
+    /// Calling it again does nothing.
+    pub fn finish(&mut self) -> Result<(), PatternError> {
+        if self.finished {
+            return Ok(());
+        }
+        self.finished = true;
+        let (Some(stance), Some(new)) = (self.stance.as_ref(), self.new_in) else {
+            return Ok(());
+        };
+        let Some(state) = stance.state() else {
+            return Ok(());
+        };
+        // the phase going on: its change, pending or applied
+        let current = match self.pending.last() {
+            Some(c) => Some(c.time),
+            None => self.phases.last().map(|p| p.t_start),
+        };
+        // the marionette's newest sample (a stance change applies once the
+        // marionette has reached it)
+        let newest = self
+            .history
+            .last()
+            .map_or(new.time, |h| h.time.min(new.time));
+        let change = match state.swing() {
+            // the closing step
+            Some(swing) => StanceChange {
+                state: match swing {
+                    Side::Left => Stance::Dsl,
+                    Side::Right => Stance::Dsr,
+                },
+                time: current.map_or(newest, |t| newest.max(t + self.params.closing_swing)),
+                strike: Some(swing),
+                initial: false,
+            },
+            // standing on in the double support going on
+            None => StanceChange {
+                state,
+                time: current.map_or(newest, |t| newest.max(t + self.params.dt)),
+                strike: None,
+                initial: false,
+            },
+        };
+        self.standing_at = Some(change.time);
+        self.pending
+            .push(change)
+            .map_err(|_| PatternError::TimelineFull {
+                capacity: self.pending.capacity(),
+            })
+    }
+
+    /// Whether [`Pattern::finish`] has been called since the last
+    /// [`Pattern::init`].
+    pub fn finished(&self) -> bool {
+        self.finished
     }
 
     fn pop_slot(&mut self) {
@@ -986,6 +1095,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             self.recompute_from = Some(f64::NEG_INFINITY);
         }
         let c = &c;
+        let standing = !c.initial && self.standing_at == Some(c.time);
         if first {
             for side in Side::BOTH {
                 if zmp::supports(c.state, side) {
@@ -1020,17 +1130,31 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                     // The single support of the other foot that ends here,
                     // in which `f` swung.
                     let swung = last.filter(|ph| ph.state.swing() == Some(f));
-                    let mut fp = footprints::next_footprint(
-                        h,
-                        f,
-                        c.time,
-                        &support,
-                        prev_f.map(|p| p.yaw),
-                        swung.map(|ph| c.time - ph.t_start),
-                        &self.params.step_limit,
-                        self.params.lateral_from_stride,
-                    );
-                    if let Some(fp) = fp.as_mut() {
+                    let closing = standing;
+                    let mut fp = if closing {
+                        Some(closing_footprint(
+                            &self.params,
+                            &self.soles,
+                            &support,
+                            prev_f,
+                            f,
+                            c.time,
+                        ))
+                    } else {
+                        footprints::next_footprint(
+                            h,
+                            f,
+                            c.time,
+                            &support,
+                            prev_f.map(|p| p.yaw),
+                            swung.map(|ph| c.time - ph.t_start),
+                            &self.params.step_limit,
+                            self.params.lateral_from_stride,
+                        )
+                    };
+                    if let Some(fp) = fp.as_mut()
+                        && !closing
+                    {
                         // the person's heading, continuous with the last
                         let r = &mut self.toe_ref[f.index()];
                         let psi = footprints::continued(fp.yaw, *r);
@@ -1081,6 +1205,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             strike: c.strike,
             swing: None,
             initial: c.initial,
+            standing,
         };
         if self.phases.push(phase).is_err() {
             return Err(PatternError::TimelineFull {
@@ -1195,6 +1320,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             com_acceleration: state.com_acceleration,
             com_height: self.params.preview.com_height,
             input,
+            human_ended: self.finished && self.new_in.is_some_and(|n| t > n.time),
         })
     }
 }
@@ -1214,6 +1340,7 @@ const EMPTY_PHASE: Phase = Phase {
     strike: None,
     swing: None,
     initial: false,
+    standing: false,
 };
 
 /// The pattern for the robot selected at build time.
@@ -1223,6 +1350,48 @@ pub type RobotPattern = Pattern<{ crate::robot::NQ }, { crate::robot::NV }>;
 /// `params.stance_width` apart) along one heading: with
 /// [`FootYaw::Turning`] the person's pelvis heading averaged over
 /// `[t0, t1]`, else the mean of the two feet's yaws.
+/// The footprint of the closing step (see [`Pattern::finish`]): foot `f`
+/// beside `support`, parallel to it, `params.stance_width` apart centre to
+/// centre (with width 0, at the lateral offset its last footprint `prev`
+/// had from the support; without one, a foot in the air since the first
+/// sample, the soles' half widths together and 5 cm between them).
+fn closing_footprint(
+    params: &PatternParams,
+    soles: &[SoleRect; 2],
+    support: &Footprint,
+    prev: Option<Footprint>,
+    f: Side,
+    time: f64,
+) -> Footprint {
+    // leftward across the support foot
+    let n = [-libm::sin(support.yaw), libm::cos(support.yaw)];
+    let toward = match f {
+        Side::Left => 1.0,
+        Side::Right => -1.0,
+    };
+    let width = if params.stance_width > 0.0 {
+        params.stance_width
+    } else {
+        let apart = soles.iter().map(|r| (r.y_max - r.y_min) / 2.0).sum::<f64>() + 0.05;
+        prev.map_or(apart, |p| {
+            let d = [
+                p.position[0] - support.position[0],
+                p.position[1] - support.position[1],
+            ];
+            (n[0] * d[0] + n[1] * d[1]).abs()
+        })
+    };
+    Footprint {
+        side: f,
+        position: [
+            support.position[0] + toward * width * n[0],
+            support.position[1] + toward * width * n[1],
+        ],
+        yaw: support.yaw,
+        time,
+    }
+}
+
 fn walk_in_stance(
     params: &PatternParams,
     h: &footprints::History,

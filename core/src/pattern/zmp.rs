@@ -28,7 +28,9 @@
 //! (standing at the start) keeps the ZMP between both feet and shifts onto
 //! the foot that stays during its last `T`. A single support that follows a
 //! double support with another target (a step that was not taken) shifts
-//! the same way at its start. The reference is continuous.
+//! the same way at its start. The standing phase that ends a walk
+//! ([`super::Pattern::finish`]) targets the middle between both feet,
+//! shifting there the same way. The reference is continuous.
 use super::footprints::{Footprint, Phase};
 use super::ring::Ring;
 use super::stance::Stance;
@@ -139,6 +141,14 @@ impl ZmpReference<'_> {
     fn nominal(&self, i: usize, t: f64) -> Option<[f64; 2]> {
         let ph = self.phases.get(i)?;
         let side = self.target(i)?;
+        if ph.standing
+            && let (Some(r), Some(l)) = (
+                self.middle_of(ph, Side::Right),
+                self.middle_of(ph, Side::Left),
+            )
+        {
+            return Some([0.5 * (r[0] + l[0]), 0.5 * (r[1] + l[1])]);
+        }
         if ph.state.is_double() {
             return self.middle_of(ph, side);
         }

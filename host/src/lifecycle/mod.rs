@@ -60,6 +60,11 @@ pub trait Stepper {
     /// The command the shaper let through when it differed from the
     /// step's (see [`Controller::commanded`]).
     fn commanded(&mut self, _q: &[f64; NQ]) {}
+    /// The person's motion has ended (see [`Controller::finish`]); called
+    /// once, after the step that used the input's last sample.
+    fn finish(&mut self) -> Result<(), ControllerError> {
+        Ok(())
+    }
 }
 
 impl Stepper for Controller {
@@ -74,6 +79,9 @@ impl Stepper for Controller {
     }
     fn commanded(&mut self, q: &[f64; NQ]) {
         Controller::commanded(self, q)
+    }
+    fn finish(&mut self) -> Result<(), ControllerError> {
+        Controller::finish(self)
     }
 }
 
@@ -324,6 +332,10 @@ pub struct HumanInput<'a> {
     pub new: bool,
     /// Time since the newest sample arrived (s; infinite before the first).
     pub age: f64,
+    /// Whether the newest sample is the input's last (a file input at its
+    /// end): the controller then finishes the walk on both feet
+    /// (`Controller::finish`).
+    pub last: bool,
 }
 
 /// What one tick decided.
@@ -377,6 +389,8 @@ pub struct Supervisor {
     double_since: Option<f64>,
     contact_prev: [bool; 2],
     counts: SupervisorCounts,
+    // whether the controller was told the input ended
+    finished: bool,
     /// Times (s) the phases were entered: start pose reached, imitation
     /// began, stop began, stopped.
     pub times: PhaseTimes,
@@ -470,6 +484,7 @@ impl Supervisor {
             double_since: None,
             contact_prev: [true; 2],
             counts: SupervisorCounts::default(),
+            finished: false,
             times: PhaseTimes::default(),
         })
     }
@@ -624,6 +639,16 @@ impl Supervisor {
                 };
                 if controller.input_rejected() {
                     self.counts.human_rejected += 1;
+                }
+                if human.last
+                    && !self.finished
+                    && let Err(e) = {
+                        self.finished = true;
+                        controller.finish()
+                    }
+                {
+                    self.request_stop(t, StopReason::Controller(e));
+                    return self.stop_tick(t, out);
                 }
                 out.controller = Some(o);
                 if let Some(r) = &o.report {

@@ -254,6 +254,8 @@ struct Sampled<'a> {
     sample: Option<&'a HumanSample>,
     new: bool,
     age: f64,
+    // the sample is the input's last (a file at its end)
+    last: bool,
     ended: bool,
 }
 
@@ -278,12 +280,14 @@ impl Source<'_> {
                         age: c.received_at.elapsed().as_secs_f64(),
                         sample: Some(&c.human),
                         new,
+                        last: false,
                         ended: false,
                     },
                     None => Sampled {
                         sample: None,
                         new: false,
                         age: f64::INFINITY,
+                        last: false,
                         ended: false,
                     },
                 }
@@ -302,6 +306,7 @@ impl Source<'_> {
                         sample: None,
                         new: false,
                         age: f64::INFINITY,
+                        last: false,
                         ended: false,
                     };
                 };
@@ -317,6 +322,7 @@ impl Source<'_> {
                     sample: next.checked_sub(1).and_then(|i| rec.samples.get(i)),
                     new,
                     age: 0.0,
+                    last: *next == rec.samples.len(),
                     ended: tr > last + *tail,
                 }
             }
@@ -479,6 +485,7 @@ pub fn run<J: JointInterface + Send>(
                         sample: h.sample,
                         new: h.new,
                         age: h.age,
+                        last: h.last,
                     },
                     &m,
                     controller,
