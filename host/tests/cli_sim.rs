@@ -117,9 +117,10 @@ fn sim_json_has_the_documented_keys() {
         assert!(m["tick_us_p99"].as_f64() <= m["tick_us_max"].as_f64());
         assert_eq!(m["velocity_limit_scale"], 1.0);
         assert!(m["steps"]["right"].is_u64() && m["steps"]["left"].is_u64());
-        // 6 s of walk and the default tail (preview delay + 0.5 s) at 1 kHz
+        // 6 s of walk and the default tail (3 s: the preview delay, the
+        // closing step and 1 s standing) at 1 kHz
         let ticks = m["ticks"].as_u64().unwrap();
-        assert!((8080..=8110).contains(&ticks), "{name}: {ticks} ticks");
+        assert!((8980..=9010).contains(&ticks), "{name}: {ticks} ticks");
         let walking = m["walking_ticks"].as_u64().unwrap();
         assert!(
             walking > 4000 && walking < ticks,
