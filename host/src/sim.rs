@@ -347,8 +347,9 @@ pub fn simulate_on<J: JointInterface>(
         let start = Instant::now();
         let out = controller.step(current, &m)?;
         let tick_ns = start.elapsed().as_nanos() as u64;
-        if next == samples.len() && !controller.pattern().finished() {
-            // the recording has ended: the walk ends on both feet
+        if next == samples.len() {
+            // the recording has ended: the walk ends on both feet (again
+            // is nothing)
             controller.finish()?;
         }
         robot.write(&out.q_cmd)?;

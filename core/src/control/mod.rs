@@ -1409,11 +1409,15 @@ fn solve_lifting(
             }
             Rung::SwingFoot => {
                 let mut r = false;
-                for side in Side::BOTH
-                    .into_iter()
-                    .filter(|s| accel && swinging[s.index()])
-                {
-                    r |= imitation::relax_foot(qp, params.swing_relaxation_weight, rows_at, side);
+                for side in Side::BOTH {
+                    if accel && swinging[side.index()] {
+                        r |= imitation::relax_foot(
+                            qp,
+                            params.swing_relaxation_weight,
+                            rows_at,
+                            side,
+                        );
+                    }
                 }
                 lifted.swing_foot |= r;
                 r

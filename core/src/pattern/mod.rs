@@ -635,24 +635,12 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                 value: params.marionette_period,
             });
         }
-        if !(params.walk_in.is_finite() && params.walk_in >= 0.0) {
-            return Err(PatternError::BadParameter {
-                name: "walk_in",
-                value: params.walk_in,
-            });
-        }
-        if !(params.closing_swing.is_finite() && params.closing_swing >= 0.0) {
-            return Err(PatternError::BadParameter {
-                name: "closing_swing",
-                value: params.closing_swing,
-            });
-        }
-        if !(params.stance_width.is_finite() && params.stance_width >= 0.0) {
-            return Err(PatternError::BadParameter {
-                name: "stance_width",
-                value: params.stance_width,
-            });
-        }
+        crate::param::nonnegative(&[
+            ("walk_in", params.walk_in),
+            ("closing_swing", params.closing_swing),
+            ("stance_width", params.stance_width),
+        ])
+        .map_err(|(name, value)| PatternError::BadParameter { name, value })?;
         params
             .zmp
             .check()
@@ -1130,8 +1118,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                     // The single support of the other foot that ends here,
                     // in which `f` swung.
                     let swung = last.filter(|ph| ph.state.swing() == Some(f));
-                    let closing = standing;
-                    let mut fp = if closing {
+                    let mut fp = if standing {
                         Some(closing_footprint(
                             &self.params,
                             &self.soles,
@@ -1153,7 +1140,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                         )
                     };
                     if let Some(fp) = fp.as_mut()
-                        && !closing
+                        && !standing
                     {
                         // the person's heading, continuous with the last
                         let r = &mut self.toe_ref[f.index()];
@@ -1346,10 +1333,6 @@ const EMPTY_PHASE: Phase = Phase {
 /// The pattern for the robot selected at build time.
 pub type RobotPattern = Pattern<{ crate::robot::NQ }, { crate::robot::NV }>;
 
-/// The walk-in's feet `r`, `l` side by side ([`footprints::side_by_side`],
-/// `params.stance_width` apart) along one heading: with
-/// [`FootYaw::Turning`] the person's pelvis heading averaged over
-/// `[t0, t1]`, else the mean of the two feet's yaws.
 /// The footprint of the closing step (see [`Pattern::finish`]): foot `f`
 /// beside `support`, parallel to it, `params.stance_width` apart centre to
 /// centre (with width 0, at the lateral offset its last footprint `prev`
@@ -1372,8 +1355,8 @@ fn closing_footprint(
     let width = if params.stance_width > 0.0 {
         params.stance_width
     } else {
-        let apart = soles.iter().map(|r| (r.y_max - r.y_min) / 2.0).sum::<f64>() + 0.05;
-        prev.map_or(apart, |p| {
+        let apart = || soles.iter().map(|r| (r.y_max - r.y_min) / 2.0).sum::<f64>() + 0.05;
+        prev.map_or_else(apart, |p| {
             let d = [
                 p.position[0] - support.position[0],
                 p.position[1] - support.position[1],
@@ -1392,6 +1375,10 @@ fn closing_footprint(
     }
 }
 
+/// The walk-in's feet `r`, `l` side by side ([`footprints::side_by_side`],
+/// `params.stance_width` apart) along one heading: with
+/// [`FootYaw::Turning`] the person's pelvis heading averaged over
+/// `[t0, t1]`, else the mean of the two feet's yaws.
 fn walk_in_stance(
     params: &PatternParams,
     h: &footprints::History,

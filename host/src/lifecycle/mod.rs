@@ -61,7 +61,8 @@ pub trait Stepper {
     /// step's (see [`Controller::commanded`]).
     fn commanded(&mut self, _q: &[f64; NQ]) {}
     /// The person's motion has ended (see [`Controller::finish`]); called
-    /// once, after the step that used the input's last sample.
+    /// after every step that used the input's last sample (again is
+    /// nothing).
     fn finish(&mut self) -> Result<(), ControllerError> {
         Ok(())
     }
@@ -389,8 +390,6 @@ pub struct Supervisor {
     double_since: Option<f64>,
     contact_prev: [bool; 2],
     counts: SupervisorCounts,
-    // whether the controller was told the input ended
-    finished: bool,
     /// Times (s) the phases were entered: start pose reached, imitation
     /// began, stop began, stopped.
     pub times: PhaseTimes,
@@ -484,7 +483,6 @@ impl Supervisor {
             double_since: None,
             contact_prev: [true; 2],
             counts: SupervisorCounts::default(),
-            finished: false,
             times: PhaseTimes::default(),
         })
     }
@@ -641,11 +639,7 @@ impl Supervisor {
                     self.counts.human_rejected += 1;
                 }
                 if human.last
-                    && !self.finished
-                    && let Err(e) = {
-                        self.finished = true;
-                        controller.finish()
-                    }
+                    && let Err(e) = controller.finish()
                 {
                     self.request_stop(t, StopReason::Controller(e));
                     return self.stop_tick(t, out);

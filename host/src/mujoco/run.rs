@@ -361,28 +361,21 @@ impl Tracker {
             }
             match (loaded[i], c.foot_cop[i]) {
                 (true, Some(cop)) => {
-                    let (o, r) = (c.sole[i], &c.sole_axes[i]);
-                    let p = [cop[0], cop[1], 0.0];
-                    if let Some(Slide {
-                        local,
-                        world,
-                        total,
-                    }) = &mut self.cop_slide[i]
-                    {
+                    let r = nalgebra::Matrix3::from_fn(|a, b| c.sole_axes[i][a][b]);
+                    let o = nalgebra::Vector3::from(c.sole[i]);
+                    let mut total = [0.0; 2];
+                    if let Some(s) = self.cop_slide[i] {
                         // where last tick's contact point of the sole is now
-                        let now: [f64; 3] = core::array::from_fn(|k| {
-                            o[k] + r[k][0] * local[0] + r[k][1] * local[1] + r[k][2] * local[2]
-                        });
-                        total[0] += now[0] - world[0];
-                        total[1] += now[1] - world[1];
-                        m.slip_max[i] = m.slip_max[i].max(horizontal(*total, [0.0; 2]));
+                        let now = o + r * nalgebra::Vector3::from(s.local);
+                        total = [
+                            s.total[0] + now.x - s.world[0],
+                            s.total[1] + now.y - s.world[1],
+                        ];
+                        m.slip_max[i] = m.slip_max[i].max(horizontal(total, [0.0; 2]));
                     }
-                    let d = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
-                    let local: [f64; 3] =
-                        core::array::from_fn(|k| r[0][k] * d[0] + r[1][k] * d[1] + r[2][k] * d[2]);
-                    let total = self.cop_slide[i].map_or([0.0; 2], |s| s.total);
+                    let local = r.transpose() * (nalgebra::Vector3::new(cop[0], cop[1], 0.0) - o);
                     self.cop_slide[i] = Some(Slide {
-                        local,
+                        local: local.into(),
                         world: cop,
                         total,
                     });
