@@ -856,7 +856,8 @@ fn a_step_splits_along_and_across_the_stride() {
 fn a_walk_ended_mid_step_closes_on_both_feet_and_comes_to_rest() {
     // Pattern::finish after each recording's last sample (and the built-in
     // human's): the step in progress closes beside the support foot, no
-    // sooner than `closing_swing` after its lift-off; the pattern ends in
+    // sooner than `closing_swing` after its lift-off and `closing_landing`
+    // after the last sample; the pattern ends in
     // double support, its reference ZMP and COM at rest between the feet;
     // a sample after the end is refused.
     use walkmimic_core::pattern::{InputError, InputStatus};
@@ -911,9 +912,15 @@ fn a_walk_ended_mid_step_closes_on_both_feet_and_comes_to_rest() {
             // the closing step
             closed += 1;
             assert_eq!(before.state.swing(), Some(f), "{name}: closing strike");
+            // the marionette's newest sample lags the last one by up to a
+            // sample interval and a marionette period
+            let lag = t_end - samples[samples.len() - 2].time + params.marionette_period;
+            let earliest =
+                (before.t_start + params.closing_swing).max(t_end - lag + params.closing_landing);
+            let planned =
+                (before.t_start + params.closing_swing).max(t_end + params.closing_landing);
             assert!(
-                ph.t_start >= before.t_start + params.closing_swing - 1e-9
-                    && ph.t_start >= t_end - params.marionette_period - 1e-9,
+                ph.t_start >= earliest - 1e-9 && ph.t_start <= planned + 1e-9,
                 "{name}: closing strike at {:.3} s, lift-off {:.3} s, last sample {:.3} s",
                 ph.t_start,
                 before.t_start,

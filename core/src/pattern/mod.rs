@@ -158,6 +158,15 @@ pub struct PatternParams {
     /// person's motion ends mid-step ([`Pattern::finish`]), the airborne
     /// foot lands this long after its lift-off at the earliest.
     pub closing_swing: f64,
+    /// The least time (s, default 0.4) from the person's last sample to
+    /// the closing strike: a person who stops mid-swing leaves the knee
+    /// bent (1.26 rad at the end of the right-turn recording), and the
+    /// landing half of the closing step must straighten it. Landing at
+    /// the last sample instead made the right turn's landing infeasible
+    /// within the joint acceleration bounds (a 1.28 rad/s velocity jump);
+    /// 0.2 / 0.3 / 0.4 / 0.5 s gave 404 / 444 / 369 / 371 ticks with the
+    /// ZMP under 1 cm inside over the six recordings (imitation).
+    pub closing_landing: f64,
 }
 
 /// Which human hip abduction the robot's hip roll (and so the marionette's
@@ -244,6 +253,7 @@ impl PatternParams {
         abduction: Abduction::Thigh,
         lateral_from_stride: false,
         closing_swing: 0.4,
+        closing_landing: 0.4,
     };
 }
 
@@ -638,6 +648,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         crate::param::nonnegative(&[
             ("walk_in", params.walk_in),
             ("closing_swing", params.closing_swing),
+            ("closing_landing", params.closing_landing),
             ("stance_width", params.stance_width),
         ])
         .map_err(|(name, value)| PatternError::BadParameter { name, value })?;
@@ -868,9 +879,9 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
     /// in progress ends with a *closing step*: the airborne foot lands
     /// beside the support foot (parallel to it,
     /// [`PatternParams::stance_width`] apart, or the person's lateral
-    /// offset with width 0) at the newest sample's time, or
-    /// [`PatternParams::closing_swing`] after its lift-off if that is
-    /// later. That double support (or a new phase of the double support
+    /// offset with width 0) [`PatternParams::closing_landing`] after the
+    /// newest sample, or [`PatternParams::closing_swing`] after its
+    /// lift-off if that is later. That double support (or a new phase of the double support
     /// going on, from the newest sample) is the walk's *standing* phase:
     /// its reference ZMP shifts to the middle between both feet and stays
     /// there, so the COM comes to rest between them. Stance
@@ -906,7 +917,9 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                     Side::Left => Stance::Dsl,
                     Side::Right => Stance::Dsr,
                 },
-                time: current.map_or(newest, |t| newest.max(t + self.params.closing_swing)),
+                time: current.map_or(newest, |t| {
+                    (newest + self.params.closing_landing).max(t + self.params.closing_swing)
+                }),
                 strike: Some(swing),
                 initial: false,
             },
