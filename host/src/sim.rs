@@ -252,6 +252,22 @@ pub enum SimError {
     Joint(JointError),
     /// The recording has no samples.
     EmptyRecording,
+    /// A run option is out of range (named as in the options' fields).
+    BadOption {
+        /// The option.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+}
+
+/// `Ok` when every value is finite and non-negative, else the first that
+/// is not, as [`SimError::BadOption`].
+pub fn check_nonnegative(options: &[(&'static str, f64)]) -> Result<(), SimError> {
+    match options.iter().find(|(_, v)| !(v.is_finite() && *v >= 0.0)) {
+        Some(&(name, value)) => Err(SimError::BadOption { name, value }),
+        None => Ok(()),
+    }
 }
 
 impl std::fmt::Display for SimError {
@@ -260,6 +276,10 @@ impl std::fmt::Display for SimError {
             SimError::Controller(e) => write!(f, "controller: {e}"),
             SimError::Joint(e) => write!(f, "{e}"),
             SimError::EmptyRecording => write!(f, "the recording has no samples"),
+            SimError::BadOption { name, value } => write!(
+                f,
+                "run option {name} = {value} is out of range (finite and non-negative)"
+            ),
         }
     }
 }
@@ -315,6 +335,7 @@ pub fn simulate_on<J: JointInterface>(
     let Some(first) = samples.first() else {
         return Err(SimError::EmptyRecording);
     };
+    check_nonnegative(&[("tail", options.tail)])?;
     let dt = options.controller.tracker.qp.dt;
     let t0 = first.time;
     let duration = samples.last().map(|s| s.time - t0).unwrap_or(0.0) + options.tail;

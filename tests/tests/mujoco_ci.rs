@@ -169,6 +169,62 @@ fn a_hard_shove_is_a_fall() {
 }
 
 #[test]
+fn run_options_out_of_range_are_refused_by_name() {
+    use walkmimic::mujoco::run::simulate_mujoco;
+    use walkmimic::sim::SimError;
+    let rec = standing_recording(1.0).expect("standing recording");
+    let push = Push {
+        start: 0.5,
+        duration: 0.1,
+        force: [0.0, f64::NAN, 0.0],
+    };
+    let cases = [
+        (
+            PhysicsOptions {
+                rest: -1.0,
+                ..PhysicsOptions::default()
+            },
+            "rest",
+        ),
+        (
+            PhysicsOptions {
+                support_change_window: f64::INFINITY,
+                ..PhysicsOptions::default()
+            },
+            "support_change_window",
+        ),
+        (
+            PhysicsOptions {
+                push: Some(push),
+                ..PhysicsOptions::default()
+            },
+            "push.force.y",
+        ),
+        (
+            PhysicsOptions {
+                push: Some(Push {
+                    duration: -0.1,
+                    ..push
+                }),
+                ..PhysicsOptions::default()
+            },
+            "push.duration",
+        ),
+    ];
+    for (physics, expected) in cases {
+        let options = SimOptions::new(Mode::Imitation);
+        let err = run_in_thread({
+            let rec = rec.clone();
+            move || simulate_mujoco(&rec, &options, &physics, |_, _| {}).err()
+        });
+        match err {
+            Some(SimError::BadOption { name, .. }) => assert_eq!(name, expected),
+            other => panic!("{expected}: {other:?}"),
+        }
+    }
+}
+
+#[test]
 fn slip_is_measured_at_the_contacts() {
     // A sideways push (30 N s) on a slippery floor (sliding friction 0.05)
     // slides the flat feet: the slip at the contacts sees it, as much as

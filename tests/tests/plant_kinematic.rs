@@ -20,3 +20,26 @@ fn standing_still_zmp_is_under_the_com() {
     );
     assert_eq!(s.q, q);
 }
+
+#[test]
+fn a_run_tail_out_of_range_is_refused_by_name() {
+    use walkmimic::sim::{SimError, SimOptions, run_in_thread, simulate};
+    use walkmimic_core::control::imitation::Mode;
+    let rec = walkmimic::builtin::generate(&Default::default()).expect("built-in human");
+    for tail in [-0.5, f64::NAN] {
+        let options = SimOptions {
+            tail,
+            ..SimOptions::new(Mode::Imitation)
+        };
+        let rec = rec.clone();
+        match run_in_thread(move || simulate(&rec, &options).err()) {
+            Some(SimError::BadOption {
+                name: "tail",
+                value,
+            }) => {
+                assert!(value.is_nan() || value == tail)
+            }
+            other => panic!("tail {tail}: {other:?}"),
+        }
+    }
+}

@@ -72,6 +72,34 @@ pub struct PhysicsOptions {
     pub rest: f64,
 }
 
+impl PhysicsOptions {
+    /// `Ok` when the run's times and the push are in range: `rest` and
+    /// `support_change_window` finite and non-negative, a push's start and
+    /// duration too and its force finite ([`SimError::BadOption`] names
+    /// the first that is not). The physics parameters are checked where
+    /// the model is built.
+    pub fn check(&self) -> Result<(), SimError> {
+        crate::sim::check_nonnegative(&[
+            ("rest", self.rest),
+            ("support_change_window", self.support_change_window),
+        ])?;
+        if let Some(p) = &self.push {
+            crate::sim::check_nonnegative(&[
+                ("push.start", p.start),
+                ("push.duration", p.duration),
+            ])?;
+            let names = ["push.force.x", "push.force.y", "push.force.z"];
+            if let Some(k) = (0..3).find(|&k| !p.force[k].is_finite()) {
+                return Err(SimError::BadOption {
+                    name: names[k],
+                    value: p.force[k],
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 impl Default for PhysicsOptions {
     fn default() -> Self {
         PhysicsOptions {
@@ -450,8 +478,9 @@ pub fn simulate_mujoco(
     physics: &PhysicsOptions,
     mut observe: impl FnMut(&TickRecord, &MujocoRobot),
 ) -> Result<PhysicsRun, SimError> {
+    physics.check()?;
     let options = &SimOptions {
-        tail: options.tail + physics.rest.max(0.0),
+        tail: options.tail + physics.rest,
         ..*options
     };
     let mut params = options.controller;
