@@ -22,7 +22,7 @@ use mujoco_common::mujoco;
 use walkmimic::builtin::{self, GaitParams};
 use walkmimic::mujoco::Push;
 use walkmimic::mujoco::report::{self, run_one};
-use walkmimic::mujoco::run::{PhysicsOptions, standing_recording};
+use walkmimic::mujoco::run::{PhysicsOptions, standing_recording, zmp_error_rms_until};
 use walkmimic::sim::{SimOptions, run_in_thread};
 use walkmimic_core::control::imitation::Mode;
 
@@ -89,6 +89,12 @@ fn a_short_walk_on_mujoco_through_the_joint_interface() {
             cop_worst.push(dist(p.zmp_sensor, p.cop));
         }
     }
+    // the ZMP error over a span is the run's own over all of it
+    let fall = physics.metrics.fall.as_ref();
+    let all = physics.metrics.zmp_error_rms;
+    let until = zmp_error_rms_until(&physics.ticks, fall, f64::INFINITY);
+    assert!((all - until).abs() <= 1e-12 * all, "{all} vs {until}");
+    assert!(zmp_error_rms_until(&physics.ticks, fall, 0.0).is_nan());
     eprintln!("controller vs sensor ZMP: {compared} ticks, worst {worst:.5} m");
     assert!(compared > 500, "only {compared} ticks with both feet down");
     assert!(

@@ -8,7 +8,8 @@
 //! * the largest stance-foot slip is under 1 cm;
 //! * knee μ (\[P\] eq. 16, measured knees) is within 25 % of the kinematic
 //!   plant's on the same input;
-//! * without the balance feedback the same run has a larger ZMP error.
+//! * without the balance feedback the same run has a larger ZMP error
+//!   (both compared up to the earlier fall, if either falls).
 //!
 //! One test per input; each collects every violated requirement of both
 //! controllers into its message.
@@ -59,11 +60,20 @@ fn check(input: &str, rec: &Recording) {
                 "{n}: knee mu {mu:.4} rad on MuJoCo vs {mu_kin:.4} rad on the kinematic plant (more than 25 % apart)"
             ));
         }
-        let larger = off.metrics.zmp_error_rms > m.zmp_error_rms;
-        if !larger {
+        // compared over the span both runs stood through: a run that falls
+        // stops accumulating error where the other walks on
+        let span = [&on, &off]
+            .iter()
+            .filter_map(|r| r.metrics.fall.as_ref().map(|f| f.time))
+            .fold(f64::INFINITY, f64::min);
+        let (e_on, e_off) = (on.zmp_error_rms_until(span), off.zmp_error_rms_until(span));
+        eprintln!(
+            "{input} {n}: ZMP error rms until {span:.2} s: {e_on:.4} m with balance feedback, {e_off:.4} m without (whole runs {:.4} / {:.4} m)",
+            m.zmp_error_rms, off.metrics.zmp_error_rms
+        );
+        if e_off.partial_cmp(&e_on) != Some(std::cmp::Ordering::Greater) {
             failures.push(format!(
-                "{n}: ZMP error rms without balance feedback {:.4} m is not larger than with it, {:.4} m",
-                off.metrics.zmp_error_rms, m.zmp_error_rms
+                "{n}: ZMP error rms until {span:.2} s without balance feedback {e_off:.4} m is not larger than with it, {e_on:.4} m"
             ));
         }
     }

@@ -119,6 +119,8 @@ impl Default for PhysicsOptions {
 pub struct PhysicsTick {
     /// Time (s).
     pub t: f64,
+    /// Whether the controller was walking.
+    pub walking: bool,
     /// Sensor ZMP (world), NaN in the air.
     pub zmp_sensor: [f64; 2],
     /// Centre of pressure of the contact forces, NaN in the air.
@@ -264,6 +266,38 @@ fn horizontal(a: [f64; 2], b: [f64; 2]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
+/// |sensor ZMP − reference ZMP| of a walking tick with both known.
+fn zmp_error(t: &PhysicsTick) -> Option<f64> {
+    (t.walking && t.zmp_sensor[0].is_finite() && t.zmp_ref[0].is_finite())
+        .then(|| horizontal(t.zmp_sensor, t.zmp_ref))
+}
+
+/// [`PhysicsMetrics::zmp_error_rms`] of a run's `ticks` over the walking
+/// ticks before `t_end` only (and, as always, up to the `fall`; NaN
+/// without any). Two runs of the same input compare on the span both of
+/// them stood through: a run that falls early stops accumulating error
+/// where the other goes on walking.
+pub fn zmp_error_rms_until(ticks: &[PhysicsTick], fall: Option<&Fall>, t_end: f64) -> f64 {
+    let fall = fall.map_or(f64::INFINITY, |f| f.time);
+    let (sum, n) = ticks
+        .iter()
+        .take_while(|t| t.t < t_end && t.t <= fall)
+        .filter_map(zmp_error)
+        .fold((0.0, 0u64), |(s, n), e| (s + e * e, n + 1));
+    if n == 0 {
+        f64::NAN
+    } else {
+        (sum / n as f64).sqrt()
+    }
+}
+
+impl PhysicsRun {
+    /// [`zmp_error_rms_until`] of this run.
+    pub fn zmp_error_rms_until(&self, t_end: f64) -> f64 {
+        zmp_error_rms_until(&self.ticks, self.metrics.fall.as_ref(), t_end)
+    }
+}
+
 impl Tracker {
     fn new(robot: &MujocoRobot, capacity: usize) -> Self {
         let c = robot.contact();
@@ -337,6 +371,7 @@ impl Tracker {
         let knees = [q[ROBOT.legs[0].knee], q[ROBOT.legs[1].knee]];
         self.ticks.push(PhysicsTick {
             t: rec.t,
+            walking: rec.walking,
             zmp_sensor: zmp,
             cop: c.cop.unwrap_or(nan2),
             zmp_ref: rec.zmp_ref,
@@ -369,8 +404,7 @@ impl Tracker {
         if margin_loaded.is_finite() {
             m.zmp_margin_loaded_min = m.zmp_margin_loaded_min.min(margin_loaded);
         }
-        if rec.walking && zmp[0].is_finite() && rec.zmp_ref[0].is_finite() {
-            let e = horizontal(zmp, rec.zmp_ref);
+        if let Some(e) = self.ticks.last().and_then(zmp_error) {
             self.err2 += e * e;
             self.err_n += 1;
             m.zmp_error_max = m.zmp_error_max.max(e);
