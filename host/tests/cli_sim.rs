@@ -68,7 +68,7 @@ const DOCUMENTED: [&str; 9] = [
     "tick_us_max",
 ];
 
-const EXTRA: [&str; 14] = [
+const EXTRA: [&str; 16] = [
     "knee_std",
     "knee_mu_right",
     "knee_mu_left",
@@ -80,6 +80,8 @@ const EXTRA: [&str; 14] = [
     "cascaded_ticks",
     "steps",
     "velocity_limit_scale",
+    "step_limit_swing_speed_m_s",
+    "step_limit_max_width_m",
     "ticks",
     "walking_ticks",
     "input",
@@ -116,6 +118,11 @@ fn sim_json_has_the_documented_keys() {
         assert!(m["tick_us_p50"].as_f64() <= m["tick_us_p99"].as_f64());
         assert!(m["tick_us_p99"].as_f64() <= m["tick_us_max"].as_f64());
         assert_eq!(m["velocity_limit_scale"], 1.0);
+        let width = m["step_limit_max_width_m"].as_f64().unwrap();
+        assert!(
+            (0.34..0.36).contains(&width),
+            "{name}: widest step {width} m"
+        );
         assert!(m["steps"]["right"].is_u64() && m["steps"]["left"].is_u64());
         // 6 s of walk and the default tail (3 s: the preview delay, the
         // closing step and 1 s standing) at 1 kHz

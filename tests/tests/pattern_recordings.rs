@@ -692,6 +692,12 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
         "TORO swing speed {:.3} m/s",
         limit.swing_speed
     );
+    // 1.55 times the soles' 0.226 m apart at zero angles
+    assert!(
+        (limit.max_width - StepLimit::WIDTH_FACTOR * 0.226).abs() < 0.005,
+        "TORO's widest step {:.3} m",
+        limit.max_width
+    );
     let params = PatternParams {
         step_limit: limit,
         ..PatternParams::DEFAULT
@@ -723,6 +729,17 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
             if fwd.abs() >= reach - 1e-9 {
                 clamped += 1;
             }
+            // across the support foot: on the foot's own side, within the
+            // widths
+            let left =
+                (fp.position[1] - sp.position[1]) * c - (fp.position[0] - sp.position[0]) * s;
+            let out = if f == Side::Left { left } else { -left };
+            assert!(
+                out >= limit.min_width - 1e-9 && out <= limit.max_width + 1e-9,
+                "{name}: step {out:.3} m beside the support foot, widths {:.3}..{:.3} m",
+                limit.min_width,
+                limit.max_width
+            );
             longest = longest.max(fwd.abs());
             n += 1;
             if let Some(sw) = prev.swing {

@@ -35,7 +35,8 @@
 //! crabwise. Whatever the offset, the foot stays on its own side of the
 //! support foot, at least [`StepLimit::min_width`] across its axis (the
 //! right-turn recording has a left step landing 0.15 m to the right of the
-//! right foot: crossed legs). Unlimited by default
+//! right foot: crossed legs) and at most [`StepLimit::max_width`] (the
+//! left turn's side-step of 0.50 m). Unlimited by default
 //! ([`StepLimit::NONE`]): the footprints are then the human's scaled to the
 //! robot.
 //! The first footprints (at the first sample) are the marionette's soles
@@ -88,6 +89,14 @@ pub struct StepLimit {
     /// axis) of a footprint to the side of its support foot it belongs on
     /// (0: none): the robot's legs do not cross, nor its soles overlap.
     pub min_width: f64,
+    /// Largest distance (m, centre to centre, across the same axis) of a
+    /// footprint from its support foot (`f64::INFINITY`: none). A person
+    /// turning on the spot side-steps: the 180° left turn has a left step
+    /// landing 0.50 m beside the right foot, whose heading had just turned
+    /// 53°. Between the two the robot's COM must cross half of that
+    /// within a 75 ms double support; on MuJoCo the stance sole then rolled
+    /// on its edge and both controllers fell (5.6 s).
+    pub max_width: f64,
 }
 
 /// Least gap (m) between the inner edges of the robot's soles that
@@ -100,7 +109,15 @@ impl StepLimit {
     pub const NONE: StepLimit = StepLimit {
         swing_speed: f64::INFINITY,
         min_width: 0.0,
+        max_width: f64::INFINITY,
     };
+
+    /// [`StepLimit::for_robot`]'s `max_width` as a multiple of the
+    /// distance between the soles' centres across at zero joint angles
+    /// (TORO: 0.226 m, so 0.35 m). Chosen on MuJoCo (falls of the 14
+    /// walks, both controllers, every input): none 2; 0.30 m 1; 0.33,
+    /// 0.35 and 0.37 m none; 0.40 m 1.
+    pub const WIDTH_FACTOR: f64 = 1.55;
 
     /// Peak-to-mean ratio of a swing's forward speed assumed by
     /// [`StepLimit::for_robot`] (3; a minimum-jerk profile has 1.875, but
@@ -131,7 +148,8 @@ impl StepLimit {
         crate::kinematics::forward_kinematics(model, data, &base, &q).ok()?;
         let mut omega = f64::INFINITY;
         let mut lever = f64::INFINITY;
-        for leg in &robot.legs {
+        let mut sole_y = [0.0; 2];
+        for (k, leg) in robot.legs.iter().enumerate() {
             let j = *leg.joints.iter().find(|&&j| {
                 robot
                     .human_map
@@ -146,14 +164,20 @@ impl StepLimit {
                 .translation
                 .vector;
             lever = lever.min(hip[2] - sole[2]);
+            *sole_y.get_mut(k)? = sole[1];
         }
         let v = omega * lever / Self::PEAK_TO_MEAN;
         // inner edges: the right sole's left (y_max), the left sole's right
         let [r, l] = [robot.legs[0].sole, robot.legs[1].sole];
         let min_width = (r.y_max - l.y_min + SOLE_GAP).max(0.0);
-        (v.is_finite() && v > 0.0).then_some(StepLimit {
+        // the sole centres' lateral distance at zero angles
+        let centre = |s: &crate::model::SoleRect, y: f64| y + 0.5 * (s.y_min + s.y_max);
+        let natural = libm::fabs(centre(&l, sole_y[1]) - centre(&r, sole_y[0]));
+        let max_width = Self::WIDTH_FACTOR * natural;
+        (v.is_finite() && v > 0.0 && max_width > min_width).then_some(StepLimit {
             swing_speed: v,
             min_width,
+            max_width,
         })
     }
 
@@ -161,6 +185,9 @@ impl StepLimit {
     pub fn check(&self) -> Result<(), (&'static str, f64)> {
         if !(self.min_width.is_finite() && self.min_width >= 0.0) {
             return Err(("step_limit.min_width", self.min_width));
+        }
+        if self.max_width.is_nan() || self.max_width <= self.min_width {
+            return Err(("step_limit.max_width", self.max_width));
         }
         if self.swing_speed > 0.0 && !self.swing_speed.is_nan() {
             Ok(())
@@ -399,7 +426,7 @@ pub fn next_footprint(
     let mut d = [m.sole[i][0] - m.sole[j][0], m.sole[i][1] - m.sole[j][1]];
     if let Some(ts) = swing_time {
         let reach = 0.5 * limit.swing_speed * ts.max(0.0);
-        if reach.is_finite() {
+        if reach.is_finite() || limit.min_width > 0.0 || limit.max_width.is_finite() {
             // the support foot's forward and leftward axes
             let a = [libm::cos(support.yaw), libm::sin(support.yaw)];
             let n = [-a[1], a[0]];
@@ -416,10 +443,10 @@ pub fn next_footprint(
             // along and across the support foot, the forward part clamped
             let (s, w) = walked.unwrap_or((dot2(a, d), dot2(n, d)));
             let s = s.clamp(-reach, reach);
-            // the foot stays on its own side, `min_width` out
+            // the foot stays on its own side, `min_width` to `max_width` out
             let w = match f {
-                Side::Left => w.max(limit.min_width),
-                Side::Right => w.min(-limit.min_width),
+                Side::Left => w.clamp(limit.min_width, limit.max_width),
+                Side::Right => w.clamp(-limit.max_width, -limit.min_width),
             };
             d = [s * a[0] + w * n[0], s * a[1] + w * n[1]];
         }
