@@ -20,6 +20,8 @@ struct Scripted {
     commands: Vec<[f64; NQ]>,
     k: usize,
     fail_at: Option<usize>,
+    /// The step count when `finish` was first called.
+    finished_at: Option<usize>,
 }
 
 impl Stepper for Scripted {
@@ -41,6 +43,10 @@ impl Stepper for Scripted {
             pattern: None,
             frame: None,
         })
+    }
+    fn finish(&mut self) -> Result<(), ControllerError> {
+        self.finished_at.get_or_insert(self.k);
+        Ok(())
     }
 }
 
@@ -164,9 +170,11 @@ fn moves_to_start_waits_for_double_support_imitates_and_stops_when_the_stream_go
         commands: vec![target],
         k: 0,
         fail_at: None,
+        finished_at: None,
     };
     let (t_end, _) = drive(&mut sup, &mut s, &start_meas, 3.0, None, 10.0);
     let times = sup.times;
+    let finish = LifecycleParams::default().stale_finish;
     let at_start = times.at_start.expect("reached the start pose");
     assert!((at_start - plan_t).abs() < 0.01, "{at_start} vs {plan_t}");
     let imitating = times.imitating.expect("imitation began");
@@ -176,11 +184,40 @@ fn moves_to_start_waits_for_double_support_imitates_and_stops_when_the_stream_go
         Some(StopReason::HumanStale { age }) => assert!(age > 0.1 && age < 0.102, "{age}"),
         r => panic!("stop reason {r:?}"),
     }
+    // stale at 3.1 s: the walk is finished on the last sample, then it stops
+    let finishing = times.finishing.expect("the walk was finished");
+    assert!((finishing - 3.1).abs() < 0.003, "finishing at {finishing}");
+    let ticks_before = ((finishing - imitating) / DT).round() as usize;
+    let at = s
+        .finished_at
+        .expect("the controller was told the walk ended");
+    assert!(at.abs_diff(ticks_before) <= 2, "finish after {at} steps");
     let stopping = times.stopping.unwrap();
+    assert!(
+        (stopping - 3.1 - finish).abs() < 0.003,
+        "stopping at {stopping}"
+    );
+    assert!(t_end < 3.2 + finish, "stopped at {t_end}");
+    assert!(sup.shaper().at_rest());
+    assert!(s.k > 1000 + 2900, "the controller ran {} ticks", s.k);
+    // with no finish the robot brakes as the stream goes stale
+    let params = LifecycleParams {
+        stale_finish: 0.0,
+        ..LifecycleParams::default()
+    };
+    let mut sup = Supervisor::new(params, l, DT, &start_meas, &target).unwrap();
+    let mut s = Scripted {
+        commands: vec![target],
+        k: 0,
+        fail_at: None,
+        finished_at: None,
+    };
+    let (t_end, _) = drive(&mut sup, &mut s, &start_meas, 3.0, None, 10.0);
+    assert!(matches!(sup.reason(), Some(StopReason::HumanStale { .. })));
+    let stopping = sup.times.stopping.unwrap();
     assert!((stopping - 3.1).abs() < 0.003, "stopping at {stopping}");
     assert!(t_end < 3.2, "stopped at {t_end}");
-    assert!(sup.shaper().at_rest());
-    assert!(s.k > 1000, "the controller ran {} ticks", s.k);
+    assert!(sup.times.finishing.is_none() && s.finished_at.is_none());
 }
 
 #[test]
@@ -193,6 +230,7 @@ fn a_signal_a_controller_error_and_commands_beyond_the_limits_stop_it_each_with_
         commands: vec![start],
         k: 0,
         fail_at: None,
+        finished_at: None,
     };
     drive(&mut sup, &mut s, &start, -1.0, Some(1.5), 10.0);
     assert_eq!(sup.reason(), Some(StopReason::Signal(15)));
@@ -203,6 +241,7 @@ fn a_signal_a_controller_error_and_commands_beyond_the_limits_stop_it_each_with_
         commands: vec![start],
         k: 0,
         fail_at: Some(300),
+        finished_at: None,
     };
     drive(&mut sup, &mut s, &start, 100.0, None, 10.0);
     assert!(
@@ -218,6 +257,7 @@ fn a_signal_a_controller_error_and_commands_beyond_the_limits_stop_it_each_with_
         commands: vec![start, start, far],
         k: 0,
         fail_at: None,
+        finished_at: None,
     };
     drive(&mut sup, &mut s, &start, 100.0, None, 10.0);
     assert_eq!(
@@ -235,6 +275,7 @@ fn a_signal_a_controller_error_and_commands_beyond_the_limits_stop_it_each_with_
         commands: vec![start, nan],
         k: 0,
         fail_at: None,
+        finished_at: None,
     };
     drive(&mut sup, &mut s, &start, 100.0, None, 10.0);
     assert_eq!(
@@ -249,6 +290,7 @@ fn a_signal_a_controller_error_and_commands_beyond_the_limits_stop_it_each_with_
         commands: vec![start, jump],
         k: 0,
         fail_at: None,
+        finished_at: None,
     };
     drive(&mut sup, &mut s, &start, 100.0, None, 10.0);
     match sup.reason() {
@@ -302,7 +344,7 @@ proptest! {
         };
         let mut sup = Supervisor::new(params, l, DT, &q0, &mid()).unwrap();
         let cmds: Vec<[f64; NQ]> = commands.iter().flat_map(|c| std::iter::repeat_n(*c, repeat)).collect();
-        let mut s = Scripted { commands: cmds, k: 0, fail_at: None };
+        let mut s = Scripted { commands: cmds, k: 0, fail_at: None, finished_at: None };
         let (_, _) = drive(&mut sup, &mut s, &q0, 30.0, None, 40.0);
         prop_assert_eq!(sup.phase(), Phase::Stopped);
         prop_assert!(sup.shaper().at_rest());

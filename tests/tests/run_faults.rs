@@ -4,7 +4,8 @@
 //! garbage datagrams and datagrams from another sender arrive; a sample
 //! carries a NaN. Each run stops safely (within the limits, at rest, with
 //! its reason) and, when only the stream's quality is at fault, walks on
-//! until the stream ends.
+//! until the stream ends; a stale stream's walk is first finished onto
+//! both feet (`--stale-finish`, 3 s).
 //!
 //! The stale timeout is 400 ms here, not the default 100 ms: these virtual
 //! machines stall now and then for more than 100 ms (whole-machine stalls
@@ -35,7 +36,13 @@ fn the_stream_stops_mid_walk_and_the_robot_stops_safely() {
     });
     println!("{j:#}");
     assert_walked_until_the_stream_ended(&j, last);
-    // the stop: stale after 400 ms, then braking within the limits
+    // stale after 400 ms, the walk finished onto both feet (the stream ends
+    // mid-walk), then braking within the limits
+    let feet = &j["feet_down_at_end"];
+    assert!(
+        feet["right"] == true && feet["left"] == true,
+        "the walk ended on {feet}"
+    );
     let stopping = j["times"]["stopping"].as_f64().unwrap();
     let stopped = j["times"]["stopped"].as_f64().unwrap();
     // Braking from the fastest joint velocity at the acceleration limit

@@ -64,6 +64,11 @@ pub struct Args {
     /// The human stream is stale after this long without a new sample (ms).
     #[arg(long, value_name = "MS", default_value_t = 100.0)]
     pub stale_ms: f64,
+    /// After the stream went stale while imitating, the robot walks on this
+    /// long, finishing the walk onto both feet, before it stops (s; 0: brake
+    /// at once).
+    #[arg(long, value_name = "S", default_value_t = 3.0)]
+    pub stale_finish: f64,
     /// Acceleration limit of every joint (rad/s²; URDFs have none).
     #[arg(long, value_name = "RAD_S2", default_value_t = DEFAULT_ACCELERATION)]
     pub max_acceleration: f64,
@@ -241,6 +246,13 @@ pub fn execute(
     if !(a.stale_ms > 0.0 && a.stale_ms.is_finite()) {
         return Err(format!("--stale-ms {} is not positive", a.stale_ms).into());
     }
+    if !(a.stale_finish >= 0.0 && a.stale_finish.is_finite()) {
+        return Err(format!(
+            "--stale-finish {} is not a finite, non-negative time",
+            a.stale_finish
+        )
+        .into());
+    }
     if !(0.0..=1.0).contains(&a.plant_start) {
         return Err(format!("--plant-start {} is not in [0, 1]", a.plant_start).into());
     }
@@ -327,6 +339,7 @@ pub fn execute(
         rt,
         lifecycle: LifecycleParams {
             stale_after: a.stale_ms * 1e-3,
+            stale_finish: a.stale_finish,
             double_support_hold: a.double_support_hold,
             max_deviation: a.max_deviation,
             ..LifecycleParams::default()

@@ -27,6 +27,19 @@
 //! - **Stopping**: every joint decelerates at its acceleration limit
 //!   (through the same shaper), then **Stopped** holds the last command.
 //!
+//! A stream that goes stale while imitating first *finishes the walk*
+//! ([`LifecycleParams::stale_finish`], default 3 s): the controller is
+//! told the person's motion has ended ([`Controller::finish`]) and steps
+//! on with the last sample held, so the robot plays out the motion its
+//! pattern already holds (the 1.6 s preview delay), lands the step in
+//! progress beside the support foot and comes to rest on both feet; then
+//! it stops as above, the reason still the stale stream. Braking at once
+//! freezes a walking robot wherever it is in its walk (mid-step, or with
+//! its weight still shifting, the balance loop gone): TORO on MuJoCo fell
+//! from that hold after dataset-1's stream ended (9.2-9.4 s, in both
+//! runs), and stands with the finish. Any other stop reason during the
+//! finish (a fault, a QP failure, a limit, a signal) brakes at once.
+//!
 //! Stops, each with its [`StopReason`]: the human stream goes stale (no new
 //! sample for [`LifecycleParams::stale_after`], default 100 ms), the
 //! controller fails or its QP falls back to the safe command, the
@@ -91,6 +104,12 @@ impl Stepper for Controller {
 pub struct LifecycleParams {
     /// The human stream is stale after this long without a new sample (s).
     pub stale_after: f64,
+    /// How long the robot walks on after the stream went stale while
+    /// imitating, finishing the walk onto both feet before it stops (s,
+    /// default 3: the preview delay, the closing step and a second of
+    /// standing, as `walkmimic sim`'s tail; 0: brake at once; see the
+    /// [module docs](self)).
+    pub stale_finish: f64,
     /// Fraction of each joint's velocity and acceleration limits the move
     /// to the start pose may use.
     pub move_fraction: f64,
@@ -114,6 +133,7 @@ impl Default for LifecycleParams {
     fn default() -> Self {
         LifecycleParams {
             stale_after: 0.1,
+            stale_finish: 3.0,
             move_fraction: 0.3,
             min_move_time: 1.0,
             double_support_hold: 0.0,
@@ -135,6 +155,7 @@ impl LifecycleParams {
             }
         };
         pos("stale_after", self.stale_after, 1e-3)?;
+        pos("stale_finish", self.stale_finish, 0.0)?;
         pos("min_move_time", self.min_move_time, 0.0)?;
         pos("double_support_hold", self.double_support_hold, 0.0)?;
         pos("max_deviation", self.max_deviation, 1e-6)?;
@@ -390,6 +411,9 @@ pub struct Supervisor {
     double_since: Option<f64>,
     contact_prev: [bool; 2],
     counts: SupervisorCounts,
+    /// Since when the walk finishes after a stale stream, and the stream's
+    /// age then (s).
+    finishing: Option<(f64, f64)>,
     /// Times (s) the phases were entered: start pose reached, imitation
     /// began, stop began, stopped.
     pub times: PhaseTimes,
@@ -402,6 +426,8 @@ pub struct PhaseTimes {
     pub at_start: Option<f64>,
     /// Imitation began.
     pub imitating: Option<f64>,
+    /// The stream went stale while imitating and the walk began to finish.
+    pub finishing: Option<f64>,
     /// The human time at which imitation began.
     pub imitating_human_time: Option<f64>,
     /// Stopping began.
@@ -482,6 +508,7 @@ impl Supervisor {
             stance,
             double_since: None,
             contact_prev: [true; 2],
+            finishing: None,
             counts: SupervisorCounts::default(),
             times: PhaseTimes::default(),
         })
@@ -620,8 +647,25 @@ impl Supervisor {
                 }
             }
             Phase::Imitating => {
-                if human.age > self.params.stale_after {
-                    self.request_stop(t, StopReason::HumanStale { age: human.age });
+                let stale = human.age > self.params.stale_after || human.sample.is_none();
+                if stale && self.finishing.is_none() {
+                    if self.params.stale_finish > 0.0 && human.sample.is_some() {
+                        // finish the walk on the last sample (module docs)
+                        if let Err(e) = controller.finish() {
+                            self.request_stop(t, StopReason::Controller(e));
+                            return self.stop_tick(t, out);
+                        }
+                        self.finishing = Some((t, human.age));
+                        self.times.finishing = Some(t);
+                    } else {
+                        self.request_stop(t, StopReason::HumanStale { age: human.age });
+                        return self.stop_tick(t, out);
+                    }
+                }
+                if let Some((since, age)) = self.finishing
+                    && t - since >= self.params.stale_finish
+                {
+                    self.request_stop(t, StopReason::HumanStale { age });
                     return self.stop_tick(t, out);
                 }
                 let Some(sample) = human.sample else {

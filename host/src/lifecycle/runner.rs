@@ -183,6 +183,8 @@ pub struct RunReport {
     pub move_duration: f64,
     /// The stale timeout in force (s).
     pub stale_after: f64,
+    /// How long a stale stream's walk is finished before the stop (s).
+    pub stale_finish: f64,
     /// Knee tracking and other metrics over the walking ticks.
     pub metrics: Metrics,
     /// Walking ticks.
@@ -203,6 +205,9 @@ pub struct RunReport {
     /// Largest |velocity| of the command (per joint, rad/s), and largest
     /// |acceleration| (rad/s²), measured on the commands sent.
     pub command_peaks: ([f64; NQ], [f64; NQ]),
+    /// Which feet (right, left) the controller had in contact on its last
+    /// walking tick.
+    pub feet_down: [bool; 2],
 }
 
 /// Why a run could not run.
@@ -399,6 +404,7 @@ pub fn run<J: JointInterface + Send>(
         zmp_margin_min: f64,
         human_samples: u64,
         peaks: ([f64; NQ], [f64; NQ]),
+        feet_down: [bool; 2],
         warnings: Vec<String>,
         setup: serde_json::Value,
     }
@@ -429,6 +435,7 @@ pub fn run<J: JointInterface + Send>(
             let mut zmp_margin_min = f64::INFINITY;
             let mut human_samples = 0u64;
             let mut peaks = ([0.0; NQ], [0.0; NQ]);
+            let mut feet_down = [false; 2];
             let mut prev_cmd = *sup_ref.shaper().q();
             let mut prev_v = [0.0; NQ];
             let mut last_compute = 0i64;
@@ -512,14 +519,21 @@ pub fn run<J: JointInterface + Send>(
                     if let (Some(r), Some(frame)) = (&o.report, &o.frame) {
                         walking = true;
                         walking_ticks += 1;
-                        metrics.record_knee_errors(
-                            [
-                                out.q_cmd[knees[0]] - frame.knee[0][0],
-                                out.q_cmd[knees[1]] - frame.knee[1][0],
-                            ],
-                            dt,
-                        );
+                        // past the person's end (a finished walk) there is
+                        // no human knee to compare with
+                        if !o.pattern.is_some_and(|p| p.human_ended) {
+                            metrics.record_knee_errors(
+                                [
+                                    out.q_cmd[knees[0]] - frame.knee[0][0],
+                                    out.q_cmd[knees[1]] - frame.knee[1][0],
+                                ],
+                                dt,
+                            );
+                        }
                         metrics.record_com_height(r.com[2]);
+                        feet_down = r
+                            .phases
+                            .map(|p| p == walkmimic_core::control::FootPhase::Contact);
                         // the ZMP the controller measured (from the foot
                         // sensors, in its own world), as `walkmimic sim`
                         // keeps it; none without a ZMP source
@@ -593,6 +607,7 @@ pub fn run<J: JointInterface + Send>(
                 zmp_margin_min,
                 human_samples,
                 peaks,
+                feet_down,
                 warnings,
                 setup: setup_json,
             }
@@ -635,6 +650,7 @@ pub fn run<J: JointInterface + Send>(
         times: sup.times,
         move_duration,
         stale_after: opts.lifecycle.stale_after,
+        stale_finish: opts.lifecycle.stale_finish,
         metrics: out.metrics,
         walking_ticks: out.walking_ticks,
         zmp_ticks: out.zmp_ticks,
@@ -644,6 +660,7 @@ pub fn run<J: JointInterface + Send>(
         log,
         q_final: *sup.shaper().q(),
         command_peaks: out.peaks,
+        feet_down: out.feet_down,
     })
 }
 
@@ -697,6 +714,7 @@ pub fn report_json(r: &RunReport, robot: &str, input: &str) -> serde_json::Value
         "times": r.times,
         "move_duration_s": r.move_duration,
         "stale_after_s": r.stale_after,
+        "stale_finish_s": r.stale_finish,
         "steps": { "right": r.counts.steps[0], "left": r.counts.steps[1] },
         "walking_ticks": r.walking_ticks,
         "knee_mu": num(m.knee_mu()),
@@ -712,6 +730,7 @@ pub fn report_json(r: &RunReport, robot: &str, input: &str) -> serde_json::Value
             "position_clamped_ticks": r.counts.position_clamped_ticks,
             "max_deviation_rad": r.counts.max_deviation,
         },
+        "feet_down_at_end": { "right": r.feet_down[0], "left": r.feet_down[1] },
         "command_velocity_max": r.command_peaks.0.to_vec(),
         "command_acceleration_max": r.command_peaks.1.to_vec(),
         "human_samples": r.human_samples,

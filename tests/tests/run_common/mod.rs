@@ -7,7 +7,7 @@ use std::net::{SocketAddr, UdpSocket};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::time::{Duration, Instant};
-use walkmimic::lifecycle::Phase;
+use walkmimic::lifecycle::{LifecycleParams, Phase};
 use walkmimic::mvn_net::{ReplayOptions, replay};
 use walkmimic::recording::{self, Recording};
 use walkmimic::sim::SimOptions;
@@ -161,10 +161,19 @@ pub fn assert_walked_until_the_stream_ended(j: &Value, last_time: f64) {
     let human0 = j["times"]["imitating_human_time"].as_f64().unwrap();
     let stopping = j["times"]["stopping"].as_f64().unwrap();
     let stale = j["stale_after_s"].as_f64().unwrap();
+    // a stale stream's walk is finished before the stop
+    let finish = j["stale_finish_s"].as_f64().unwrap();
     let streamed = last_time - human0;
     let imitated = stopping - imitating;
+    if finish > 0.0 {
+        let finishing = j["times"]["finishing"].as_f64().unwrap();
+        assert!(
+            (stopping - finishing - finish).abs() < 0.01,
+            "finished the walk from {finishing:.3} s, stopped at {stopping:.3} s: {j:#}"
+        );
+    }
     assert!(
-        imitated >= streamed + stale - 0.05,
+        imitated >= streamed + stale + finish - 0.05,
         "stopped {imitated:.3} s into the imitation, the stream lasted {streamed:.3} s more: {j:#}"
     );
     assert!(
@@ -267,11 +276,11 @@ pub struct LiveRun {
     /// The stream from the sample the run began imitating at, for
     /// `walkmimic sim` on the same input.
     pub from: Recording,
-    /// The simulation's options: the imitation, stopping [`STALE_S`] after
-    /// the stream's end as the run does (the sim by default walks on
-    /// 2.1 s with the last sample held, a person who stopped, whose knee
-    /// error the run never sees: it made the sim's knee mu 10-19 % higher
-    /// than the run's).
+    /// The simulation's options: the imitation, stopping [`STALE_S`] and
+    /// the walk's finish ([`LifecycleParams::stale_finish`]) after the
+    /// stream's end, as the run does (a different tail changes the knee
+    /// mu: the sim's default tail once made it 10-19 % higher than the
+    /// run's).
     pub sim_options: SimOptions,
 }
 
@@ -290,7 +299,7 @@ pub fn live_run(robot: &str, name: &str) -> LiveRun {
     let mut from = stream.clone();
     from.samples.retain(|s| s.time >= h0 - 1e-9);
     let mut sim_options = SimOptions::new(Mode::Imitation);
-    sim_options.tail = STALE_S;
+    sim_options.tail = STALE_S + LifecycleParams::default().stale_finish;
     LiveRun {
         _turn: turn,
         last: stream.samples.last().unwrap().time,
