@@ -444,9 +444,10 @@ pub fn next_footprint(
             let (s, w) = walked.unwrap_or((dot2(a, d), dot2(n, d)));
             let s = s.clamp(-reach, reach);
             // the foot stays on its own side, `min_width` to `max_width` out
+            // (`max` then `min`: no panic whatever the limit holds)
             let w = match f {
-                Side::Left => w.clamp(limit.min_width, limit.max_width),
-                Side::Right => w.clamp(-limit.max_width, -limit.min_width),
+                Side::Left => w.max(limit.min_width).min(limit.max_width),
+                Side::Right => w.min(-limit.min_width).max(-limit.max_width),
             };
             d = [s * a[0] + w * n[0], s * a[1] + w * n[1]];
         }
