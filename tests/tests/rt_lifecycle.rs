@@ -24,6 +24,18 @@ struct Scripted {
     finished_at: Option<usize>,
 }
 
+impl Scripted {
+    /// Commands `q` on every tick.
+    fn holding(q: [f64; NQ]) -> Self {
+        Scripted {
+            commands: vec![q],
+            k: 0,
+            fail_at: None,
+            finished_at: None,
+        }
+    }
+}
+
 impl Stepper for Scripted {
     fn step(&mut self, _h: &HumanSample, _m: &Measurement) -> Result<Output, ControllerError> {
         let k = self.k;
@@ -166,12 +178,7 @@ fn moves_to_start_waits_for_double_support_imitates_and_stops_when_the_stream_go
     let mut sup = Supervisor::new(LifecycleParams::default(), l, DT, &start_meas, &target).unwrap();
     let plan_t = sup.plan().duration;
     assert!(plan_t >= 1.0);
-    let mut s = Scripted {
-        commands: vec![target],
-        k: 0,
-        fail_at: None,
-        finished_at: None,
-    };
+    let mut s = Scripted::holding(target);
     let (t_end, _) = drive(&mut sup, &mut s, &start_meas, 3.0, None, 10.0);
     let times = sup.times;
     let finish = LifecycleParams::default().stale_finish;
@@ -206,12 +213,7 @@ fn moves_to_start_waits_for_double_support_imitates_and_stops_when_the_stream_go
         ..LifecycleParams::default()
     };
     let mut sup = Supervisor::new(params, l, DT, &start_meas, &target).unwrap();
-    let mut s = Scripted {
-        commands: vec![target],
-        k: 0,
-        fail_at: None,
-        finished_at: None,
-    };
+    let mut s = Scripted::holding(target);
     let (t_end, _) = drive(&mut sup, &mut s, &start_meas, 3.0, None, 10.0);
     assert!(matches!(sup.reason(), Some(StopReason::HumanStale { .. })));
     let stopping = sup.times.stopping.unwrap();
@@ -226,12 +228,7 @@ fn a_signal_a_controller_error_and_commands_beyond_the_limits_stop_it_each_with_
     let start = mid();
     // signal while waiting (no human at all)
     let mut sup = Supervisor::new(LifecycleParams::default(), l, DT, &start, &start).unwrap();
-    let mut s = Scripted {
-        commands: vec![start],
-        k: 0,
-        fail_at: None,
-        finished_at: None,
-    };
+    let mut s = Scripted::holding(start);
     drive(&mut sup, &mut s, &start, -1.0, Some(1.5), 10.0);
     assert_eq!(sup.reason(), Some(StopReason::Signal(15)));
     assert_eq!(s.k, 0, "never imitated");
