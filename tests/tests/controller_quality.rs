@@ -278,7 +278,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.9 %, dataset-1 99.9 %, dataset-2 walk 1 99.0 %, walk 2 99.6 %, turn left 99.0 %, turn right 99.2 %, C3D 99.8 %; conventional 92.8-98.1 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.9 %, dataset-1 99.9 %, dataset-2 walk 1 99.2 %, walk 2 99.7 %, turn left 99.7 %, turn right 99.5 %, C3D 99.9 %; conventional 92.6-98.1 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {
