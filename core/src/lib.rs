@@ -23,7 +23,7 @@ pub mod kinematics;
 pub mod metrics;
 pub mod model;
 pub mod mvn;
-mod param;
+pub mod param;
 pub mod pattern;
 pub mod qp;
 pub mod robot;

@@ -197,6 +197,16 @@ pub struct SoleRect {
     pub y_max: f64,
 }
 
+impl SoleRect {
+    /// The rectangle's middle (x, y) in the sole frame.
+    pub fn middle(&self) -> (f64, f64) {
+        (
+            0.5 * (self.x_min + self.x_max),
+            0.5 * (self.y_min + self.y_max),
+        )
+    }
+}
+
 /// How one robot leg joint follows a human joint:
 /// `q_robot = sign * q_human + offset`.
 #[derive(Clone, Copy, Debug, PartialEq)]

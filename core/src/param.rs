@@ -2,15 +2,15 @@
 //! value out of range, by name, in the order given.
 
 /// A parameter out of range: its name and value.
-pub(crate) type OutOfRange = (&'static str, f64);
+pub type OutOfRange = (&'static str, f64);
 
 /// Every value finite and `> 0`.
-pub(crate) fn positive(items: &[(&'static str, f64)]) -> Result<(), OutOfRange> {
+pub fn positive(items: &[(&'static str, f64)]) -> Result<(), OutOfRange> {
     first_failing(items, |v| v > 0.0)
 }
 
 /// Every value finite and `≥ 0`.
-pub(crate) fn nonnegative(items: &[(&'static str, f64)]) -> Result<(), OutOfRange> {
+pub fn nonnegative(items: &[(&'static str, f64)]) -> Result<(), OutOfRange> {
     first_failing(items, |v| v >= 0.0)
 }
 

@@ -110,20 +110,43 @@ pub fn run_samples(
     samples: &[HumanSample],
     params: &PatternParams,
 ) -> Result<PatternRun, PatternError> {
+    run_ticks(samples, params, false, 400).map(|(run, _)| run)
+}
+
+/// Runs `samples` (times increasing) through a fresh pattern that is told
+/// the person's motion has ended at the last sample ([`Pattern::finish`]),
+/// and on for 3 s past the preview delay, through the closing step and the
+/// standing; returns the pattern too.
+pub fn run_finished(
+    samples: &[HumanSample],
+    params: &PatternParams,
+) -> Result<(PatternRun, Box<RobotPattern>), PatternError> {
+    run_ticks(samples, params, true, 3000)
+}
+
+/// The tick loop of [`run_samples`] and [`run_finished`]: `extra` ticks
+/// past the last sample and the preview delay.
+fn run_ticks(
+    samples: &[HumanSample],
+    params: &PatternParams,
+    finish: bool,
+    extra: usize,
+) -> Result<(PatternRun, Box<RobotPattern>), PatternError> {
     let mut pattern = boxed_pattern(params)?;
     let mut outputs = Vec::new();
     let mut phases: Vec<Phase> = Vec::new();
     let mut rejected_ticks = 0;
     let Some(first) = samples.first() else {
-        return Ok(PatternRun {
+        let run = PatternRun {
             phases,
             outputs,
             rejected_ticks,
-        });
+        };
+        return Ok((run, pattern));
     };
     let t0 = first.time;
     let t_end = samples.last().map_or(t0, |s| s.time);
-    let ticks = ((t_end - t0) / params.dt).ceil() as usize + PREVIEW + 400;
+    let ticks = ((t_end - t0) / params.dt).ceil() as usize + PREVIEW + extra;
     let mut j = 0;
     let mut next_id = 0;
     for k in 0..ticks {
@@ -131,7 +154,12 @@ pub fn run_samples(
         while j + 1 < samples.len() && samples[j + 1].time <= t + 1e-9 {
             j += 1;
         }
-        if let Some(out) = pattern.step(&samples[j])? {
+        let out = pattern.step(&samples[j])?;
+        if finish && j + 1 == samples.len() {
+            // again is nothing
+            pattern.finish()?;
+        }
+        if let Some(out) = out {
             if matches!(out.input, walkmimic_core::pattern::InputStatus::Rejected(_)) {
                 rejected_ticks += 1;
             }
@@ -147,11 +175,12 @@ pub fn run_samples(
             }
         }
     }
-    Ok(PatternRun {
+    let run = PatternRun {
         phases,
         outputs,
         rejected_ticks,
-    })
+    };
+    Ok((run, pattern))
 }
 
 /// Runs a recording through a fresh pattern.

@@ -265,12 +265,10 @@ pub enum SimError {
 }
 
 /// `Ok` when every value is finite and non-negative, else the first that
-/// is not, as [`SimError::BadOption`].
+/// is not, as [`SimError::BadOption`] ([`walkmimic_core::param::nonnegative`]).
 pub fn check_nonnegative(options: &[(&'static str, f64)]) -> Result<(), SimError> {
-    match options.iter().find(|(_, v)| !(v.is_finite() && *v >= 0.0)) {
-        Some(&(name, value)) => Err(SimError::BadOption { name, value }),
-        None => Ok(()),
-    }
+    walkmimic_core::param::nonnegative(options)
+        .map_err(|(name, value)| SimError::BadOption { name, value })
 }
 
 impl std::fmt::Display for SimError {
@@ -391,13 +389,9 @@ pub fn simulate_on<J: JointInterface>(
         if let (Some(r), Some(po), Some(frame)) = (out.report, out.pattern, out.frame) {
             tick_times.push(tick_ns);
             rec.t_pattern = po.time;
-            // past the person's last sample there is no human knee to
-            // compare with (the knee metrics cover the person's motion)
-            rec.knee_ref = if po.human_ended {
-                [f64::NAN; 2]
-            } else {
-                frame.knee.map(|k| k[0])
-            };
+            // none past the person's last sample: the knee metrics cover
+            // the person's motion
+            rec.knee_ref = out.knee_reference().unwrap_or([f64::NAN; 2]);
             rec.com = r.com;
             rec.com_ref = po.com;
             rec.zmp_ref = po.zmp_ref;

@@ -892,28 +892,12 @@ fn a_walk_ended_mid_step_closes_on_both_feet_and_comes_to_rest() {
     }
     let mut closed = 0;
     for (name, rec) in &inputs {
-        let mut pattern = walkmimic::patterns::boxed_pattern(&params).expect("pattern");
         let samples = &rec.samples;
-        let t0 = samples[0].time;
         let t_end = samples.last().unwrap().time;
-        let mut j = 0;
-        let mut outputs = Vec::new();
-        let n =
-            ((t_end - t0) / params.dt).ceil() as usize + walkmimic_core::pattern::PREVIEW + 3000;
-        for k in 0..n {
-            let t = t0 + k as f64 * params.dt;
-            while j + 1 < samples.len() && samples[j + 1].time <= t + 1e-9 {
-                j += 1;
-            }
-            if let Some(out) = pattern.step(&samples[j]).expect("pattern step") {
-                outputs.push(out);
-            }
-            if j + 1 == samples.len() && !pattern.finished() {
-                pattern.finish().expect("finish");
-            }
-        }
-        let last = *outputs.last().expect("outputs");
-        let phases: Vec<_> = pattern.phases().copied().collect();
+        let (run, mut pattern) =
+            walkmimic::patterns::run_finished(samples, &params).expect("pattern run");
+        let last = *run.outputs.last().expect("outputs");
+        let phases = &run.phases;
         let ph = *phases.last().unwrap();
         let (Some(r), Some(l)) = (last.feet[0], last.feet[1]) else {
             panic!("{name}: a foot without a footprint at the end");

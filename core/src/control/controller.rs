@@ -160,6 +160,19 @@ pub struct Output {
     pub frame: Option<PatternFrame>,
 }
 
+impl Output {
+    /// The person's knee angles (right, left; rad, robot joint
+    /// coordinates) the knee task tracked this tick: the frame's while the
+    /// person's motion lasts; `None` when not walking, and once the delayed
+    /// pattern is past the person's last sample
+    /// ([`PatternOutput::human_ended`]: the knees then hold, which is no
+    /// human motion to compare with). What the knee metrics compare with.
+    pub fn knee_reference(&self) -> Option<[f64; 2]> {
+        let (po, frame) = (self.pattern.as_ref()?, self.frame.as_ref()?);
+        (!po.human_ended).then(|| frame.knee.map(|k| k[0]))
+    }
+}
+
 /// Planar rigid motion pattern world → robot world.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Align {

@@ -171,8 +171,7 @@ impl StepLimit {
         let [r, l] = [robot.legs[0].sole, robot.legs[1].sole];
         let min_width = (r.y_max - l.y_min + SOLE_GAP).max(0.0);
         // the sole centres' lateral distance at zero angles
-        let centre = |s: &crate::model::SoleRect, y: f64| y + 0.5 * (s.y_min + s.y_max);
-        let natural = libm::fabs(centre(&l, sole_y[1]) - centre(&r, sole_y[0]));
+        let natural = libm::fabs((sole_y[1] + l.middle().1) - (sole_y[0] + r.middle().1));
         let max_width = Self::WIDTH_FACTOR * natural;
         (v.is_finite() && v > 0.0 && max_width > min_width).then_some(StepLimit {
             swing_speed: v,

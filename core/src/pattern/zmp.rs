@@ -91,13 +91,6 @@ fn world(fp: &Footprint, x: f64, y: f64) -> [f64; 2] {
     ]
 }
 
-fn middle(sole: &SoleRect) -> (f64, f64) {
-    (
-        0.5 * (sole.x_min + sole.x_max),
-        0.5 * (sole.y_min + sole.y_max),
-    )
-}
-
 /// The reference ZMP over a timeline for the robot's soles (right, left).
 #[derive(Clone, Copy, Debug)]
 pub struct ZmpReference<'a> {
@@ -120,7 +113,7 @@ impl ZmpReference<'_> {
 
     fn middle_of(&self, ph: &Phase, side: Side) -> Option<[f64; 2]> {
         let fp = self.foot(ph, side)?;
-        let (x, y) = middle(self.sole(side));
+        let (x, y) = self.sole(side).middle();
         Some(world(&fp, x, y))
     }
 
@@ -154,7 +147,7 @@ impl ZmpReference<'_> {
         }
         let fp = self.foot(ph, side)?;
         let sole = self.sole(side);
-        let (xm, ym) = middle(sole);
+        let (xm, ym) = sole.middle();
         let xf = sole.x_max - self.params.front_margin;
         let x = (xm + self.params.speed * (t - ph.t_start).max(0.0)).min(xf.max(xm));
         Some(world(&fp, x, ym))

@@ -747,6 +747,12 @@ impl Supervisor {
         out
     }
 
+    /// Which feet (right, left) the controller had in contact on its last
+    /// tick with a report (both before any).
+    pub fn feet_in_contact(&self) -> [bool; 2] {
+        self.contact_prev
+    }
+
     /// A braking tick (the first one may be the tick a stop was requested in).
     fn stop_tick(&mut self, t: f64, mut out: TickOutcome) -> TickOutcome {
         out.q_cmd = self.shaper.brake();

@@ -404,7 +404,6 @@ pub fn run<J: JointInterface + Send>(
         zmp_margin_min: f64,
         human_samples: u64,
         peaks: ([f64; NQ], [f64; NQ]),
-        feet_down: [bool; 2],
         warnings: Vec<String>,
         setup: serde_json::Value,
     }
@@ -435,7 +434,6 @@ pub fn run<J: JointInterface + Send>(
             let mut zmp_margin_min = f64::INFINITY;
             let mut human_samples = 0u64;
             let mut peaks = ([0.0; NQ], [0.0; NQ]);
-            let mut feet_down = [false; 2];
             let mut prev_cmd = *sup_ref.shaper().q();
             let mut prev_v = [0.0; NQ];
             let mut last_compute = 0i64;
@@ -516,24 +514,16 @@ pub fn run<J: JointInterface + Send>(
                 let mut q_ctrl = [f64::NAN; NQ];
                 if let Some(o) = &out.controller {
                     q_ctrl = o.q_cmd;
-                    if let (Some(r), Some(frame)) = (&o.report, &o.frame) {
+                    if let (Some(r), Some(_)) = (&o.report, &o.frame) {
                         walking = true;
                         walking_ticks += 1;
-                        // past the person's end (a finished walk) there is
-                        // no human knee to compare with
-                        if !o.pattern.is_some_and(|p| p.human_ended) {
+                        if let Some(k) = o.knee_reference() {
                             metrics.record_knee_errors(
-                                [
-                                    out.q_cmd[knees[0]] - frame.knee[0][0],
-                                    out.q_cmd[knees[1]] - frame.knee[1][0],
-                                ],
+                                [out.q_cmd[knees[0]] - k[0], out.q_cmd[knees[1]] - k[1]],
                                 dt,
                             );
                         }
                         metrics.record_com_height(r.com[2]);
-                        feet_down = r
-                            .phases
-                            .map(|p| p == walkmimic_core::control::FootPhase::Contact);
                         // the ZMP the controller measured (from the foot
                         // sensors, in its own world), as `walkmimic sim`
                         // keeps it; none without a ZMP source
@@ -607,7 +597,6 @@ pub fn run<J: JointInterface + Send>(
                 zmp_margin_min,
                 human_samples,
                 peaks,
-                feet_down,
                 warnings,
                 setup: setup_json,
             }
@@ -660,7 +649,11 @@ pub fn run<J: JointInterface + Send>(
         log,
         q_final: *sup.shaper().q(),
         command_peaks: out.peaks,
-        feet_down: out.feet_down,
+        feet_down: if out.walking_ticks > 0 {
+            sup.feet_in_contact()
+        } else {
+            [false; 2]
+        },
     })
 }
 
