@@ -275,3 +275,68 @@ fn slip_is_measured_at_the_contacts() {
         ice.slip()
     );
 }
+
+#[test]
+fn the_servo_velocity_feedforward_is_a_fraction() {
+    use walkmimic::mujoco::model::{ModelError, PhysicsParams};
+    assert_eq!(PhysicsParams::default().velocity_feedforward, 0.0);
+    for f in [0.0, 0.5, 1.0] {
+        let p = PhysicsParams {
+            velocity_feedforward: f,
+            ..PhysicsParams::default()
+        };
+        assert_eq!(p.validate(), Ok(()), "{f}");
+    }
+    for f in [-0.1, 1.5, f64::NAN, f64::INFINITY] {
+        let p = PhysicsParams {
+            velocity_feedforward: f,
+            ..PhysicsParams::default()
+        };
+        match p.validate() {
+            Err(ModelError::Parameter { name, value }) => {
+                assert!(name.starts_with("velocity_feedforward"), "{name}");
+                assert!(value.to_bits() == f.to_bits(), "{value} for {f}");
+            }
+            other => panic!("{f}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn the_servo_velocity_feedforward_takes_out_the_servo_lag() {
+    // The plain PD servo lags a moving command by kv / kp = 25 ms; with
+    // the full feed-forward the knees follow their commands more closely.
+    use walkmimic::mujoco::model::PhysicsParams;
+    use walkmimic_core::robot::ROBOT;
+    let rec = short_walk();
+    let knee_lag = |f: f64| {
+        let physics = PhysicsOptions {
+            physics: PhysicsParams {
+                velocity_feedforward: f,
+                ..PhysicsParams::default()
+            },
+            frame_interval: 0,
+            ..PhysicsOptions::default()
+        };
+        let r = mujoco(&rec, Mode::Imitation, physics);
+        let end = r.metrics.fall.as_ref().map_or(f64::INFINITY, |f| f.time);
+        let (mut sum, mut n) = (0.0, 0usize);
+        for (t, p) in r.result.ticks.iter().zip(&r.ticks) {
+            if !t.walking || p.t >= end {
+                continue;
+            }
+            for (leg, knee) in ROBOT.legs.iter().zip(p.knee) {
+                sum += (t.q[leg.knee] - knee).powi(2);
+                n += 1;
+            }
+        }
+        assert!(n > 2000, "{n} knee samples with feed-forward {f}");
+        (sum / n as f64).sqrt()
+    };
+    let (plain, fed) = (knee_lag(0.0), knee_lag(1.0));
+    eprintln!("knee command - measured rms: plain PD {plain:.4} rad, feed-forward {fed:.4} rad");
+    assert!(
+        fed < 0.5 * plain,
+        "feed-forward {fed:.4} rad against the plain servo's {plain:.4} rad"
+    );
+}

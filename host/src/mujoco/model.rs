@@ -69,6 +69,13 @@ pub struct PhysicsParams {
     pub solref: [f64; 2],
     /// Width and height of the offscreen buffer for snapshots (pixels).
     pub offscreen: [u32; 2],
+    /// Velocity feed-forward of the servos, a fraction `f` in [0, 1] of
+    /// the commanded joint velocity (a drive's velocity offset in cyclic
+    /// synchronous position mode): `τ = kp (q_cmd − q) + kv (f q̇_cmd − q̇)`
+    /// with `q̇_cmd` the difference of consecutive commands over the
+    /// control period. 0 (the default) is the plain PD servo above, which
+    /// lags a moving command by `kv / kp` = 25 ms.
+    pub velocity_feedforward: f64,
 }
 
 impl Default for PhysicsParams {
@@ -97,7 +104,13 @@ impl Default for PhysicsParams {
     /// * sole boxes 20 mm thick;
     /// * contact solref (0.005 s, 1): stiffer than MuJoCo's default 0.02 s
     ///   (≥ 2 time steps as MuJoCo advises), so the 75 kg robot sinks about
-    ///   a millimetre.
+    ///   a millimetre;
+    /// * no velocity feed-forward. Over the 14 walks (seven inputs, both
+    ///   controllers) the feed-forward takes the servo lag out of the
+    ///   knees: the imitation's measured knee mu comes within 6-17 % of the
+    ///   kinematic plant's at `f` = 0.75, against 22-31 % without. But the
+    ///   walks stand less often: 14 of 14 stand at 0, 13 at 0.5, 0.6 and
+    ///   0.75 (a different walk falls each time), 12 at 1.
     fn default() -> Self {
         let g = |effort: f64| ServoGains {
             kp: effort / 0.01,
@@ -112,6 +125,7 @@ impl Default for PhysicsParams {
             sole_thickness: 0.02,
             solref: [0.005, 1.0],
             offscreen: [640, 720],
+            velocity_feedforward: 0.0,
         }
     }
 }
@@ -194,6 +208,12 @@ impl PhysicsParams {
         pos("sole_thickness", self.sole_thickness)?;
         pos("solref[0]", self.solref[0])?;
         pos("solref[1]", self.solref[1])?;
+        if !(0.0..=1.0).contains(&self.velocity_feedforward) {
+            return Err(ModelError::Parameter {
+                name: "velocity_feedforward (a fraction in [0, 1])",
+                value: self.velocity_feedforward,
+            });
+        }
         if self.solref[0] < 2.0 * self.timestep {
             return Err(ModelError::Parameter {
                 name: "solref[0] (must be at least two time steps)",

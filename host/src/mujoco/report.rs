@@ -159,6 +159,7 @@ pub fn physics_json(r: &PhysicsReport) -> Value {
             "substeps_per_tick": m.substeps,
             "servo_kp": p.gains.iter().map(|g| g.kp).collect::<Vec<_>>(),
             "servo_kv": p.gains.iter().map(|g| g.kv).collect::<Vec<_>>(),
+            "servo_velocity_feedforward": p.velocity_feedforward,
             "armature": p.armature,
             "joint_damping": p.joint_damping,
             "friction": p.friction,

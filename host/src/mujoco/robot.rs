@@ -33,7 +33,7 @@ use crate::joint::{JointError, JointInterface, JointState, check_command};
 use mujoco_rs::prelude::*;
 use walkmimic_core::control::balance::{FootWrench, GRAVITY, zmp_from_wrenches};
 use walkmimic_core::kinematics::Pose;
-use walkmimic_core::robot::NQ;
+use walkmimic_core::robot::{NQ, ROBOT};
 
 /// How long the robot stands, holding its initial pose, before the clock
 /// starts (s).
@@ -180,6 +180,10 @@ pub struct MujocoRobot {
     ticks: u64,
     names: Vec<String>,
     time_offset: f64,
+    // velocity feed-forward per joint: f · kv / kp (s), controller order
+    lead: [f64; NQ],
+    // the last command (the feed-forward's velocity)
+    last_cmd: [f64; NQ],
 }
 
 fn id(model: &MjModel, ty: MjtObjBase, name: &str) -> Result<usize, ModelError> {
@@ -316,6 +320,12 @@ impl MujocoRobot {
                     })
             })
             .collect();
+        let mut lead = [0.0; NQ];
+        for leg in &ROBOT.legs {
+            for (g, &j) in params.gains.iter().zip(&leg.joints) {
+                lead[j] = params.velocity_feedforward * g.kv / g.kp;
+            }
+        }
         let data = MjData::new(Box::new(model));
         let mut robot = MujocoRobot {
             data,
@@ -347,6 +357,8 @@ impl MujocoRobot {
             ticks: 0,
             names,
             time_offset: 0.0,
+            lead,
+            last_cmd: [0.0; NQ],
         };
         robot.place(base, q);
         Ok(robot)
@@ -376,12 +388,25 @@ impl MujocoRobot {
         self.record_frame();
     }
 
-    /// The servo set points (joint positions, controller order).
+    /// The servo set points (joint positions, controller order), holding
+    /// still: no feed-forward.
     fn set_ctrl(&mut self, q: &[f64; NQ]) {
         let ctrl = self.data.ctrl_mut();
         for (&a, &qj) in self.ix.act.iter().zip(q) {
             ctrl[a] = qj;
         }
+        self.last_cmd = *q;
+    }
+
+    /// A command with the servos' velocity feed-forward: the set point
+    /// `q + f (kv / kp) q̇_cmd` gives `τ = kp (q − q_j) + kv (f q̇_cmd − q̇_j)`
+    /// (the actuator clamps it to the joint range).
+    fn command(&mut self, q: &[f64; NQ]) {
+        let ctrl = self.data.ctrl_mut();
+        for (k, (&a, &qj)) in self.ix.act.iter().zip(q).enumerate() {
+            ctrl[a] = qj + self.lead[k] * (qj - self.last_cmd[k]) / self.dt;
+        }
+        self.last_cmd = *q;
     }
 
     /// Lets the robot settle for [`SETTLE_TIME`] with the servos holding
@@ -706,7 +731,7 @@ impl JointInterface for MujocoRobot {
 
     fn write(&mut self, q_cmd: &[f64; NQ]) -> Result<(), JointError> {
         check_command(q_cmd)?;
-        self.set_ctrl(q_cmd);
+        self.command(q_cmd);
         self.advance();
         Ok(())
     }
