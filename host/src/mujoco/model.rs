@@ -107,10 +107,11 @@ impl Default for PhysicsParams {
     ///   a millimetre;
     /// * no velocity feed-forward. Over the 14 walks (seven inputs, both
     ///   controllers) the feed-forward takes the servo lag out of the
-    ///   knees: the imitation's measured knee mu comes within 6-17 % of the
-    ///   kinematic plant's at `f` = 0.75, against 22-31 % without. But the
-    ///   walks stand less often: 14 of 14 stand at 0, 13 at 0.5, 0.6 and
-    ///   0.75 (a different walk falls each time), 12 at 1.
+    ///   knees: at `f` = 0.75 the imitation's measured knee mu comes within
+    ///   6-17 % of the kinematic plant's on the six walks that stand,
+    ///   against 22-31 % without. But fewer walks stand: 14 of 14 at 0,
+    ///   12 at 0.5, 13 at 0.6 and at 0.75, 12 at 1 (different walks fall
+    ///   each time).
     fn default() -> Self {
         let g = |effort: f64| ServoGains {
             kp: effort / 0.01,
