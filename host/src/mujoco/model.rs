@@ -73,8 +73,8 @@ pub struct PhysicsParams {
     /// the commanded joint velocity (a drive's velocity offset in cyclic
     /// synchronous position mode): `τ = kp (q_cmd − q) + kv (f q̇_cmd − q̇)`
     /// with `q̇_cmd` the difference of consecutive commands over the
-    /// control period. 0 (the default) is the plain PD servo above, which
-    /// lags a moving command by `kv / kp` = 25 ms.
+    /// control period. 0 is the plain PD servo above, which lags a moving
+    /// command by `kv / kp` = 25 ms; the default is 0.75 (see `default`).
     pub velocity_feedforward: f64,
 }
 
@@ -105,13 +105,13 @@ impl Default for PhysicsParams {
     /// * contact solref (0.005 s, 1): stiffer than MuJoCo's default 0.02 s
     ///   (≥ 2 time steps as MuJoCo advises), so the 75 kg robot sinks about
     ///   a millimetre;
-    /// * no velocity feed-forward. Over the 14 walks (seven inputs, both
-    ///   controllers) the feed-forward takes the servo lag out of the
-    ///   knees: at `f` = 0.75 the imitation's measured knee mu comes within
-    ///   6-17 % of the kinematic plant's on the six walks that stand,
-    ///   against 22-31 % without. But fewer walks stand: 14 of 14 at 0,
-    ///   12 at 0.5, 13 at 0.6 and at 0.75, 12 at 1 (different walks fall
-    ///   each time).
+    /// * velocity feed-forward 0.75. Single runs of the 14 walks (seven
+    ///   inputs, both controllers) are a poor guide: with `K_c` moved by
+    ///   0.2 % a different walk falls. Over 98 runs (the 14 with `K_c`
+    ///   scaled by 0.99 to 1.01, before `lift_off_wait`) 0 / 0.4 / 0.6 /
+    ///   0.75 stood 78 / 87 / 89 / 91; the feed-forward also takes the
+    ///   25 ms servo lag out of the knees (the imitation's measured knee
+    ///   mu within 10-18 % of the kinematic plant's instead of 22-31 %).
     fn default() -> Self {
         let g = |effort: f64| ServoGains {
             kp: effort / 0.01,
@@ -126,7 +126,7 @@ impl Default for PhysicsParams {
             sole_thickness: 0.02,
             solref: [0.005, 1.0],
             offscreen: [640, 720],
-            velocity_feedforward: 0.0,
+            velocity_feedforward: 0.75,
         }
     }
 }
