@@ -327,6 +327,7 @@ impl Controller {
                 com_yield: 0.0,
                 double_support_release: 0.0,
                 release_zmp_margin: 0.0,
+                lift_off_wait: 0.0,
                 touchdown_from_encoders: false,
                 knee_lead_in: 0.0,
                 com_lead_in: 0.0,

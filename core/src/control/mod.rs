@@ -194,6 +194,20 @@ pub struct TrackerParams {
     /// far inside the new support sole (m, default 0.01): its weight has
     /// moved over, and lifting it leaves the robot balanced.
     pub release_zmp_margin: f64,
+    /// How long a foot the pattern lifts may stay on the ground into the
+    /// single support while the measured ZMP has not reached the new
+    /// support sole (s, default 0.05; imitation only, 0: never). A
+    /// position-controlled robot transfers its weight later than its
+    /// pattern: lifting a foot that still carries the robot tips it over
+    /// the other (on MuJoCo, dataset-2 walk 2 fell so at 8.6 s). The
+    /// swing then starts late and the landing keeps its time. Chosen on
+    /// MuJoCo over 98 walks (the 14 with `K_c` scaled by 0.99 to 1.01):
+    /// without the wait 91 stood, with 0.04 or 0.05 s 96. Waiting for the
+    /// ZMP 1 cm inside the sole instead (the release's margin), 0.035 s
+    /// stood 98 but on the kinematic plant one foot of dataset-2 walk 1
+    /// then lifted every step just before the ZMP arrived (95.5 % of the
+    /// ticks balanced, 99.2 % without the wait, 99.8 % now).
+    pub lift_off_wait: f64,
     /// Whether a foot that touches down is held where the encoders say it
     /// is, relative to the support foot (default true), rather than where
     /// the reference state put it. A position-controlled leg lags its
@@ -293,6 +307,7 @@ impl TrackerParams {
             com_yield: 0.01,
             double_support_release: 0.1,
             release_zmp_margin: 0.01,
+            lift_off_wait: 0.05,
             touchdown_from_encoders: true,
             knee_lead_in: 0.4,
             com_lead_in: 0.4,
@@ -566,6 +581,7 @@ impl Tracker {
         crate::param::nonnegative(&[
             ("swing_clearance", params.swing_clearance),
             ("com_yield", params.com_yield),
+            ("lift_off_wait", params.lift_off_wait),
             (
                 "conventional_swing_height",
                 params.conventional_swing_height,
@@ -700,6 +716,24 @@ impl Tracker {
         self.mode
     }
 
+    /// Whether the last measured ZMP lies `m` inside the sole of `side`
+    /// (at its reference placement).
+    fn zmp_on(&self, side: Side, m: f64) -> bool {
+        let sole = ROBOT.legs[side.index()].sole;
+        let s = self.soles.pose[side.index()];
+        self.zmp_prev.is_some_and(|z| {
+            let local = s.inverse_transform_point(&nalgebra::Point3::new(
+                z[0],
+                z[1],
+                s.translation.vector.z,
+            ));
+            local.x >= sole.x_min + m
+                && local.x <= sole.x_max - m
+                && local.y >= sole.y_min + m
+                && local.y <= sole.y_max - m
+        })
+    }
+
     fn update_feet(
         &mut self,
         frame: &PatternFrame,
@@ -735,24 +769,18 @@ impl Tracker {
             } else if !self.feet[i].released
                 && frame.phase_elapsed >= self.params.double_support_release
             {
-                let other = ROBOT.legs[side.other().index()];
-                let s = self.soles.pose[side.other().index()];
-                let on_it = self.zmp_prev.is_some_and(|z| {
-                    let local = s.inverse_transform_point(&nalgebra::Point3::new(
-                        z[0],
-                        z[1],
-                        s.translation.vector.z,
-                    ));
-                    let m = self.params.release_zmp_margin;
-                    local.x >= other.sole.x_min + m
-                        && local.x <= other.sole.x_max - m
-                        && local.y >= other.sole.y_min + m
-                        && local.y <= other.sole.y_max - m
-                });
-                self.feet[i].released = on_it;
+                self.feet[i].released = self.zmp_on(side.other(), self.params.release_zmp_margin);
             }
             let released = trailing && self.feet[i].released;
-            let contact = frame.support.in_contact(side) && !released;
+            // a foot lifted by the pattern waits while the weight is not
+            // yet on the other (see `lift_off_wait`)
+            let waits = self.mode == Mode::Imitation
+                && self.feet[i].phase == FootPhase::Contact
+                && frame.support == Support::Single(side.other())
+                && frame.phase_elapsed < self.params.lift_off_wait
+                && self.zmp_prev.is_some()
+                && !self.zmp_on(side.other(), 0.0);
+            let contact = (frame.support.in_contact(side) && !released) || waits;
             let half = (frame.phase_duration / 2.0).max(dt);
             let switch = self.params.switch_duration.min(half / 2.0);
             let o = side.other().index();
