@@ -224,8 +224,8 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
     // ZMP rows, the step limit and the acceleration-bounded QP reach now,
     // held as a floor: the measured ZMP of the kinematic plant is at least
     // 1 cm inside the support polygon on this share of the steady walking
-    // ticks (imitation; measured 99.9, 99.9, 99.0, 99.6, 99.8, 99.0 and
-    // 99.2 %, in the order below; the run's tail includes the closing step
+    // ticks (imitation; measured 99.9, 99.8, 99.8, 99.6, 99.7, 99.7 and
+    // 99.5 %, in the order below; the run's tail includes the closing step
     // and 1 s of standing after it).
     for (name, rec, floor) in [
         ("built-in walk".to_string(), builtin_walk(), 0.995),
@@ -278,7 +278,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.9 %, dataset-1 99.9 %, dataset-2 walk 1 99.2 %, walk 2 99.7 %, turn left 99.7 %, turn right 99.5 %, C3D 99.9 %; conventional 92.6-98.1 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.9 %, dataset-1 99.8 %, dataset-2 walk 1 99.8 %, walk 2 99.6 %, turn left 99.7 %, turn right 99.5 %, C3D 99.7 %; conventional 92.6-98.1 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {

@@ -26,7 +26,7 @@ const PUSH_DURATION: f64 = 0.1;
 const PUSH_START: f64 = 4.0;
 
 #[test]
-#[ignore = "not met yet: with the feedback (and the foot stabiliser it feeds) the imitation falls at 5.64 s (6.90 s without), the conventional controller at 5.73 s (it recovers without); the stabiliser's force-difference control (D_z 5000 N s/m) yields to the push: with D_z 20000 both controllers recover 30 N s, but the built-in walk then falls at 9.1 s"]
+#[ignore = "not met yet: with the feedback (and the foot stabiliser it feeds) the imitation falls at 5.60 s (6.89 s without), the conventional controller at 5.67 s (it recovers without); the stabiliser's force-difference control (D_z 5000 N s/m) yields to the push: with D_z 20000 both controllers recover 30 N s, but the built-in walk then falls at 9.1 s"]
 fn a_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
     let rec = standing_recording(7.0).expect("standing recording");
     let push = Push {
