@@ -142,15 +142,7 @@ fn pycgm2_walking01() {
 
 #[test]
 fn every_recording_is_covered() {
-    let mut files: Vec<String> = std::fs::read_dir(walkmimic_tests::mocap_dir())
-        .expect("read WALKMIMIC_DATA")
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|f| f.ends_with(".bvh") || f.ends_with(".c3d") || f.ends_with(".mvnx"))
-        .collect();
-    files.sort();
-    let mut covered = RECORDINGS.to_vec();
-    covered.sort();
+    let (files, covered) = walkmimic_tests::recording_files();
     assert_eq!(files, covered, "a recording has no MuJoCo walking test");
 }
 

@@ -717,11 +717,11 @@ impl Tracker {
     }
 
     /// Whether the last measured ZMP lies `m` inside the sole of `side`
-    /// (at its reference placement).
-    fn zmp_on(&self, side: Side, m: f64) -> bool {
+    /// (at its reference placement); `None` before any measurement.
+    fn zmp_on(&self, side: Side, m: f64) -> Option<bool> {
         let sole = ROBOT.legs[side.index()].sole;
         let s = self.soles.pose[side.index()];
-        self.zmp_prev.is_some_and(|z| {
+        self.zmp_prev.map(|z| {
             let local = s.inverse_transform_point(&nalgebra::Point3::new(
                 z[0],
                 z[1],
@@ -769,7 +769,9 @@ impl Tracker {
             } else if !self.feet[i].released
                 && frame.phase_elapsed >= self.params.double_support_release
             {
-                self.feet[i].released = self.zmp_on(side.other(), self.params.release_zmp_margin);
+                self.feet[i].released = self
+                    .zmp_on(side.other(), self.params.release_zmp_margin)
+                    .unwrap_or(false);
             }
             let released = trailing && self.feet[i].released;
             // a foot lifted by the pattern waits while the weight is not
@@ -778,8 +780,7 @@ impl Tracker {
                 && self.feet[i].phase == FootPhase::Contact
                 && frame.support == Support::Single(side.other())
                 && frame.phase_elapsed < self.params.lift_off_wait
-                && self.zmp_prev.is_some()
-                && !self.zmp_on(side.other(), 0.0);
+                && self.zmp_on(side.other(), 0.0) == Some(false);
             let contact = (frame.support.in_contact(side) && !released) || waits;
             let half = (frame.phase_duration / 2.0).max(dt);
             let switch = self.params.switch_duration.min(half / 2.0);

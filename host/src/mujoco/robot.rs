@@ -391,11 +391,8 @@ impl MujocoRobot {
     /// The servo set points (joint positions, controller order), holding
     /// still: no feed-forward.
     fn set_ctrl(&mut self, q: &[f64; NQ]) {
-        let ctrl = self.data.ctrl_mut();
-        for (&a, &qj) in self.ix.act.iter().zip(q) {
-            ctrl[a] = qj;
-        }
         self.last_cmd = *q;
+        self.command(q);
     }
 
     /// A command with the servos' velocity feed-forward: the set point
