@@ -369,3 +369,93 @@ fn a_conventional_swing_ramp_outside_its_range_is_refused_by_name() {
         })
     ));
 }
+
+/// A foot the pattern lifts (`TrackerParams::lift_off_wait`): with the
+/// measured ZMP still on it, the imitation keeps it on the ground for the
+/// wait and then lifts it; with the ZMP on the new support foot, or
+/// without a measured ZMP, or in the conventional baseline, it lifts at
+/// once.
+#[test]
+fn a_lifting_foot_waits_for_the_measured_zmp() {
+    let dt = 0.001;
+    let wait = TrackerParams::new(0.95).lift_off_wait;
+    assert!(wait > 0.01, "a wait to test ({wait} s)");
+    // (mode, where the measured ZMP is in the single support, ticks the
+    // lifting left foot stays in contact)
+    let on_left = |f: &PatternFrame| ZmpSource::Point(f.footprints[1].position);
+    let on_right = |f: &PatternFrame| ZmpSource::Point(f.footprints[0].position);
+    let none = |_: &PatternFrame| ZmpSource::None;
+    let waits = (wait / dt).round() as usize;
+    let cases: [(Mode, &dyn Fn(&PatternFrame) -> ZmpSource, usize, &str); 4] = [
+        (Mode::Imitation, &on_left, waits, "ZMP on the lifting foot"),
+        (Mode::Imitation, &on_right, 0, "ZMP on the support foot"),
+        (Mode::Imitation, &none, 0, "no measured ZMP"),
+        (
+            Mode::Conventional,
+            &on_left,
+            0,
+            "conventional, ZMP on the lifting foot",
+        ),
+    ];
+    for (mode, zmp, expected, what) in cases {
+        let mut t = tracker(mode, 0.95);
+        let start = standing_frame(&t);
+        let fr = start.footprints[0];
+        // the COM moves over the right foot in double support (1 s)
+        let shift = 1000;
+        for k in 0..shift {
+            let s = k as f64 / shift as f64;
+            let b = 3.0 * s * s - 2.0 * s * s * s;
+            let db = (6.0 * s - 6.0 * s * s) / (shift as f64 * dt);
+            let mut f = start;
+            for a in 0..2 {
+                f.com[0][a] = start.com[0][a] + b * (fr.position[a] - start.com[0][a]);
+                f.com[1][a] = db * (fr.position[a] - start.com[0][a]);
+            }
+            f.zmp = f.com[0];
+            // the sensors report from the last ticks of the shift on (the
+            // tracker judges by the last measured ZMP)
+            let m = Measurement {
+                q: *t.q(),
+                zmp: if k + 10 >= shift {
+                    zmp(&f)
+                } else {
+                    ZmpSource::None
+                },
+            };
+            let (_, r) = t.step(&f, &m).expect("tick");
+            assert!(!r.fallback, "{what}: shift tick {k}: {:?}", r.status);
+        }
+        // single support on the right foot: the left foot is lifted
+        let mut in_contact = Vec::new();
+        for k in 0..3 * waits.max(20) {
+            let mut f = start;
+            f.com = [fr.position, [0.0; 2], [0.0; 2]];
+            f.zmp = fr.position;
+            f.support = Support::Single(Side::Right);
+            f.phase_elapsed = k as f64 * dt;
+            f.phase_duration = 0.8;
+            let m = Measurement {
+                q: *t.q(),
+                zmp: zmp(&f),
+            };
+            let (_, r) = t.step(&f, &m).expect("tick");
+            assert!(
+                !r.fallback,
+                "{what}: single support tick {k}: {:?}",
+                r.status
+            );
+            assert_eq!(r.phases[0], FootPhase::Contact, "{what}: the support foot");
+            in_contact.push(r.phases[1] == FootPhase::Contact);
+        }
+        let held = in_contact.iter().take_while(|c| **c).count();
+        assert!(
+            in_contact[held..].iter().all(|c| !c),
+            "{what}: the left foot came back to the ground after lifting"
+        );
+        assert!(
+            held.abs_diff(expected) <= 1,
+            "{what}: the left foot stayed {held} ticks in contact, {expected} expected"
+        );
+    }
+}
