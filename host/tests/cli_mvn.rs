@@ -24,22 +24,34 @@ fn data(name: &str) -> String {
     PathBuf::from(dir).join(name).display().to_string()
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("walkmimic-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
+/// The test's files, removed when it ends (also when it fails).
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new() -> Scratch {
+        let d = std::env::temp_dir().join(format!("walkmimic-cli-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        Scratch(d)
+    }
 }
 
-fn save(d: &Datagram, name: &str) -> String {
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn save(dir: &Scratch, d: &Datagram, name: &str) -> String {
     let mut buf = vec![0u8; 4096];
     let n = mvn::encode(d, &mut buf).unwrap();
-    let p = tmp(name);
+    let p = dir.0.join(name);
     std::fs::write(&p, &buf[..n]).unwrap();
     p.display().to_string()
 }
 
 #[test]
 fn decode_prints_the_documented_json() {
+    let dir = Scratch::new();
     let mut poses = heapless::Vec::new();
     for id in 1..=23 {
         poses
@@ -53,6 +65,7 @@ fn decode_prints_the_documented_json() {
     let mut h = Header::single(MessageType::PoseQuaternion, 41, 1234);
     h.character_id = 2;
     let f = save(
+        &dir,
         &Datagram {
             header: h,
             payload: Payload::PoseQuaternion(poses),
@@ -86,6 +99,7 @@ fn decode_prints_the_documented_json() {
         })
         .unwrap();
     let f = save(
+        &dir,
         &Datagram {
             header: Header::single(MessageType::JointAngles, 41, 1234),
             payload: Payload::JointAngles(joints),
@@ -111,6 +125,7 @@ fn decode_prints_the_documented_json() {
     let mut h = Header::single(MessageType::PoseEuler, 1, 0);
     h.body_segment_count = 1;
     let f = save(
+        &dir,
         &Datagram {
             header: h,
             payload: Payload::PoseEuler(eul),
@@ -126,7 +141,7 @@ fn decode_prints_the_documented_json() {
     );
 
     // A malformed datagram: the typed error, and a failing exit status.
-    let p = tmp("bad.bin");
+    let p = dir.0.join("bad.bin");
     std::fs::write(&p, b"MXTP99aaaaaaaaaaaaaaaaaaaaaaaaaa").unwrap();
     let (ok, _, err) = walkmimic(&["mvn", "decode", &p.display().to_string(), "--json"]);
     assert!(!ok);

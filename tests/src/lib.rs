@@ -70,3 +70,35 @@ pub mod talos {
 /// Why the TALOS model is missing (the tests that need it fail with this).
 #[cfg(talos_missing)]
 pub const TALOS_MISSING: &str = env!("WALKMIMIC_TALOS_MISSING");
+
+/// A directory of its own under the system's temporary directory for one
+/// test (`walkmimic-<name>-<pid>`), removed with everything in it when the
+/// value is dropped, also when the test fails.
+pub struct ScratchDir(PathBuf);
+
+impl ScratchDir {
+    /// Creates it (empty: what a previous run left there is removed).
+    pub fn new(name: &str) -> ScratchDir {
+        let d = std::env::temp_dir().join(format!("walkmimic-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d)
+            .unwrap_or_else(|e| panic!("cannot create {}: {e}", d.display()));
+        ScratchDir(d)
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+
+    /// A path inside it.
+    pub fn join(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+}
+
+impl Drop for ScratchDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}

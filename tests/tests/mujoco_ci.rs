@@ -42,8 +42,8 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 fn a_short_walk_on_mujoco_through_the_joint_interface() {
     let rec = short_walk();
     let span = rec.samples.last().unwrap().time - rec.samples[0].time;
-    let dir = std::env::temp_dir().join(format!("walkmimic-mujoco-ci-{}", std::process::id()));
-    let d2 = dir.clone();
+    let dir = walkmimic_tests::ScratchDir::new("mujoco-ci");
+    let d2 = dir.path().to_path_buf();
     let (run, physics) = run_in_thread(move || {
         let o = SimOptions::new(Mode::Conventional);
         run_one(&rec, &o, &PhysicsOptions::default(), Some(&d2), |_| {}).expect("MuJoCo run")
@@ -109,7 +109,7 @@ fn a_short_walk_on_mujoco_through_the_joint_interface() {
         "sensor ZMP vs contact centre of pressure: 95th percentile {p95:.4} m"
     );
     // the report
-    let files = report::write(&dir, std::slice::from_ref(&physics)).expect("physics report");
+    let files = report::write(dir.path(), std::slice::from_ref(&physics)).expect("physics report");
     for name in ["physics.json", "physics.csv", "model.xml"] {
         assert!(
             files.iter().any(|f| f.ends_with(name)) && dir.join(name).is_file(),
@@ -140,7 +140,6 @@ fn a_short_walk_on_mujoco_through_the_joint_interface() {
     let width = u32::from_be_bytes([png[16], png[17], png[18], png[19]]);
     let height = u32::from_be_bytes([png[20], png[21], png[22], png[23]]);
     assert_eq!((width, height), (8 * 320, 480));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

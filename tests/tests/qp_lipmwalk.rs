@@ -74,8 +74,7 @@ fn lipmwalk_instances_match_clarabel() {
 
 #[test]
 fn reader_errors_name_the_problem() {
-    let dir = std::env::temp_dir().join(format!("walkmimic-qp-npz-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = walkmimic_tests::ScratchDir::new("qp-npz");
     let bad = dir.join("garbage.npz");
     std::fs::write(&bad, b"not a zip archive").unwrap();
     let e = read_npz(&bad).unwrap_err();
@@ -87,5 +86,4 @@ fn reader_errors_name_the_problem() {
     let mut small = Box::new(Problem::<8, 1, 8>::new());
     let e = to_problem(&qp, &mut small).unwrap_err();
     assert!(e.contains("n = 16") && e.contains("capacity"), "{e}");
-    std::fs::remove_dir_all(&dir).ok();
 }

@@ -223,14 +223,9 @@ fn bvh_without_frames_is_an_error() {
     ));
 }
 
-fn tmp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("walkmimic-rec-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
-}
-
 #[test]
 fn mvnx_written_from_a_recording_reads_back_in_versions_3_and_4() {
+    let dir = walkmimic_tests::ScratchDir::new("rec-mvnx");
     let src = recording::load(walkmimic_tests::mocap_dir().join("dataset-2_walk_normal_001.bvh"))
         .unwrap();
     for (version, joint_angles, velocity) in
@@ -247,7 +242,7 @@ fn mvnx_written_from_a_recording_reads_back_in_versions_3_and_4() {
             },
         )
         .unwrap();
-        let path = tmp(&format!("v{version}-{joint_angles}-{velocity}.mvnx"));
+        let path = dir.join(&format!("v{version}-{joint_angles}-{velocity}.mvnx"));
         std::fs::write(&path, &xml).unwrap();
         let back = recording::load(&path).unwrap();
         assert_eq!(back.format, recording::Format::Mvnx);

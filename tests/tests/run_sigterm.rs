@@ -14,8 +14,7 @@ use walkmimic_core::robot::{MODEL, NQ};
 
 #[test]
 fn sigterm_mid_walk_stops_safely_and_flushes_the_log() {
-    let dir = std::env::temp_dir().join(format!("walkmimic-sigterm-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = walkmimic_tests::ScratchDir::new("sigterm");
     let log = dir.join("run.csv");
     let file = walkmimic_tests::mocap_dir().join("dataset-2_walk_normal_001.bvh");
     let args = walkmimic::cli::run::args_from([
@@ -94,7 +93,6 @@ fn sigterm_mid_walk_stops_safely_and_flushes_the_log() {
             assert_eq!(r[q0 + k], rows[n - 1][q0 + k]);
         }
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 unsafe extern "C" {
