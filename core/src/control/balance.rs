@@ -52,6 +52,19 @@
 //! joint's acceleration, so the guide does not bind it, and
 //! [`BalanceGains::validate`] checks only the LIPM condition.
 //!
+//! # External forces
+//! The law reads every ZMP error as COM dynamics. A steady lateral force
+//! `F` on the body at height `h` moves the real ZMP by `s = F h / (M g)`
+//! with the COM at rest: `p_r = c_r + s`. In the steady state (`u = 0`,
+//! standing, `p_d = c_d`) `K_p e_p = K_c e_c` with `e_p = e_c − s`, so
+//! `e_c = −K_p s / (K_c − K_p)`: the COM settles `K_p / (K_c − K_p)` of
+//! the shift further *with* the force (a quarter with the imitation
+//! gains), where leaning into it would bring the ZMP back. Eq. 15 is
+//! therefore not what keeps a pushed robot up. On MuJoCo (imitation,
+//! standing, a 1 s push on the pelvis) TORO stands 80 N and falls at 100 N
+//! with and without the ZMP feedback alike; with the foot stabiliser on as
+//! well it falls already at 40 N.
+//!
 //! # Defaults
 //! * Conventional ([`BalanceGains::CONVENTIONAL`], also `Default`):
 //!   `K_p = 0.3`, `K_c = 6`, `T_f = 0.05 s`; at `c_z = 0.92 m`
@@ -495,5 +508,30 @@ mod tests {
             assert!(r2 < 0.0 && (i2 + i).abs() < 1e-12);
         }
         assert_eq!(BalanceGains::default(), BalanceGains::CONVENTIONAL);
+    }
+
+    #[test]
+    fn a_steady_external_force_moves_the_com_with_it() {
+        // the module docs' steady state: the ZMP shifted by `s` with the
+        // COM at rest (`p_r = c_r + s`), the COM following `u` exactly
+        let s = 0.01;
+        for gains in [BalanceGains::CONVENTIONAL, BalanceGains::IMITATION] {
+            let mut b = Balance::new(gains);
+            let (dt, c_d) = (0.001, [0.0; 2]);
+            let mut c = [0.0; 2];
+            for _ in 0..20_000 {
+                let p_r = [c[0], c[1] + s];
+                let u = b.command(dt, [0.0; 2], c_d, p_r, c_d, c);
+                c[0] += u[0] * dt;
+                c[1] += u[1] * dt;
+            }
+            let expected = gains.k_p * s / (gains.k_c - gains.k_p);
+            assert!(c[0].abs() < 1e-12, "{gains:?}: x moved to {}", c[0]);
+            assert!(
+                (c[1] - expected).abs() < 1e-6,
+                "{gains:?}: the COM settled at {} m, {expected} m expected",
+                c[1]
+            );
+        }
     }
 }
