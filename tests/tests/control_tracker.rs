@@ -373,26 +373,49 @@ fn a_conventional_swing_ramp_outside_its_range_is_refused_by_name() {
 /// A foot the pattern lifts (`TrackerParams::lift_off_wait`): with the
 /// measured ZMP still on it, the imitation keeps it on the ground for the
 /// wait and then lifts it; with the ZMP on the new support foot, or
-/// without a measured ZMP, or in the conventional baseline, it lifts at
-/// once.
+/// without a measured ZMP (the pattern's reference, on the support foot,
+/// stands in), or in the conventional baseline, it lifts at once.
 #[test]
 fn a_lifting_foot_waits_for_the_measured_zmp() {
     let dt = 0.001;
     let wait = TrackerParams::new(0.95).lift_off_wait;
     assert!(wait > 0.01, "a wait to test ({wait} s)");
-    // (mode, where the measured ZMP is in the single support, ticks the
-    // lifting left foot stays in contact)
-    let on_left = |f: &PatternFrame| ZmpSource::Point(f.footprints[1].position);
-    let on_right = |f: &PatternFrame| ZmpSource::Point(f.footprints[0].position);
-    let none = |_: &PatternFrame| ZmpSource::None;
+    // where the sensors put the ZMP from the end of the shift on
+    #[derive(Clone, Copy)]
+    enum Zmp {
+        OnLifting,
+        OnSupport,
+        Unmeasured,
+    }
+    let source = |z: Zmp, f: &PatternFrame| match z {
+        Zmp::OnLifting => ZmpSource::Point(f.footprints[1].position),
+        Zmp::OnSupport => ZmpSource::Point(f.footprints[0].position),
+        Zmp::Unmeasured => ZmpSource::None,
+    };
+    // (mode, the ZMP, ticks the lifting left foot stays in contact)
     let waits = (wait / dt).round() as usize;
-    let cases: [(Mode, &dyn Fn(&PatternFrame) -> ZmpSource, usize, &str); 4] = [
-        (Mode::Imitation, &on_left, waits, "ZMP on the lifting foot"),
-        (Mode::Imitation, &on_right, 0, "ZMP on the support foot"),
-        (Mode::Imitation, &none, 0, "no measured ZMP"),
+    let cases = [
+        (
+            Mode::Imitation,
+            Zmp::OnLifting,
+            waits,
+            "ZMP on the lifting foot",
+        ),
+        (
+            Mode::Imitation,
+            Zmp::OnSupport,
+            0,
+            "ZMP on the support foot",
+        ),
+        (
+            Mode::Imitation,
+            Zmp::Unmeasured,
+            0,
+            "no measured ZMP (the reference, on the support foot, stands in)",
+        ),
         (
             Mode::Conventional,
-            &on_left,
+            Zmp::OnLifting,
             0,
             "conventional, ZMP on the lifting foot",
         ),
@@ -418,7 +441,7 @@ fn a_lifting_foot_waits_for_the_measured_zmp() {
             let m = Measurement {
                 q: *t.q(),
                 zmp: if k + 10 >= shift {
-                    zmp(&f)
+                    source(zmp, &f)
                 } else {
                     ZmpSource::None
                 },
@@ -437,7 +460,7 @@ fn a_lifting_foot_waits_for_the_measured_zmp() {
             f.phase_duration = 0.8;
             let m = Measurement {
                 q: *t.q(),
-                zmp: zmp(&f),
+                zmp: source(zmp, &f),
             };
             let (_, r) = t.step(&f, &m).expect("tick");
             assert!(
