@@ -24,34 +24,24 @@ fn data(name: &str) -> String {
     PathBuf::from(dir).join(name).display().to_string()
 }
 
-/// The test's files, removed when it ends (also when it fails).
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new() -> Scratch {
-        let d = std::env::temp_dir().join(format!("walkmimic-cli-{}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        Scratch(d)
-    }
+/// A file of these tests in Cargo's scratch directory for integration
+/// tests (fixed names: a run overwrites the last one's, nothing piles up).
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli_mvn");
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
 }
 
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn save(dir: &Scratch, d: &Datagram, name: &str) -> String {
+fn save(d: &Datagram, name: &str) -> String {
     let mut buf = vec![0u8; 4096];
     let n = mvn::encode(d, &mut buf).unwrap();
-    let p = dir.0.join(name);
+    let p = tmp(name);
     std::fs::write(&p, &buf[..n]).unwrap();
     p.display().to_string()
 }
 
 #[test]
 fn decode_prints_the_documented_json() {
-    let dir = Scratch::new();
     let mut poses = heapless::Vec::new();
     for id in 1..=23 {
         poses
@@ -65,7 +55,6 @@ fn decode_prints_the_documented_json() {
     let mut h = Header::single(MessageType::PoseQuaternion, 41, 1234);
     h.character_id = 2;
     let f = save(
-        &dir,
         &Datagram {
             header: h,
             payload: Payload::PoseQuaternion(poses),
@@ -99,7 +88,6 @@ fn decode_prints_the_documented_json() {
         })
         .unwrap();
     let f = save(
-        &dir,
         &Datagram {
             header: Header::single(MessageType::JointAngles, 41, 1234),
             payload: Payload::JointAngles(joints),
@@ -125,7 +113,6 @@ fn decode_prints_the_documented_json() {
     let mut h = Header::single(MessageType::PoseEuler, 1, 0);
     h.body_segment_count = 1;
     let f = save(
-        &dir,
         &Datagram {
             header: h,
             payload: Payload::PoseEuler(eul),
@@ -141,7 +128,7 @@ fn decode_prints_the_documented_json() {
     );
 
     // A malformed datagram: the typed error, and a failing exit status.
-    let p = dir.0.join("bad.bin");
+    let p = tmp("bad.bin");
     std::fs::write(&p, b"MXTP99aaaaaaaaaaaaaaaaaaaaaaaaaa").unwrap();
     let (ok, _, err) = walkmimic(&["mvn", "decode", &p.display().to_string(), "--json"]);
     assert!(!ok);

@@ -133,6 +133,13 @@ fn standing_still_stays_still() {
     }
 }
 
+/// The cubic `3s² − 2s³` from 0 to 1 over `s` in [0, 1] (clamped) and
+/// its derivative in `s`.
+fn smooth(s: f64) -> (f64, f64) {
+    let s = s.clamp(0.0, 1.0);
+    (3.0 * s * s - 2.0 * s * s * s, 6.0 * s - 6.0 * s * s)
+}
+
 /// A step of the left foot: COM shift to the right foot, single support
 /// with a lifted swing trajectory, landing, double support.
 #[test]
@@ -160,10 +167,6 @@ fn one_step_lands_on_the_footprint() {
             let time = k as f64 * dt;
             let mut f = start;
             // COM: to the right foot during the shift, stays there, then to the middle of the new double support
-            let smooth = |s: f64| {
-                let s = s.clamp(0.0, 1.0);
-                (3.0 * s * s - 2.0 * s * s * s, (6.0 * s - 6.0 * s * s))
-            };
             let mid_end = [
                 (fr.position[0] + target.position[0]) / 2.0,
                 (fr.position[1] + target.position[1]) / 2.0,
@@ -427,9 +430,8 @@ fn a_lifting_foot_waits_for_the_measured_zmp() {
         // the COM moves over the right foot in double support (1 s)
         let shift = 1000;
         for k in 0..shift {
-            let s = k as f64 / shift as f64;
-            let b = 3.0 * s * s - 2.0 * s * s * s;
-            let db = (6.0 * s - 6.0 * s * s) / (shift as f64 * dt);
+            let (b, ds) = smooth(k as f64 / shift as f64);
+            let db = ds / (shift as f64 * dt);
             let mut f = start;
             for a in 0..2 {
                 f.com[0][a] = start.com[0][a] + b * (fr.position[a] - start.com[0][a]);
