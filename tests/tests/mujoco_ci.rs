@@ -12,7 +12,9 @@
 //! * the sensor ZMP matches the centre of pressure of MuJoCo's contact
 //!   forces (foot-inertia error only) while the soles carry load;
 //! * the report's physics files and the snapshot strip are written;
-//! * a hard shove is detected as a fall, with its time and reason.
+//! * a hard shove is detected as a fall, with its time and reason
+//!   (standing quietly, nothing falls and no servo reaches its effort
+//!   limit).
 //!
 //! `cargo test -p walkmimic-tests --features mujoco --test mujoco_ci`
 //! after `bash host/mujoco-setup.sh`; the snapshots need EGL with an OpenGL
@@ -124,6 +126,8 @@ fn a_short_walk_on_mujoco_through_the_joint_interface() {
         "zmp_error_rms_m",
         "normal_force_max_n",
         "stance_slip_max_m",
+        "effort_saturated_share",
+        "effort_saturated_share_by_joint",
         "physics_us_per_tick",
     ] {
         assert!(
@@ -168,9 +172,16 @@ fn a_hard_shove_is_a_fall() {
         "fall at {} s",
         fall.time
     );
-    // and nothing falls without the shove
+    // and nothing falls, nor strains a servo, without the shove
     let quiet = mujoco(&rec, Mode::Conventional, PhysicsOptions::default());
     assert!(quiet.metrics.fall.is_none(), "{:?}", quiet.metrics.fall);
+    let q = &quiet.metrics;
+    assert!(q.walking_ticks > 4000, "{} walking ticks", q.walking_ticks);
+    assert_eq!(
+        q.effort_saturated_any_ticks, 0,
+        "standing quietly, a servo reached its effort limit ({:?} ticks per joint)",
+        q.effort_saturated_ticks
+    );
 }
 
 #[test]

@@ -2,7 +2,8 @@
 //! from robots/toro.urdf + toro.toml): mass, the sole frames and the whole
 //! body COM at random joint angles and base placements; and its F/T sensors
 //! agree with MuJoCo's own contact forces (the sensor ZMP is the centre of
-//! pressure) while the robot stands.
+//! pressure) while the robot stands; and every servo stops at its joint's
+//! URDF effort limit, where the physics metrics count it as saturated.
 //!
 //! Run with `cargo test -p walkmimic-tests --features mujoco --test mujoco_model`
 //! after `bash host/mujoco-setup.sh`.
@@ -10,6 +11,7 @@ use nalgebra::{SVector, Translation3, UnitQuaternion, Vector3};
 use walkmimic::joint::JointInterface;
 use walkmimic::mujoco::model::{self, PhysicsParams};
 use walkmimic::mujoco::robot::MujocoRobot;
+use walkmimic::mujoco::run::effort_saturated;
 use walkmimic_core::control::balance::zmp_from_wrenches;
 use walkmimic_core::control::pose::standing_pose;
 use walkmimic_core::kinematics::{Data, Pose, center_of_mass, forward_kinematics, frame_placement};
@@ -151,4 +153,56 @@ fn sensor_wrenches_agree_with_the_contact_forces_while_standing() {
         );
     }
     assert!(robot.fall().is_none(), "{:?}", robot.fall());
+}
+
+#[test]
+fn every_servo_stops_at_its_effort_limit() {
+    let (base, q) = standing_pose(1.0).expect("standing pose");
+    let mut robot = robot_at(&base, &q);
+    for _ in 0..500 {
+        robot.write(&q).unwrap();
+    }
+    let held = robot.servo_torques();
+    assert_eq!(
+        effort_saturated(&held),
+        [false; NQ],
+        "standing still: {held:?} N m"
+    );
+    for j in 0..NQ {
+        let limits = MODEL.joints[j].limits;
+        // 0.05 rad off the command: five times what the servo needs to
+        // reach its limit (kp = effort / 0.01 rad), toward the joint's
+        // middle so the command stays inside its range
+        let step = if q[j] < (limits.lower + limits.upper) / 2.0 {
+            0.05
+        } else {
+            -0.05
+        };
+        let mut off = q;
+        off[j] += step;
+        robot.write(&off).unwrap();
+        let torque = robot.servo_torques();
+        let name = MODEL.joints[j].name;
+        assert!(
+            (torque[j].abs() - limits.effort).abs() <= 1e-9 * limits.effort,
+            "{name}: servo torque {} N m, effort limit {} N m",
+            torque[j],
+            limits.effort
+        );
+        assert!(
+            torque[j].signum() == step.signum(),
+            "{name}: the servo pushes toward its command"
+        );
+        let saturated = effort_saturated(&torque);
+        assert!(saturated[j], "{name} at its limit is not counted");
+        // back to the pose: the robot settles again
+        for _ in 0..200 {
+            robot.write(&q).unwrap();
+        }
+        assert_eq!(
+            effort_saturated(&robot.servo_torques()),
+            [false; NQ],
+            "{name}: a servo stays at its limit after the pose is commanded again"
+        );
+    }
 }

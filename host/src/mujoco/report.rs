@@ -8,7 +8,7 @@
 //! * `physics.csv`: per tick and controller the sensor ZMP, the centre of
 //!   pressure, the reference ZMP, the margins, the normal force per sole,
 //!   the sole positions, pelvis position and roll/pitch (IMU), COM and
-//!   measured knees;
+//!   measured knees, and how many leg servos are at their effort limit;
 //! * `snapshots_<controller>.png`: a strip of offscreen snapshots of the
 //!   walking robot (\[P\] Fig. 5), when an OpenGL context can be had;
 //! * `model.xml`: the generated MJCF.
@@ -136,6 +136,13 @@ pub fn physics_json(r: &PhysicsReport) -> Value {
         "pelvis_drift_max_m": num(m.pelvis_drift_max),
         "pelvis_roll_pitch_max_rad": [num(m.pelvis_tilt_max[0]), num(m.pelvis_tilt_max[1])],
         "sole_drift_max_m": num(m.sole_drift_max),
+        "effort_saturated_share": num(m.effort_saturated_share()),
+        "effort_saturated_share_by_joint": walkmimic_core::robot::MODEL
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(j, joint)| (joint.name.to_string(), num(m.effort_saturated_share_of(j))))
+            .collect::<serde_json::Map<_, _>>(),
         "physics_us_per_tick": {
             "p50": m.step_ns[0] as f64 / 1e3,
             "p99": m.step_ns[1] as f64 / 1e3,
@@ -191,7 +198,7 @@ pub fn write(dir: &Path, runs: &[PhysicsReport]) -> Result<Vec<PathBuf>, String>
         "controller,t,zmp_sensor_x,zmp_sensor_y,cop_x,cop_y,zmp_ref_x,zmp_ref_y,margin_planned,\
          margin_loaded,fz_right,fz_left,sole_right_x,sole_right_y,sole_right_z,sole_left_x,\
          sole_left_y,sole_left_z,pelvis_x,pelvis_y,pelvis_z,pelvis_roll,pelvis_pitch,com_x,com_y,com_z,\
-         knee_right,knee_left,physics_ns"
+         knee_right,knee_left,effort_saturated,physics_ns"
     )
     .map_err(io)?;
     for r in runs {
@@ -199,7 +206,7 @@ pub fn write(dir: &Path, runs: &[PhysicsReport]) -> Result<Vec<PathBuf>, String>
         for t in &r.ticks {
             writeln!(
                 w,
-                "{name},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{name},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 t.t,
                 t.zmp_sensor[0],
                 t.zmp_sensor[1],
@@ -227,6 +234,7 @@ pub fn write(dir: &Path, runs: &[PhysicsReport]) -> Result<Vec<PathBuf>, String>
                 t.com[2],
                 t.knee[0],
                 t.knee[1],
+                t.effort_saturated,
                 t.step_ns
             )
             .map_err(io)?;
@@ -307,6 +315,9 @@ pub fn table(runs: &[PhysicsReport]) -> String {
     });
     row(&mut s, "knee mu measured (rad)", &|r| {
         g(r.metrics.knee.knee_mu(), 4)
+    });
+    row(&mut s, "servos at effort limit (% walking)", &|r| {
+        g(100.0 * r.metrics.effort_saturated_share(), 1)
     });
     row(&mut s, "physics per tick p50 / p99 (us)", &|r| {
         format!(

@@ -28,6 +28,10 @@
 //!   the human reference;
 //! * **drift**: largest horizontal displacement of the pelvis from its
 //!   start (for standing runs);
+//! * **servos at their effort limit**: per joint, the share of the walking
+//!   ticks whose servo torque is clamped at the joint's URDF effort limit
+//!   (the MJCF's `forcerange`), and the share with any leg joint there: a
+//!   command the robot's drives cannot follow as fast as it asks;
 //! * the physics step's own cost per control tick.
 //!
 //! After a fall the metrics stop: they describe the run up to the fall
@@ -41,7 +45,11 @@ use walkmimic_core::control::balance::{GRAVITY, SupportPolygon};
 use walkmimic_core::control::controller::Controller;
 use walkmimic_core::human::HumanSample;
 use walkmimic_core::metrics::Metrics;
-use walkmimic_core::robot::ROBOT;
+use walkmimic_core::robot::{MODEL, NQ, ROBOT};
+
+/// A servo whose torque reaches this share of its joint's effort limit is
+/// at the limit (MuJoCo clamps it to exactly the limit).
+pub const EFFORT_SATURATION: f64 = 0.999;
 
 /// A sole carrying more than this fraction of the robot's weight counts as
 /// loaded (for the loaded-support polygon, slip and friction use).
@@ -143,6 +151,9 @@ pub struct PhysicsTick {
     pub com: [f64; 3],
     /// Measured knee angles (rad).
     pub knee: [f64; 2],
+    /// How many leg joints' servos are at their effort limit
+    /// ([`EFFORT_SATURATION`]).
+    pub effort_saturated: u8,
     /// Wall time of the physics (ns) for this tick.
     pub step_ns: u64,
 }
@@ -188,6 +199,13 @@ pub struct PhysicsMetrics {
     /// Largest horizontal displacement of the whole-body COM from its
     /// start (m).
     pub com_drift_max: f64,
+    /// Walking ticks counted (up to the fall).
+    pub walking_ticks: u64,
+    /// Walking ticks with each joint's servo at its effort limit
+    /// (controller order).
+    pub effort_saturated_ticks: [u64; NQ],
+    /// Walking ticks with any leg joint's servo at its effort limit.
+    pub effort_saturated_any_ticks: u64,
     /// Physics cost per control tick (ns): median, p99, max.
     pub step_ns: [u64; 3],
     /// Physics steps per control tick.
@@ -195,6 +213,20 @@ pub struct PhysicsMetrics {
 }
 
 impl PhysicsMetrics {
+    /// Share of the walking ticks with any servo at its effort limit
+    /// (NaN without walking ticks).
+    pub fn effort_saturated_share(&self) -> f64 {
+        share(self.effort_saturated_any_ticks, self.walking_ticks)
+    }
+
+    /// Share of the walking ticks with joint `j`'s servo at its effort
+    /// limit (NaN without walking ticks or for no such joint).
+    pub fn effort_saturated_share_of(&self, j: usize) -> f64 {
+        self.effort_saturated_ticks
+            .get(j)
+            .map_or(f64::NAN, |&n| share(n, self.walking_ticks))
+    }
+
     /// The largest slip of either foot (m).
     pub fn slip(&self) -> f64 {
         self.slip_max[0].max(self.slip_max[1])
@@ -321,6 +353,9 @@ impl Tracker {
                 pelvis_tilt_max: [0.0; 2],
                 sole_drift_max: 0.0,
                 com_drift_max: 0.0,
+                walking_ticks: 0,
+                effort_saturated_ticks: [0; NQ],
+                effort_saturated_any_ticks: 0,
                 step_ns: [0; 3],
                 substeps: robot.substeps(),
             },
@@ -369,6 +404,7 @@ impl Tracker {
         let (q, _) = robot.joints();
         let tilt = robot.pelvis_tilt();
         let knees = [q[ROBOT.legs[0].knee], q[ROBOT.legs[1].knee]];
+        let saturated = effort_saturated(&robot.servo_torques());
         self.ticks.push(PhysicsTick {
             t: rec.t,
             walking: rec.walking,
@@ -383,6 +419,7 @@ impl Tracker {
             pelvis_tilt: tilt,
             com: c.com,
             knee: knees,
+            effort_saturated: saturated.iter().filter(|&&s| s).count() as u8,
             step_ns,
         });
         if self.m.fall.is_some() {
@@ -454,6 +491,13 @@ impl Tracker {
             .max(horizontal([c.pelvis[0], c.pelvis[1]], self.start_pelvis));
         for (max, t) in m.pelvis_tilt_max.iter_mut().zip(tilt) {
             *max = max.max(t.abs());
+        }
+        if rec.walking {
+            m.walking_ticks += 1;
+            for (n, &s) in m.effort_saturated_ticks.iter_mut().zip(&saturated) {
+                *n += u64::from(s);
+            }
+            m.effort_saturated_any_ticks += u64::from(saturated.contains(&true));
         }
         if rec.walking && rec.knee_ref.iter().all(|k| k.is_finite()) {
             m.knee
@@ -546,6 +590,24 @@ pub fn simulate_mujoco(
         push: physics.push,
         zmp_feedback: physics.zmp_feedback,
     })
+}
+
+/// Which joints' servo torques (N m, controller order) are at their
+/// joint's effort limit ([`EFFORT_SATURATION`]; a joint without a finite
+/// positive limit never is).
+pub fn effort_saturated(torque: &[f64; NQ]) -> [bool; NQ] {
+    core::array::from_fn(|j| {
+        let effort = MODEL.joints[j].limits.effort;
+        effort.is_finite() && effort > 0.0 && torque[j].abs() >= EFFORT_SATURATION * effort
+    })
+}
+
+fn share(n: u64, of: u64) -> f64 {
+    if of == 0 {
+        f64::NAN
+    } else {
+        n as f64 / of as f64
+    }
 }
 
 /// The robot with the wall time of its last `write` (the physics).

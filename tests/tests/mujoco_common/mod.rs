@@ -44,7 +44,7 @@ pub fn summary(run: &PhysicsRun) -> String {
         "fall {}; ZMP margin steady {:.4} m (at {:.2} s, {} ticks outside), all {:.4} m, loaded soles {:.4} m; \
          ZMP error rms {:.4} m max {:.4} m; slip {:.4} / {:.4} m (sole travel {:.4} / {:.4} m); normal force max {:.0} / {:.0} N; \
          friction use {:.2} / {:.2}; knee mu (measured) {:.4} rad; drift COM {:.4} pelvis {:.4} soles {:.4} m; \
-         pelvis roll/pitch max {:.2} / {:.2} deg; physics per tick p50 {:.1} us",
+         pelvis roll/pitch max {:.2} / {:.2} deg; servos at effort limit {:.1} % of walking ticks; physics per tick p50 {:.1} us",
         m.fall
             .as_ref()
             .map(|f| format!("at {:.3} s ({})", f.time, f.reason))
@@ -70,6 +70,7 @@ pub fn summary(run: &PhysicsRun) -> String {
         m.sole_drift_max,
         m.pelvis_tilt_max[0].to_degrees(),
         m.pelvis_tilt_max[1].to_degrees(),
+        100.0 * m.effort_saturated_share(),
         m.step_ns[0] as f64 / 1e3,
     )
 }
