@@ -11,12 +11,39 @@
 //! (35.8 N s with the default physics): a feedback that helps at all must
 //! turn it into a recovery.
 //!
+//! How much room that leaves: standing on stiff position servos, TORO
+//! already takes nearly what any ankle strategy can. A push that gives the
+//! COM a lateral velocity `v` is survivable with the feet where they are
+//! only while the capture point `y + v/ω` (`ω = √(g/z)`, the linear
+//! inverted pendulum) stays on the sole, so the impulse is bounded by
+//! `M ω d`, `d` the distance from the COM to the far edge of the sole the
+//! push drives it toward (0.16 m): 37.2 N s for the imitation (which
+//! stands with its COM 1.02 m high), 39.1 N s for the conventional
+//! controller (0.92 m).
+//! `without_feedback_toro_takes_pushes_up_to_the_capture_point_bound`
+//! holds TORO to it: without the feedback it survives 35.8 and 36.8 N s
+//! (96 and 94 % of the bound). Measured (2026-12-21, the push of this
+//! file, the largest survived impulse by bisection to 0.2 N s):
+//!
+//! | controller | no feedback | feedback + stabiliser | feedback, no stabiliser |
+//! |---|---|---|---|
+//! | imitation | 35.8 N s | 26.0 N s | 35.6 N s |
+//! | conventional | 36.8 N s | 30.3 N s | 36.8 N s |
+//!
+//! The feedback alone changes nothing; the foot stabiliser it feeds yields
+//! (imitation with `D_z` 20 000: 34.3 N s; `dz_max` 5 mm: 33.0; DCM gain 4,
+//! 8, 16: 31.1, 33.2, 33.8). A recovery the feet cannot give needs the
+//! trunk (a hip strategy: its angular momentum moves the centroidal moment
+//! pivot beyond the sole, which the 1.5° body-tilt bound and the ZMP rows
+//! forbid) or a step.
+//!
 //! Run with `cargo test -p walkmimic-tests --features mujoco --test mujoco_push`
 //! after `bash host/mujoco-setup.sh`.
 mod mujoco_common;
 use mujoco_common::{MODES, mujoco, name, summary};
 use walkmimic::mujoco::Push;
 use walkmimic::mujoco::run::{PhysicsOptions, standing_recording};
+use walkmimic_core::robot::ROBOT;
 
 /// Lateral force (N).
 const PUSH_FORCE: f64 = 360.0;
@@ -26,7 +53,7 @@ const PUSH_DURATION: f64 = 0.1;
 const PUSH_START: f64 = 4.0;
 
 #[test]
-#[ignore = "not met yet: with the feedback (and the foot stabiliser it feeds) the imitation falls at 5.60 s (6.89 s without), the conventional controller at 5.67 s (it recovers without); the stabiliser's force-difference control (D_z 5000 N s/m) yields to the push: with D_z 20000 both controllers recover 30 N s, but the built-in walk then falls at 9.1 s"]
+#[ignore = "not met yet: with the feedback (and the foot stabiliser it feeds) the imitation falls at 5.60 s (6.89 s without), the conventional controller at 5.67 s (it recovers without); with it they survive 26.0 / 30.3 N s, without 35.8 / 36.8, and the capture-point bound of an ankle strategy is 37.2 / 39.1 N s (see the module docs): passing needs a hip strategy or a step"]
 fn a_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
     let rec = standing_recording(7.0).expect("standing recording");
     let push = Push {
@@ -67,6 +94,69 @@ fn a_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
             failures.push(format!(
                 "{}: without the balance feedback TORO recovered too",
                 name(mode)
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn without_feedback_toro_takes_pushes_up_to_the_capture_point_bound() {
+    // the stiff servos alone come within 10 % of what the feet can take
+    // (the capture-point bound of the module docs), and not past it: the
+    // room the ignored test leaves a feedback that keeps the feet flat
+    let rec = standing_recording(7.0).expect("standing recording");
+    let mut failures = Vec::new();
+    for mode in MODES {
+        let open = PhysicsOptions {
+            zmp_feedback: false,
+            ..PhysicsOptions::default()
+        };
+        // the bound from the robot as it stands when the push comes
+        let quiet = mujoco(&rec, mode, open);
+        let at = quiet
+            .ticks
+            .iter()
+            .find(|t| t.t >= PUSH_START)
+            .expect("a tick at the push");
+        let mass = quiet.robot.model().body_subtreemass()[0];
+        let omega = (9.81 / at.com[2]).sqrt();
+        // the push is toward +y: the far edge of the left sole
+        let edge = at.sole[1][1] + ROBOT.legs[1].sole.y_max;
+        let bound = mass * omega * (edge - at.com[1]);
+        let push = |impulse: f64| PhysicsOptions {
+            push: Some(Push {
+                start: PUSH_START,
+                duration: PUSH_DURATION,
+                force: [0.0, impulse / PUSH_DURATION, 0.0],
+            }),
+            ..open
+        };
+        let below = mujoco(&rec, mode, push(0.9 * bound));
+        let above = mujoco(&rec, mode, push(1.05 * bound));
+        eprintln!(
+            "{}: capture-point bound {bound:.1} N s (M {mass:.1} kg, COM {:.3} m high, {:.3} m from the edge); \
+             without feedback at 90 %: fall {:?}; at 105 %: fall {:?}",
+            name(mode),
+            at.com[2],
+            edge - at.com[1],
+            below.metrics.fall.as_ref().map(|f| f.time),
+            above.metrics.fall.as_ref().map(|f| f.time)
+        );
+        if let Some(f) = &below.metrics.fall {
+            failures.push(format!(
+                "{}: {:.1} N s, 90 % of the capture-point bound, toppled TORO at {:.3} s ({})",
+                name(mode),
+                0.9 * bound,
+                f.time,
+                f.reason
+            ));
+        }
+        if above.metrics.fall.is_none() {
+            failures.push(format!(
+                "{}: {:.1} N s, 105 % of the capture-point bound, did not topple TORO standing on its ankles",
+                name(mode),
+                1.05 * bound
             ));
         }
     }
