@@ -23,7 +23,9 @@
 //! then the walking quality the issue asks for: the robot takes the same
 //! number of steps as the person, stays balanced (measured ZMP within 2 cm
 //! of the support polygon on 90 % of the walking ticks) and its knee μ is
-//! within 10 % of `walkmimic sim` on the same stream. Measured in two runs
+//! within 10 % of `walkmimic sim` on the same stream (a run that falls
+//! short of it while the machine stalled is run once more, see `walks`).
+//! Measured in two runs
 //! of each: ZMP within 2 cm on 94.9-99.4 % of the walking ticks (the left
 //! turn 94.9 and 97.4 %), knee μ 1.5-7.1 % above the simulation's.
 mod run_common;
@@ -96,36 +98,81 @@ fn e2e(name: &str) -> E2e {
     out
 }
 
-fn quality(e: &E2e) {
+/// What of the walking the issue asks for a live run missed (empty: all
+/// of it held).
+fn quality(e: &E2e) -> Vec<String> {
     let r = &e.run;
+    let mut failures = Vec::new();
     let steps = run_steps(r);
-    assert_eq!(
-        steps as usize, e.strikes,
-        "{}: the robot took {steps} steps, the person {}",
-        e.name, e.strikes
-    );
-    let mu = r["knee_mu"].as_f64().unwrap();
-    assert!(
-        (mu - e.sim_knee_mu).abs() <= 0.1 * e.sim_knee_mu,
-        "{}: knee mu {mu:.4} vs sim {:.4} ({:+.1} %)",
-        e.name,
-        e.sim_knee_mu,
-        100.0 * (mu - e.sim_knee_mu) / e.sim_knee_mu
-    );
-    // steps, knee mu, then the balance
-    let within = r["zmp_within_2cm_ticks"].as_f64().unwrap() / r["zmp_ticks"].as_f64().unwrap();
-    assert!(
-        within >= 0.9,
-        "{}: measured ZMP within 2 cm of the support polygon on {:.1} % of the walking ticks (sim: {:.1} %)",
-        e.name,
-        100.0 * within,
-        100.0 * e.sim_zmp_within
-    );
+    if steps as usize != e.strikes {
+        failures.push(format!(
+            "{}: the robot took {steps} steps, the person {}",
+            e.name, e.strikes
+        ));
+    }
+    let mu = r["knee_mu"].as_f64().unwrap_or(f64::NAN);
+    let close = (mu - e.sim_knee_mu).abs() <= 0.1 * e.sim_knee_mu;
+    if !close {
+        failures.push(format!(
+            "{}: knee mu {mu:.4} vs sim {:.4} ({:+.1} %)",
+            e.name,
+            e.sim_knee_mu,
+            100.0 * (mu - e.sim_knee_mu) / e.sim_knee_mu
+        ));
+    }
+    let within = r["zmp_within_2cm_ticks"].as_f64().unwrap_or(0.0)
+        / r["zmp_ticks"].as_f64().unwrap_or(f64::NAN);
+    let balanced = within >= 0.9;
+    if !balanced {
+        failures.push(format!(
+            "{}: measured ZMP within 2 cm of the support polygon on {:.1} % of the walking ticks (sim: {:.1} %)",
+            e.name,
+            100.0 * within,
+            100.0 * e.sim_zmp_within
+        ));
+    }
+    failures
 }
 
-/// The walking of one recording's live run.
+/// Share of a live run's ticks that missed their deadline beyond which the
+/// run no longer shows what the controller does live but what the machine
+/// did: a normal run here misses a few ticks in ten thousand; a run during
+/// which the virtual machine stalled (seen once in CI: 1 562 to 2 146
+/// missed of 13 000 to 20 000, and the knee μ 23-68 % off the simulation's)
+/// misses a tenth.
+const STALLED_SHARE: f64 = 0.02;
+
+fn stalled(e: &E2e) -> Option<(u64, u64)> {
+    let missed = e.run["missed_deadlines"].as_u64()?;
+    let ticks = e.run["ticks"].as_u64()?;
+    (missed as f64 > STALLED_SHARE * ticks as f64).then_some((missed, ticks))
+}
+
+/// The walking of one recording's live run. A run whose walking falls
+/// short while the machine stalled ([`STALLED_SHARE`]) is run once more
+/// (the host's guarantees held on it: `e2e` asserted them); the second
+/// run's walking decides.
 fn walks(name: &str) {
-    quality(&e2e(name));
+    let first = e2e(name);
+    let failures = quality(&first);
+    if failures.is_empty() {
+        return;
+    }
+    let Some((missed, ticks)) = stalled(&first) else {
+        panic!("{}", failures.join("\n"));
+    };
+    eprintln!(
+        "{name}: {missed} of {ticks} ticks missed their deadline (the machine stalled), and: {}; running it again",
+        failures.join("; ")
+    );
+    let again = e2e(name);
+    let failures = quality(&again);
+    assert!(
+        failures.is_empty(),
+        "{} (the first run stalled: {missed} of {ticks} ticks missed their deadline; the second missed {})",
+        failures.join("\n"),
+        again.run["missed_deadlines"]
+    );
 }
 
 /// One test per recording: the host's guarantees and the walking, on one
