@@ -88,14 +88,21 @@ fn mass_sole_frames_and_com_match_the_controller_model() {
     }
 }
 
-#[test]
-fn sensor_wrenches_agree_with_the_contact_forces_while_standing() {
+/// TORO in its standing pose (COM 1 m high) after `ticks` of holding it,
+/// and the pose's joint angles.
+fn standing_robot(ticks: usize) -> (MujocoRobot, [f64; NQ]) {
     let (base, q) = standing_pose(1.0).expect("standing pose");
     let mut robot = robot_at(&base, &q);
-    // 1 s of holding the pose: the servos settle, the soles carry the weight
-    for _ in 0..1000 {
+    for _ in 0..ticks {
         robot.write(&q).unwrap();
     }
+    (robot, q)
+}
+
+#[test]
+fn sensor_wrenches_agree_with_the_contact_forces_while_standing() {
+    // 1 s of holding the pose: the servos settle, the soles carry the weight
+    let (mut robot, _) = standing_robot(1000);
     let weight = robot.model().body_subtreemass()[0] * 9.81;
     let c = *robot.contact();
     let sensed = robot.sensor_wrenches();
@@ -157,11 +164,7 @@ fn sensor_wrenches_agree_with_the_contact_forces_while_standing() {
 
 #[test]
 fn every_servo_stops_at_its_effort_limit() {
-    let (base, q) = standing_pose(1.0).expect("standing pose");
-    let mut robot = robot_at(&base, &q);
-    for _ in 0..500 {
-        robot.write(&q).unwrap();
-    }
+    let (mut robot, q) = standing_robot(500);
     let held = robot.servo_torques();
     assert_eq!(
         effort_saturated(&held),
