@@ -43,6 +43,7 @@ mod mujoco_common;
 use mujoco_common::{MODES, mujoco, name, summary};
 use walkmimic::mujoco::Push;
 use walkmimic::mujoco::run::{PhysicsOptions, standing_recording};
+use walkmimic_core::control::balance::GRAVITY;
 use walkmimic_core::robot::ROBOT;
 
 /// Lateral force (N).
@@ -120,10 +121,10 @@ fn without_feedback_toro_takes_pushes_up_to_the_capture_point_bound() {
             .find(|t| t.t >= PUSH_START)
             .expect("a tick at the push");
         let mass = quiet.robot.model().body_subtreemass()[0];
-        let omega = (9.81 / at.com[2]).sqrt();
-        // the push is toward +y: the far edge of the left sole
-        let edge = at.sole[1][1] + ROBOT.legs[1].sole.y_max;
-        let bound = mass * omega * (edge - at.com[1]);
+        let omega = (GRAVITY / at.com[2]).sqrt();
+        // the push is toward +y: to the far edge of the left sole
+        let d = at.sole[1][1] + ROBOT.legs[1].sole.y_max - at.com[1];
+        let bound = mass * omega * d;
         let push = |impulse: f64| PhysicsOptions {
             push: Some(Push {
                 start: PUSH_START,
@@ -139,7 +140,7 @@ fn without_feedback_toro_takes_pushes_up_to_the_capture_point_bound() {
              without feedback at 90 %: fall {:?}; at 105 %: fall {:?}",
             name(mode),
             at.com[2],
-            edge - at.com[1],
+            d,
             below.metrics.fall.as_ref().map(|f| f.time),
             above.metrics.fall.as_ref().map(|f| f.time)
         );

@@ -134,22 +134,8 @@ fn quality(e: &E2e) -> Vec<String> {
     failures
 }
 
-/// Share of a live run's ticks that missed their deadline beyond which the
-/// run no longer shows what the controller does live but what the machine
-/// did: a normal run here misses a few ticks in ten thousand; a run during
-/// which the virtual machine stalled (seen once in CI: 1 562 to 2 146
-/// missed of 13 000 to 20 000, and the knee μ 23-68 % off the simulation's)
-/// misses a tenth.
-const STALLED_SHARE: f64 = 0.02;
-
-fn stalled(e: &E2e) -> Option<(u64, u64)> {
-    let missed = e.run["missed_deadlines"].as_u64()?;
-    let ticks = e.run["ticks"].as_u64()?;
-    (missed as f64 > STALLED_SHARE * ticks as f64).then_some((missed, ticks))
-}
-
 /// The walking of one recording's live run. A run whose walking falls
-/// short while the machine stalled ([`STALLED_SHARE`]) is run once more
+/// short while the machine stalled ([`stalled`]) is run once more
 /// (the host's guarantees held on it: `e2e` asserted them); the second
 /// run's walking decides.
 fn walks(name: &str) {
@@ -158,7 +144,7 @@ fn walks(name: &str) {
     if failures.is_empty() {
         return;
     }
-    let Some((missed, ticks)) = stalled(&first) else {
+    let Some((missed, ticks)) = stalled(&first.run) else {
         panic!("{}", failures.join("\n"));
     };
     eprintln!(

@@ -498,10 +498,12 @@ impl Tracker {
                 *n += u64::from(s);
             }
             m.effort_saturated_any_ticks += u64::from(saturated.contains(&true));
-        }
-        if rec.walking && rec.knee_ref.iter().all(|k| k.is_finite()) {
-            m.knee
-                .record_knee_errors([knees[0] - rec.knee_ref[0], knees[1] - rec.knee_ref[1]], dt);
+            if rec.knee_ref.iter().all(|k| k.is_finite()) {
+                m.knee.record_knee_errors(
+                    [knees[0] - rec.knee_ref[0], knees[1] - rec.knee_ref[1]],
+                    dt,
+                );
+            }
         }
         if m.fall.is_none() {
             m.fall = robot.fall().cloned();

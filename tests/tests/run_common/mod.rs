@@ -315,6 +315,22 @@ pub fn run_steps(j: &Value) -> u64 {
     j["steps"]["right"].as_u64().unwrap() + j["steps"]["left"].as_u64().unwrap()
 }
 
+/// Share of a live run's ticks that missed their deadline beyond which the
+/// run no longer shows what the controller does live but what the machine
+/// did: a normal run here misses a few ticks in ten thousand; a run during
+/// which the virtual machine stalled (seen once in CI: 1 562 to 2 146
+/// missed of 13 000 to 20 000, and the knee μ 23-68 % off the simulation's)
+/// misses a tenth.
+pub const STALLED_SHARE: f64 = 0.02;
+
+/// `(missed deadlines, ticks)` of a run's JSON summary when more than
+/// [`STALLED_SHARE`] of its ticks missed their deadline.
+pub fn stalled(j: &Value) -> Option<(u64, u64)> {
+    let missed = j["missed_deadlines"].as_u64()?;
+    let ticks = j["ticks"].as_u64()?;
+    (missed as f64 > STALLED_SHARE * ticks as f64).then_some((missed, ticks))
+}
+
 /// Two tests per recording: `$test` runs `$e2e(file)` (what the host
 /// guarantees; it asserts that itself), `$quality` runs `$walks(file)`
 /// (the walking), ignored for `$why` while it does not hold.
