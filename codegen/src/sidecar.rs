@@ -34,6 +34,13 @@ pub struct EthercatSpec {
     /// (default 0: none).
     #[serde(default)]
     pub fault_resets: u8,
+    /// The velocity offset (CiA 402 object 0x60B1) each drive gets in
+    /// cyclic synchronous position mode, as a fraction in [0, 1] of the
+    /// commanded joint velocity (the difference of consecutive position
+    /// commands over the control period). Absent: the host's default, the
+    /// same feed-forward its MuJoCo servos have.
+    #[serde(default)]
+    pub velocity_feedforward: Option<f64>,
     /// Per leg joint (all twelve).
     pub joints: BTreeMap<String, EthercatJoint>,
 }
@@ -77,6 +84,14 @@ impl EthercatSpec {
                     format!("leg joint {j} has no drive"),
                 ));
             }
+        }
+        if let Some(f) = self.velocity_feedforward
+            && !(0.0..=1.0).contains(&f)
+        {
+            return Err(err(
+                "ethercat.velocity_feedforward".into(),
+                format!("{f} is not a fraction in [0, 1]"),
+            ));
         }
         let mut positions = BTreeMap::new();
         for (name, d) in &self.joints {

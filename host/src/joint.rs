@@ -7,6 +7,14 @@
 use walkmimic_core::control::balance::FootWrench;
 use walkmimic_core::robot::NQ;
 
+/// The velocity feed-forward of a joint's position servo, as a fraction of
+/// the commanded joint velocity (the difference of consecutive commands over
+/// the control period): MuJoCo's servos
+/// (`mujoco::PhysicsParams::velocity_feedforward`, where the reasons for
+/// 0.75 are) and the EtherCAT drives' velocity offset (0x60B1) by default,
+/// so the robot is driven as it was simulated.
+pub const DEFAULT_VELOCITY_FEEDFORWARD: f64 = 0.75;
+
 /// What a robot reports each tick.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointState {

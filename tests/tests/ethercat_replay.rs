@@ -6,7 +6,12 @@
 //! test runs the same scenario against the capture, without a network: every
 //! frame the master sends must be byte for byte the recorded one, and the
 //! master must see what it saw then — the ring up, twelve drives mapped and
-//! enabled in CSP, a trajectory followed, the orderly shutdown.
+//! enabled in CSP, a trajectory followed (the drives' velocity read back),
+//! the orderly shutdown. The capture also shows what went to the drives:
+//! distributed clocks, and with every target a velocity offset (0x60B1) of
+//! the feed-forward fraction of the commanded velocity. (KickCAT's drive
+//! model, whose position loop follows 0x607A alone, ignores that offset; a
+//! real drive adds it to its velocity loop.)
 //!
 //! `live_scenario_on_an_interface` runs the scenario on a real interface
 //! (`WALKMIMIC_ETHERCAT_IFACE`, needs CAP_NET_RAW and a ring or an emulator
@@ -15,7 +20,8 @@
 use std::time::Duration;
 use walkmimic::ethercat::replay::{Capture, LAST_REPORT};
 use walkmimic::ethercat::{DriveConfig, EthercatConfig, EthercatRobot, Transport};
-use walkmimic::joint::JointInterface;
+use walkmimic::ethercat::{IN_LEN, OUT_LEN};
+use walkmimic::joint::{DEFAULT_VELOCITY_FEEDFORWARD, JointInterface};
 use walkmimic_core::cia402::{FaultPolicy, JointScaling, State};
 use walkmimic_core::robot::{MODEL, NQ};
 
@@ -43,6 +49,7 @@ fn config() -> EthercatConfig {
         period: Duration::from_millis(1),
         dc: true,
         faults: FaultPolicy::DEFAULT,
+        velocity_feedforward: DEFAULT_VELOCITY_FEEDFORWARD,
         enable_cycles: 3000,
         // the emulator on a virtual machine answers within ~100 ms at worst
         pdu_timeout: Duration::from_secs(1),
@@ -57,11 +64,19 @@ struct Outcome {
     states_after_enable: [Option<State>; NQ],
     q_start: [f64; NQ],
     tracking_error_max: f64,
+    /// The commanded and the measured (drive) joint velocity at the ramp's
+    /// end.
+    qd_ramp: [f64; NQ],
+    qd_ramp_end: [f64; NQ],
     q_end: [f64; NQ],
     wkc_errors: u64,
     cycles: u64,
     states_after_shutdown: [Option<State>; NQ],
 }
+
+/// The ramp of the scenario: `RAMP_CYCLES` cycles, `RAMP` rad in all.
+const RAMP: f64 = 0.05;
+const RAMP_CYCLES: usize = 200;
 
 /// Connect, follow a 200-cycle ramp of 0.05 rad on every joint (within the
 /// limits), shut down.
@@ -71,16 +86,27 @@ fn scenario(transport: Transport) -> Outcome {
     let q_start = robot.read().unwrap().q;
     let mut target = q_start;
     let mut err: f64 = 0.0;
-    for k in 0..200 {
+    for k in 0..RAMP_CYCLES {
         for j in 0..NQ {
             let l = &MODEL.joints[j].limits;
             let mid = 0.5 * (l.lower + l.upper);
             let dir = if q_start[j] < mid { 1.0 } else { -1.0 };
-            target[j] = (q_start[j] + dir * 0.05 * (k as f64 / 199.0)).clamp(l.lower, l.upper);
+            let s = k as f64 / (RAMP_CYCLES - 1) as f64;
+            target[j] = (q_start[j] + dir * RAMP * s).clamp(l.lower, l.upper);
         }
         robot.write(&target).expect("cycle");
         std::thread::sleep(Duration::from_millis(1));
     }
+    let qd_ramp_end = robot.read().unwrap().qd;
+    let qd_ramp = std::array::from_fn(|j| {
+        let l = &MODEL.joints[j].limits;
+        let dir = if q_start[j] < 0.5 * (l.lower + l.upper) {
+            1.0
+        } else {
+            -1.0
+        };
+        dir * RAMP / ((RAMP_CYCLES - 1) as f64 * 1e-3)
+    });
     // let the drives settle on the last target
     for _ in 0..100 {
         robot.write(&target).expect("cycle");
@@ -96,6 +122,8 @@ fn scenario(transport: Transport) -> Outcome {
         states_after_enable,
         q_start,
         tracking_error_max: err,
+        qd_ramp,
+        qd_ramp_end,
         q_end,
         wkc_errors: stats.wkc_errors,
         cycles: stats.cycles,
@@ -123,6 +151,13 @@ fn check(o: &Outcome) {
         assert!(
             (o.q_end[j] - o.q_start[j]).abs() > 0.04,
             "joint {j} did not move"
+        );
+        // the velocity read back is the drive's (0x606C), at the ramp's
+        assert!(
+            (o.qd_ramp_end[j] - o.qd_ramp[j]).abs() < 0.05 * o.qd_ramp[j].abs(),
+            "joint {j}: measured velocity {} at the ramp's end, commanded {}",
+            o.qd_ramp_end[j],
+            o.qd_ramp[j]
         );
     }
     assert!(
@@ -155,17 +190,21 @@ fn pdus(frame: &[u8]) -> Vec<(u8, u16, Vec<u8>)> {
     out
 }
 
+/// The master's frames of the capture.
+fn master_frames() -> Vec<Vec<u8>> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(FIXTURE);
+    Capture::from_pcap(&std::fs::read(path).unwrap())
+        .unwrap()
+        .ethercat_only()
+        .frames
+        .into_iter()
+        .filter(|f| f.get(6..12) == Some(&[0x10u8; 6][..]))
+        .collect()
+}
+
 #[test]
 fn the_capture_has_distributed_clocks_with_sync0_on_the_period() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(FIXTURE);
-    let capture = Capture::from_pcap(&std::fs::read(path).unwrap())
-        .unwrap()
-        .ethercat_only();
-    let master: Vec<_> = capture
-        .frames
-        .iter()
-        .filter(|f| f.get(6..12) == Some(&[0x10u8; 6][..]))
-        .collect();
+    let master = master_frames();
     // FPWR (5) of the SYNC0 cycle time register 0x09A0 = 1 ms, to every drive
     let sync0: Vec<_> = master
         .iter()
@@ -199,6 +238,54 @@ fn the_capture_has_distributed_clocks_with_sync0_on_the_period() {
 }
 
 #[test]
+fn the_drives_get_a_velocity_offset_of_the_commanded_velocity() {
+    let master = master_frames();
+    // the RxPDO mapping entry 0x60B1:00, 32 bits, in a CoE download to
+    // every drive
+    let entry = 0x60B1_0020u32.to_le_bytes();
+    let mapped = master
+        .iter()
+        .filter(|f| f.windows(4).any(|w| w == entry))
+        .count();
+    assert!(mapped >= NQ, "0x60B1 mapped in {mapped} frames");
+    // the cyclic process data (LRW, 12): inputs of all drives, then outputs
+    let pdi = NQ * (IN_LEN + OUT_LEN);
+    let outputs: Vec<Vec<u8>> = master
+        .iter()
+        .flat_map(|f| pdus(f))
+        .filter(|(cmd, _, d)| *cmd == 12 && d.len() == pdi)
+        .map(|(_, _, d)| d[NQ * IN_LEN..].to_vec())
+        .collect();
+    assert!(outputs.len() > 300, "{} process-data frames", outputs.len());
+    let field = |o: &[u8], j: usize, at: usize| {
+        let b = &o[j * OUT_LEN + at..j * OUT_LEN + at + 4];
+        i32::from_le_bytes([b[0], b[1], b[2], b[3]])
+    };
+    // the ramp's velocity in counts/s, times the feed-forward fraction
+    let ramp = RAMP / (RAMP_CYCLES - 1) as f64 / 1e-3 * COUNTS_PER_RAD;
+    let expected = (DEFAULT_VELOCITY_FEEDFORWARD * ramp).round() as i32;
+    for j in 0..NQ {
+        let mut moving = 0;
+        for w in outputs.windows(2) {
+            let (v, step) = (field(&w[1], j, 6), field(&w[1], j, 2) - field(&w[0], j, 2));
+            if v == 0 {
+                continue;
+            }
+            moving += 1;
+            // the offset of a ramp cycle, in the direction the target moves
+            assert!(
+                (v.abs() - expected).abs() <= 1,
+                "joint {j}: velocity offset {v}, expected ±{expected}"
+            );
+            assert_eq!(v.signum(), step.signum(), "joint {j}: target step {step}");
+        }
+        // every cycle of the ramp but its first (the start, no motion);
+        // zero while the drives hold (enable, settle, shutdown)
+        assert_eq!(moving, RAMP_CYCLES - 1, "joint {j}");
+    }
+}
+
+#[test]
 fn the_master_replays_the_kickcat_capture() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(FIXTURE);
     let bytes = std::fs::read(&path).unwrap();
@@ -222,4 +309,22 @@ fn the_master_replays_the_kickcat_capture() {
 fn live_scenario_on_an_interface() {
     let iface = std::env::var("WALKMIMIC_ETHERCAT_IFACE").expect("WALKMIMIC_ETHERCAT_IFACE");
     check(&scenario(Transport::Interface(iface)));
+}
+
+#[test]
+fn a_feedforward_fraction_outside_zero_to_one_is_refused_before_any_frame() {
+    for f in [1.5, -0.1, f64::NAN] {
+        let cfg = EthercatConfig {
+            velocity_feedforward: f,
+            ..config()
+        };
+        let e = EthercatRobot::connect(cfg, Transport::Replay(Capture::default()))
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(
+            e.contains("velocity_feedforward") && e.contains("[0, 1]"),
+            "{f}: {e}"
+        );
+    }
 }

@@ -77,6 +77,23 @@ fn a_complete_section_parses_and_gives_the_scalings() {
         let c = sc.to_counts(q).unwrap() - d.offset;
         assert_eq!(c.signum(), i32::from(d.direction));
     }
+    // the velocity offset's fraction: the host's default unless given
+    assert_eq!(e.velocity_feedforward, None);
+    let with = |f: &str| {
+        toro_with(&section(None, |_, _| {}).replace(
+            "fault_resets = 1",
+            &format!("fault_resets = 1\nvelocity_feedforward = {f}"),
+        ))
+    };
+    let half = with("0.5").unwrap();
+    assert_eq!(half.ethercat.unwrap().velocity_feedforward, Some(0.5));
+    for bad in ["1.5", "-0.1", "nan"] {
+        let e = with(bad).unwrap_err();
+        assert!(
+            e.contains("ethercat.velocity_feedforward") && e.contains("[0, 1]"),
+            "{bad}: {e}"
+        );
+    }
     // without the section nothing changes
     assert!(toro_with("").unwrap().ethercat.is_none());
 }

@@ -10,9 +10,10 @@
 //! 1. INIT → PRE-OP; every SubDevice the sidecar names must be at its ring
 //!    position with its vendor id and product code;
 //! 2. PDO mapping by CoE in PRE-OP: RxPDO 0x1600 = controlword 0x6040,
-//!    target position 0x607A, mode 0x6060; TxPDO 0x1A00 = statusword
-//!    0x6041, position actual 0x6064, mode display 0x6061 (7 bytes each
-//!    way), assigned to SM2/SM3 (0x1C12/0x1C13); mode 0x6060 = CSP;
+//!    target position 0x607A, velocity offset 0x60B1, mode 0x6060; TxPDO
+//!    0x1A00 = statusword 0x6041, position actual 0x6064, velocity actual
+//!    0x606C, mode display 0x6061 (11 bytes each way), assigned to SM2/SM3
+//!    (0x1C12/0x1C13); mode 0x6060 = CSP;
 //! 3. with distributed clocks ([`EthercatConfig::dc`]): SYNC0 on the
 //!    control period, process data half a period after it;
 //! 4. SAFE-OP → OP, then the CiA 402 state machine of every drive
@@ -20,7 +21,10 @@
 //!    target held at the measured position all along (no jump on enable).
 //!
 //! Each cycle ([`JointInterface::write`]): targets in counts
-//! ([`JointScaling::to_counts`]), one process-data exchange, the working
+//! ([`JointScaling::to_counts`]) and, as velocity offset, the fraction
+//! [`EthercatConfig::velocity_feedforward`] of the commanded velocity (this
+//! target less the last, over the period; zero while the drives hold) in
+//! counts per second, one process-data exchange, the working
 //! counter checked against its expected value (3 per drive: read and
 //! write), every statusword through its drive's state machine. A drive
 //! fault, a drive leaving *operation enabled*, or a wrong working counter is
@@ -50,10 +54,12 @@ pub const PDI_LEN: usize = MAX_SUBDEVICES * 16;
 const MAX_FRAMES: usize = 16;
 const MAX_PDU_DATA: usize = PduStorage::element_size(1100);
 
-/// Output bytes per drive: controlword, target position, mode.
-pub const OUT_LEN: usize = 7;
-/// Input bytes per drive: statusword, position actual, mode display.
-pub const IN_LEN: usize = 7;
+/// Output bytes per drive: controlword (u16), target position (i32),
+/// velocity offset (i32), mode (i8), little-endian in this order.
+pub const OUT_LEN: usize = 11;
+/// Input bytes per drive: statusword (u16), position actual (i32), velocity
+/// actual (i32), mode display (i8).
+pub const IN_LEN: usize = 11;
 
 /// One joint's drive.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,6 +85,11 @@ pub struct EthercatConfig {
     pub dc: bool,
     /// Fault handling of the drives.
     pub faults: FaultPolicy,
+    /// The velocity offset sent with each target, as a fraction in [0, 1]
+    /// of the commanded joint velocity (sidecar
+    /// `[ethercat] velocity_feedforward`; default
+    /// [`crate::joint::DEFAULT_VELOCITY_FEEDFORWARD`], as the MuJoCo servos).
+    pub velocity_feedforward: f64,
     /// Cycles allowed for the drives to reach *operation enabled*.
     pub enable_cycles: u32,
     /// How long one frame may take to come back (default 100 ms; an
@@ -125,6 +136,9 @@ impl EthercatConfig {
                 max_resets: spec.fault_resets,
                 ..FaultPolicy::DEFAULT
             },
+            velocity_feedforward: spec
+                .velocity_feedforward
+                .unwrap_or(crate::joint::DEFAULT_VELOCITY_FEEDFORWARD),
             enable_cycles: 3000,
             pdu_timeout: Duration::from_millis(100),
             state_timeout: Duration::from_secs(5),
@@ -179,6 +193,9 @@ pub struct EthercatRobot {
     drives: [Drive; NQ],
     controlword: [u16; NQ],
     target: [i32; NQ],
+    velocity_offset: [i32; NQ],
+    /// The last command (rad): the measured position while holding.
+    command: [f64; NQ],
     q: [f64; NQ],
     qd: [f64; NQ],
     stats: EthercatStats,
@@ -196,6 +213,12 @@ impl EthercatRobot {
     /// Brings the ring up and every drive to *operation enabled* holding
     /// its measured position (see the [module docs](self)).
     pub fn connect(cfg: EthercatConfig, transport: Transport) -> Result<Self, JointError> {
+        if !(0.0..=1.0).contains(&cfg.velocity_feedforward) {
+            return Err(backend(format!(
+                "velocity_feedforward {} is not a fraction in [0, 1]",
+                cfg.velocity_feedforward
+            )));
+        }
         // one PDU storage per connection, kept for the process's life
         let storage: &'static PduStorage<MAX_FRAMES, MAX_PDU_DATA> =
             Box::leak(Box::new(PduStorage::new()));
@@ -279,13 +302,15 @@ impl EthercatRobot {
                 sd.sdo_write(0x1600, 0, 0u8).await?;
                 sd.sdo_write(0x1600, 1, 0x6040_0010u32).await?;
                 sd.sdo_write(0x1600, 2, 0x607A_0020u32).await?;
-                sd.sdo_write(0x1600, 3, 0x6060_0008u32).await?;
-                sd.sdo_write(0x1600, 0, 3u8).await?;
+                sd.sdo_write(0x1600, 3, 0x60B1_0020u32).await?;
+                sd.sdo_write(0x1600, 4, 0x6060_0008u32).await?;
+                sd.sdo_write(0x1600, 0, 4u8).await?;
                 sd.sdo_write(0x1A00, 0, 0u8).await?;
                 sd.sdo_write(0x1A00, 1, 0x6041_0010u32).await?;
                 sd.sdo_write(0x1A00, 2, 0x6064_0020u32).await?;
-                sd.sdo_write(0x1A00, 3, 0x6061_0008u32).await?;
-                sd.sdo_write(0x1A00, 0, 3u8).await?;
+                sd.sdo_write(0x1A00, 3, 0x606C_0020u32).await?;
+                sd.sdo_write(0x1A00, 4, 0x6061_0008u32).await?;
+                sd.sdo_write(0x1A00, 0, 4u8).await?;
                 sd.sdo_write(0x1C12, 1, 0x1600u16).await?;
                 sd.sdo_write(0x1C12, 0, 1u8).await?;
                 sd.sdo_write(0x1C13, 1, 0x1A00u16).await?;
@@ -377,6 +402,8 @@ impl EthercatRobot {
             slot,
             controlword: [cia402::controlword::DISABLE_VOLTAGE; NQ],
             target: [0; NQ],
+            velocity_offset: [0; NQ],
+            command: [0.0; NQ],
             q: [0.0; NQ],
             qd: [0.0; NQ],
             stats: EthercatStats {
@@ -389,11 +416,8 @@ impl EthercatRobot {
             io_priority,
         };
         // enable every drive, holding the measured position
-        let mut first = true;
         for _ in 0..robot.cfg.enable_cycles {
-            let done = robot.cycle(first, true)?;
-            first = false;
-            if done {
+            if robot.cycle(true)? {
                 return Ok(robot);
             }
             std::thread::sleep(robot.cfg.period);
@@ -425,7 +449,7 @@ impl EthercatRobot {
     /// One process-data cycle: outputs, exchange, working counter, inputs,
     /// state machines. `hold` sets every target to the measured position.
     /// Returns whether every drive reached its goal.
-    fn cycle(&mut self, first: bool, hold: bool) -> Result<bool, JointError> {
+    fn cycle(&mut self, hold: bool) -> Result<bool, JointError> {
         let group = self
             .group
             .as_ref()
@@ -435,10 +459,12 @@ impl EthercatRobot {
             let mut o = sd.outputs_raw_mut();
             let cw = self.controlword[j].to_le_bytes();
             let tp = self.target[j].to_le_bytes();
+            let vo = if hold { 0 } else { self.velocity_offset[j] }.to_le_bytes();
             if let Some(b) = o.get_mut(0..OUT_LEN) {
                 b[0..2].copy_from_slice(&cw);
                 b[2..6].copy_from_slice(&tp);
-                b[6] = cia402::mode::CSP as u8;
+                b[6..10].copy_from_slice(&vo);
+                b[10] = cia402::mode::CSP as u8;
             }
         }
         let wkc = group.tx_rx(self.maindevice)?;
@@ -456,20 +482,20 @@ impl EthercatRobot {
         for (j, &s) in self.slot.iter().enumerate() {
             let sd = group.subdevice(self.maindevice, s).map_err(backend)?;
             let i = sd.inputs_raw();
-            let (sw, pos) = match i.get(0..6) {
+            let (sw, pos, vel) = match i.get(0..10) {
                 Some(b) => (
                     u16::from_le_bytes([b[0], b[1]]),
                     i32::from_le_bytes([b[2], b[3], b[4], b[5]]),
+                    i32::from_le_bytes([b[6], b[7], b[8], b[9]]),
                 ),
-                None => (0, 0),
+                None => (0, 0, 0),
             };
-            let q = self.cfg.drives[j].scaling.to_rad(pos);
-            if !first {
-                self.qd[j] = (q - self.q[j]) / self.cfg.period.as_secs_f64();
-            }
-            self.q[j] = q;
+            let scaling = &self.cfg.drives[j].scaling;
+            self.q[j] = scaling.to_rad(pos);
+            self.qd[j] = scaling.velocity_to_rad(vel);
             if hold {
                 self.target[j] = pos;
+                self.command[j] = self.q[j];
             }
             match self.drives[j].update(sw) {
                 Ok(step) => {
@@ -503,7 +529,7 @@ impl EthercatRobot {
         self.fault_reported = true; // faults no longer matter
         let mut done = false;
         for _ in 0..self.cfg.enable_cycles {
-            if self.cycle(false, true)? {
+            if self.cycle(true)? {
                 done = true;
                 break;
             }
@@ -598,13 +624,26 @@ impl JointInterface for EthercatRobot {
                 return Err(JointError::CommandOutOfLimits { joint, value });
             }
         }
+        let (f, dt) = (self.cfg.velocity_feedforward, self.cfg.period.as_secs_f64());
+        let (mut target, mut offset) = ([0i32; NQ], [0i32; NQ]);
         for (j, &q) in q_cmd.iter().enumerate() {
-            self.target[j] = self.cfg.drives[j]
-                .scaling
+            let scaling = &self.cfg.drives[j].scaling;
+            let name = MODEL.joints[j].name;
+            // the commanded velocity: from the last command (the held
+            // position right after enabling)
+            let qd_cmd = (q - self.command[j]) / dt;
+            offset[j] = scaling
+                .velocity_to_counts(f * qd_cmd)
+                .map_err(|e| backend(format!("joint {name}: velocity offset: {e}")))?;
+            target[j] = scaling
                 .to_counts(q)
-                .map_err(|e| backend(format!("joint {}: {e}", MODEL.joints[j].name)))?;
+                .map_err(|e| backend(format!("joint {name}: {e}")))?;
         }
-        self.cycle(false, false).map(|_| ())
+        // all or nothing: a command refused changes no drive's target
+        self.target = target;
+        self.velocity_offset = offset;
+        self.command = *q_cmd;
+        self.cycle(false).map(|_| ())
     }
 
     fn name(&self) -> &str {

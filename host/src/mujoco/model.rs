@@ -126,7 +126,7 @@ impl Default for PhysicsParams {
             sole_thickness: 0.02,
             solref: [0.005, 1.0],
             offscreen: [640, 720],
-            velocity_feedforward: 0.75,
+            velocity_feedforward: crate::joint::DEFAULT_VELOCITY_FEEDFORWARD,
         }
     }
 }
