@@ -681,8 +681,10 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
     // steps at 110 steps/min ([P] V: 20 cm on the real robot). With the
     // robot's step limit every footprint lies at most v_swing T_swing / 2
     // ahead of (or behind) the support foot, T_swing the single support
-    // that ends at its strike, and the swing's last via point is the
-    // (limited) footprint.
+    // that ends at its strike, at most v_swing T_swing from the footprint
+    // the foot lifted off (unless its sideways move alone is longer; then
+    // it does not move along the support foot's axis), and the swing's
+    // last via point is the (limited) footprint.
     use walkmimic_core::kinematics::Data;
     use walkmimic_core::pattern::StepLimit;
     let mut data = Data::<NQ, NV>::new(&MODEL);
@@ -707,6 +709,7 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
         let limited = run(&rec, &params).expect("runs");
         let free = run(&rec, &PatternParams::DEFAULT).expect("runs");
         let (mut n, mut clamped, mut longest) = (0, 0, 0.0_f64);
+        let mut travel_limited = 0;
         for (k, ph) in limited.phases.iter().enumerate() {
             let Some(f) = ph.strike else { continue };
             let Some(prev) = k.checked_sub(1).and_then(|i| limited.phases.get(i)) else {
@@ -742,6 +745,25 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
             );
             longest = longest.max(fwd.abs());
             n += 1;
+            // the travel from the footprint the foot lifted off (none for a
+            // foot in the air at the first sample)
+            if let Some(from) = prev.feet[f.index()] {
+                let (dx, dy) = (
+                    fp.position[0] - from.position[0],
+                    fp.position[1] - from.position[1],
+                );
+                let (along, across) = (dx * c + dy * s, dy * c - dx * s);
+                let travel = dx.hypot(dy);
+                let max = 2.0 * reach;
+                assert!(
+                    travel <= max + 1e-9 || (across.abs() > max && along.abs() < 1e-9),
+                    "{name}: at {:.3} s the foot travels {travel:.3} m ({along:.3} along, {across:.3} across the support foot), at most {max:.3} m",
+                    ph.t_start
+                );
+                if travel >= max - 1e-9 {
+                    travel_limited += 1;
+                }
+            }
             if let Some(sw) = prev.swing {
                 let last = sw.via[VIA_POINTS - 1];
                 let d =
@@ -784,7 +806,7 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
             })
             .fold(0.0_f64, f64::max);
         println!(
-            "{name}: {n} steps, {clamped} limited, longest {longest:.3} m ahead (unlimited: feet up to {free_longest:.3} m apart), v_swing {:.3} m/s",
+            "{name}: {n} steps, {clamped} limited ahead, {travel_limited} in their travel, longest {longest:.3} m ahead (unlimited: feet up to {free_longest:.3} m apart), v_swing {:.3} m/s",
             limit.swing_speed
         );
         assert!(free_longest > longest, "{name}: the limit changed nothing");

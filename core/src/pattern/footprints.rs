@@ -22,6 +22,21 @@
 //! foot as it lands in front travels at most `v_swing T_swing`. (Clamping
 //! the travel from the foot's previous footprint instead lets a short step
 //! make room for a long one, and the steps alternate long and short.)
+//! Besides, that travel itself is held to `v_swing T_swing` by pulling
+//! `s` towards the previous footprint's own offset along the axis (the
+//! lateral offset below stays as it is; if the sideways move alone is
+//! longer, the foot does not move along the axis). A swing shorter than
+//! the one before, a sideways step, or a support foot that turned would
+//! otherwise ask for more: after the left-turn recording's walk-in, the
+//! left foot pivoted 66° and the right foot, now 0.40 m behind it along
+//! its axis, was asked to travel 0.65 m in a 0.5 s swing; on MuJoCo it
+//! lagged its command by 26 cm. Straight walks are travel-limited on most
+//! steps, by millimetres to centimetres. Measured against the forward
+//! clamp alone: on MuJoCo, the 14 walks with `K_c` scaled by 0.99 to
+//! 1.01 (13 scales, 182 runs) fell 0 times instead of 3 (dataset-2 walk
+//! 1, imitation) with 7 % fewer ticks of the sensor ZMP outside the
+//! polygon; on the kinematic plant the imitation's knee mu went down on
+//! four recordings (dataset-2 walk 1 0.309 to 0.280) and up on none.
 //! The lateral offset is the human's across the support foot's axis, or,
 //! with `stride` (the controller's default), across the person's walking
 //! direction, the direction of the stride that this step and the support
@@ -404,7 +419,7 @@ pub fn unwrap_near(a: f64, near: f64) -> f64 {
 }
 
 /// The footprint of foot `f` striking at `t` while `support` stands
-/// (see the [module docs](self)); `prev_yaw` is `f`'s previous yaw, if
+/// (see the [module docs](self)); `prev` is `f`'s previous footprint, if
 /// any, and `swing_time` the single support that ends at `t`, if known
 /// (the step limit applies only with it). With `stride`, a limited step's
 /// lateral offset is taken across the person's walking direction (see
@@ -415,7 +430,7 @@ pub fn next_footprint(
     f: Side,
     t: f64,
     support: &Footprint,
-    prev_yaw: Option<f64>,
+    prev: Option<&Footprint>,
     swing_time: Option<f64>,
     limit: &StepLimit,
     stride: bool,
@@ -441,20 +456,38 @@ pub fn next_footprint(
                 });
             // along and across the support foot, the forward part clamped
             let (s, w) = walked.unwrap_or((dot2(a, d), dot2(n, d)));
-            let s = s.clamp(-reach, reach);
+            let mut s = s.clamp(-reach, reach);
             // the foot stays on its own side, `min_width` to `max_width` out
             // (`max` then `min`: no panic whatever the limit holds)
             let w = match f {
                 Side::Left => w.max(limit.min_width).min(limit.max_width),
                 Side::Right => w.min(-limit.min_width).max(-limit.max_width),
             };
+            // and travels at most `2 reach` from where it lifted off: the
+            // support foot having turned, the foot may lift off far behind
+            // it or to its side (see the module docs)
+            if let Some(p) = prev {
+                let e = [
+                    p.position[0] - support.position[0],
+                    p.position[1] - support.position[1],
+                ];
+                let (sp, wp) = (dot2(a, e), dot2(n, e));
+                let room = 4.0 * reach * reach - (w - wp) * (w - wp);
+                s = if room > 0.0 {
+                    let r = libm::sqrt(room);
+                    s.clamp(sp - r, sp + r)
+                } else {
+                    // sideways alone it goes further: no travel forward
+                    sp.clamp(-reach, reach)
+                };
+            }
             d = [s * a[0] + w * n[0], s * a[1] + w * n[1]];
         }
     }
     Some(Footprint {
         side: f,
         position: [support.position[0] + d[0], support.position[1] + d[1]],
-        yaw: unwrap_near(m.heading_angle(f), prev_yaw.unwrap_or(support.yaw)),
+        yaw: unwrap_near(m.heading_angle(f), prev.map_or(support.yaw, |p| p.yaw)),
         time: t,
     })
 }

@@ -1146,7 +1146,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                             f,
                             c.time,
                             &support,
-                            prev_f.map(|p| p.yaw),
+                            prev_f.as_ref(),
                             swung.map(|ph| c.time - ph.t_start),
                             &self.params.step_limit,
                             self.params.lateral_from_stride,
