@@ -49,8 +49,25 @@
 //! steady ticks balanced to 0.2-4 % on the kinematic plant with
 //! `K_p = 1`, `T_f = 0.05 s` (`K_p / ω² = 0.094 s`). The imitation QP
 //! bounds the ZMP of its own command to the support polygon and every
-//! joint's acceleration, so the guide does not bind it, and
+//! joint's acceleration, so the guide does not make it fall, and
 //! [`BalanceGains::validate`] checks only the LIPM condition.
+//!
+//! Above the filter's corner the loop gain of the delayed loop is flat,
+//! about `K_p / (ω² T_f)` (the filter's `1/ω` against the ZMP's `ω`), and
+//! the loop rings where the phase turns over, at the Nyquist frequency: a
+//! ZMP that alternates every tick. With the imitation gains
+//! (`K_p / (ω² T_f) = 1.22`) the kinematic plant's ZMP jumped back and
+//! forth by more than 5 cm on 75 % of the built-in walk's walking ticks
+//! (each axis counted), the joint velocities with it. So the ZMP error
+//! first becomes the mean of the last two readings, a zero at exactly that
+//! frequency for half a tick of delay: on the built-in walk the ripple
+//! (tick-to-tick reversals of more than 1 cm) went from 25 193 to 594, its
+//! balanced share from 99.86 % to 99.97 %, on the six recordings 99.45-
+//! 99.91 % from 99.45-99.89 %; on MuJoCo (14 walks × 13 `K_c` scales) no
+//! walk fell, as before, with 1 % fewer ticks of the sensor ZMP outside the
+//! polygon. A second filter stage instead (two stages of `T_f / 2`) took
+//! the ripple out as well (60) but its lag at the loop's own frequencies
+//! made 19 of those 182 MuJoCo walks fall.
 //!
 //! # External forces
 //! The law reads every ZMP error as COM dynamics. A steady lateral force
@@ -218,12 +235,15 @@ impl BalanceGains {
     }
 }
 
-/// The balance controller's state: the filtered ZMP error.
+/// The balance controller's state: the filtered ZMP error and the last
+/// ZMP error reading.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Balance {
     /// Gains.
     pub gains: BalanceGains,
     e_p: [f64; 2],
+    /// The last clamped ZMP error (NaN: none yet).
+    raw_prev: [f64; 2],
 }
 
 impl Balance {
@@ -232,6 +252,7 @@ impl Balance {
         Balance {
             gains,
             e_p: [0.0; 2],
+            raw_prev: [f64::NAN; 2],
         }
     }
 
@@ -241,7 +262,8 @@ impl Balance {
     }
 
     /// One tick of length `dt`: \[P\] eq. 15 with the filtered, clamped
-    /// ZMP error and the clamped COM error.
+    /// ZMP error (the mean of this and the last reading, then the
+    /// low-pass) and the clamped COM error.
     pub fn command(
         &mut self,
         dt: f64,
@@ -257,7 +279,15 @@ impl Balance {
         for k in 0..2 {
             let raw = (p_d[k] - p_r[k]).clamp(-lim, lim);
             if raw.is_finite() {
-                self.e_p[k] += a * (raw - self.e_p[k]);
+                // the last two readings' mean: a zero at the Nyquist
+                // frequency (see the module docs)
+                let mean = if self.raw_prev[k].is_finite() {
+                    0.5 * (raw + self.raw_prev[k])
+                } else {
+                    raw
+                };
+                self.raw_prev[k] = raw;
+                self.e_p[k] += a * (mean - self.e_p[k]);
             }
             let e_c = (c_d[k] - c_r[k]).clamp(-lim, lim);
             u[k] = c_d_dot[k] - self.gains.k_p * self.e_p[k] + self.gains.k_c * e_c;
@@ -508,6 +538,46 @@ mod tests {
             assert!(r2 < 0.0 && (i2 + i).abs() < 1e-12);
         }
         assert_eq!(BalanceGains::default(), BalanceGains::CONVENTIONAL);
+    }
+
+    #[test]
+    fn the_delayed_loop_does_not_ring_at_the_nyquist_frequency() {
+        // the kinematic plant's loop: the COM follows `u`, the ZMP answers
+        // its acceleration at once, the reading arrives a tick late
+        for gains in [BalanceGains::CONVENTIONAL, BalanceGains::IMITATION] {
+            let (dt, w2) = (0.001, GRAVITY / 1.0);
+            let mut b = Balance::new(gains);
+            let (mut c, mut u_prev, mut p_read) = (0.0, 0.0, 0.0);
+            let mut ripple = 0.0_f64;
+            for k in 0..5_000 {
+                // a 1 cm ZMP reading that alternates for the first 10 ticks
+                let kick = if k < 10 {
+                    0.01 * if k % 2 == 0 { 1.0 } else { -1.0 }
+                } else {
+                    0.0
+                };
+                let u = b.command(
+                    dt,
+                    [0.0; 2],
+                    [0.0; 2],
+                    [p_read + kick, 0.0],
+                    [0.0; 2],
+                    [c, 0.0],
+                )[0];
+                let p = c - (u - u_prev) / dt / w2;
+                c += u * dt;
+                u_prev = u;
+                if k >= 4_000 {
+                    ripple = ripple.max((p - p_read).abs());
+                }
+                p_read = p;
+            }
+            assert!(
+                ripple < 1e-9,
+                "{gains:?}: the ZMP still moves {ripple:.2e} m a tick"
+            );
+            assert!(c.abs() < 1e-6, "{gains:?}: the COM settled at {c}");
+        }
     }
 
     #[test]
