@@ -681,12 +681,13 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
     // steps at 110 steps/min ([P] V: 20 cm on the real robot). With the
     // robot's step limit every footprint lies at most v_swing T_swing / 2
     // ahead of (or behind) the support foot, T_swing the single support
-    // that ends at its strike, at most v_swing T_swing from the footprint
-    // the foot lifted off (unless its sideways move alone is longer; then
-    // it does not move along the support foot's axis), and the swing's
-    // last via point is the (limited) footprint.
+    // that ends at its strike, at most 1.1 v_swing T_swing from the
+    // footprint the foot lifted off (unless its sideways move alone is
+    // longer; then it does not move along the support foot's axis), and
+    // the swing's last via point is the (limited) footprint.
     use walkmimic_core::kinematics::Data;
     use walkmimic_core::pattern::StepLimit;
+    use walkmimic_core::pattern::footprints::TRAVEL_HEADROOM;
     let mut data = Data::<NQ, NV>::new(&MODEL);
     let limit = StepLimit::for_robot(&MODEL, &ROBOT, &mut data, 1.0).expect("TORO has hips");
     assert!(
@@ -754,7 +755,7 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
                 );
                 let (along, across) = (dx * c + dy * s, dy * c - dx * s);
                 let travel = dx.hypot(dy);
-                let max = 2.0 * reach;
+                let max = 2.0 * reach * TRAVEL_HEADROOM;
                 assert!(
                     travel <= max + 1e-9 || (across.abs() > max && along.abs() < 1e-9),
                     "{name}: at {:.3} s the foot travels {travel:.3} m ({along:.3} along, {across:.3} across the support foot), at most {max:.3} m",

@@ -22,21 +22,24 @@
 //! foot as it lands in front travels at most `v_swing T_swing`. (Clamping
 //! the travel from the foot's previous footprint instead lets a short step
 //! make room for a long one, and the steps alternate long and short.)
-//! Besides, that travel itself is held to `v_swing T_swing` by pulling
-//! `s` towards the previous footprint's own offset along the axis (the
-//! lateral offset below stays as it is; if the sideways move alone is
-//! longer, the foot does not move along the axis). A swing shorter than
-//! the one before, a sideways step, or a support foot that turned would
-//! otherwise ask for more: after the left-turn recording's walk-in, the
-//! left foot pivoted 66° and the right foot, now 0.40 m behind it along
-//! its axis, was asked to travel 0.65 m in a 0.5 s swing; on MuJoCo it
-//! lagged its command by 26 cm. Straight walks are travel-limited on most
-//! steps, by millimetres to centimetres. Measured against the forward
-//! clamp alone: on MuJoCo, the 14 walks with `K_c` scaled by 0.99 to
-//! 1.01 (13 scales, 182 runs) fell 0 times instead of 3 (dataset-2 walk
-//! 1, imitation) with 7 % fewer ticks of the sensor ZMP outside the
-//! polygon; on the kinematic plant the imitation's knee mu went down on
-//! four recordings (dataset-2 walk 1 0.309 to 0.280) and up on none.
+//! Besides, that travel itself is held to [`TRAVEL_HEADROOM`] (1.1) times
+//! `v_swing T_swing` by pulling `s` towards the previous footprint's own
+//! offset along the axis (the lateral offset below stays as it is; if the
+//! sideways move alone is longer, the foot does not move along the axis).
+//! A swing shorter than the one before, a sideways step, or a support foot
+//! that turned would otherwise ask for more: after the left-turn
+//! recording's walk-in, the left foot pivoted 66° and the right foot, now
+//! 0.40 m behind it along its axis, was asked to travel 0.65 m in a 0.5 s
+//! swing; on MuJoCo it lagged its command by 26 cm. Measured against the
+//! forward clamp alone on MuJoCo, the 14 walks with `K_c` scaled by 0.99
+//! to 1.01 (13 scales, 182 runs): headroom 1.0 / 1.1 / 1.25 fell 0 / 0 /
+//! 3 times (the forward clamp alone: 3, all dataset-2 walk 1, imitation),
+//! with 152 269 / 155 592 / 164 494 ticks of the sensor ZMP outside the
+//! polygon (alone: 164 789). With 1.1 the recordings are travel-limited
+//! on 0 (C3D) to 13 (dataset-2 walk 1) of their 6-15 steps. Without
+//! headroom the live MuJoCo run of dataset-2 walk 1 (`walkmimic run`, with
+//! its command shaper) fell in 4 of 5 runs; with 1.1 it stood in 4 of 4,
+//! as with the forward clamp alone (5 of 5).
 //! The lateral offset is the human's across the support foot's axis, or,
 //! with `stride` (the controller's default), across the person's walking
 //! direction, the direction of the stride that this step and the support
@@ -113,6 +116,10 @@ pub struct StepLimit {
     /// on its edge and both controllers fell (5.6 s).
     pub max_width: f64,
 }
+
+/// How much further than `v_swing T_swing` a swinging foot may travel from
+/// the footprint it lifted off (see the [module docs](self)).
+pub const TRAVEL_HEADROOM: f64 = 1.1;
 
 /// Least gap (m) between the inner edges of the robot's soles that
 /// [`StepLimit::for_robot`] keeps (its `min_width` is the two soles'
@@ -463,16 +470,17 @@ pub fn next_footprint(
                 Side::Left => w.max(limit.min_width).min(limit.max_width),
                 Side::Right => w.min(-limit.min_width).max(-limit.max_width),
             };
-            // and travels at most `2 reach` from where it lifted off: the
-            // support foot having turned, the foot may lift off far behind
-            // it or to its side (see the module docs)
+            // and travels at most `2 reach` (and the headroom) from where
+            // it lifted off: the support foot having turned, the foot may
+            // lift off far behind it or to its side (see the module docs)
             if let Some(p) = prev {
                 let e = [
                     p.position[0] - support.position[0],
                     p.position[1] - support.position[1],
                 ];
                 let (sp, wp) = (dot2(a, e), dot2(n, e));
-                let room = 4.0 * reach * reach - (w - wp) * (w - wp);
+                let travel = 2.0 * reach * TRAVEL_HEADROOM;
+                let room = travel * travel - (w - wp) * (w - wp);
                 s = if room > 0.0 {
                     let r = libm::sqrt(room);
                     s.clamp(sp - r, sp + r)
