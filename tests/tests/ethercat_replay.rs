@@ -46,7 +46,7 @@ fn config() -> EthercatConfig {
     }
     EthercatConfig {
         drives,
-        period: Duration::from_millis(1),
+        period: PERIOD,
         dc: true,
         faults: FaultPolicy::DEFAULT,
         velocity_feedforward: DEFAULT_VELOCITY_FEEDFORWARD,
@@ -74,9 +74,16 @@ struct Outcome {
     states_after_shutdown: [Option<State>; NQ],
 }
 
+/// The control period of the scenario.
+const PERIOD: Duration = Duration::from_millis(1);
 /// The ramp of the scenario: `RAMP_CYCLES` cycles, `RAMP` rad in all.
 const RAMP: f64 = 0.05;
 const RAMP_CYCLES: usize = 200;
+
+/// The ramp's joint speed (rad/s).
+fn ramp_speed() -> f64 {
+    RAMP / ((RAMP_CYCLES - 1) as f64 * PERIOD.as_secs_f64())
+}
 
 /// Connect, follow a 200-cycle ramp of 0.05 rad on every joint (within the
 /// limits), shut down.
@@ -86,31 +93,30 @@ fn scenario(transport: Transport) -> Outcome {
     let q_start = robot.read().unwrap().q;
     let mut target = q_start;
     let mut err: f64 = 0.0;
-    for k in 0..RAMP_CYCLES {
-        for j in 0..NQ {
-            let l = &MODEL.joints[j].limits;
-            let mid = 0.5 * (l.lower + l.upper);
-            let dir = if q_start[j] < mid { 1.0 } else { -1.0 };
-            let s = k as f64 / (RAMP_CYCLES - 1) as f64;
-            target[j] = (q_start[j] + dir * RAMP * s).clamp(l.lower, l.upper);
-        }
-        robot.write(&target).expect("cycle");
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    let qd_ramp_end = robot.read().unwrap().qd;
-    let qd_ramp = std::array::from_fn(|j| {
+    // every joint ramps away from its nearer limit
+    let dir: [f64; NQ] = std::array::from_fn(|j| {
         let l = &MODEL.joints[j].limits;
-        let dir = if q_start[j] < 0.5 * (l.lower + l.upper) {
+        if q_start[j] < 0.5 * (l.lower + l.upper) {
             1.0
         } else {
             -1.0
-        };
-        dir * RAMP / ((RAMP_CYCLES - 1) as f64 * 1e-3)
+        }
     });
+    for k in 0..RAMP_CYCLES {
+        for j in 0..NQ {
+            let l = &MODEL.joints[j].limits;
+            let s = k as f64 / (RAMP_CYCLES - 1) as f64;
+            target[j] = (q_start[j] + dir[j] * RAMP * s).clamp(l.lower, l.upper);
+        }
+        robot.write(&target).expect("cycle");
+        std::thread::sleep(PERIOD);
+    }
+    let qd_ramp_end = robot.read().unwrap().qd;
+    let qd_ramp = dir.map(|d| d * ramp_speed());
     // let the drives settle on the last target
     for _ in 0..100 {
         robot.write(&target).expect("cycle");
-        std::thread::sleep(Duration::from_millis(1));
+        std::thread::sleep(PERIOD);
     }
     let q_end = robot.read().unwrap().q;
     for j in 0..NQ {
@@ -213,7 +219,10 @@ fn the_capture_has_distributed_clocks_with_sync0_on_the_period() {
         .collect();
     assert_eq!(sync0.len(), NQ, "SYNC0 cycle time written to every drive");
     for (_, _, d) in &sync0 {
-        assert_eq!(u32::from_le_bytes([d[0], d[1], d[2], d[3]]), 1_000_000);
+        assert_eq!(
+            u64::from(u32::from_le_bytes([d[0], d[1], d[2], d[3]])),
+            PERIOD.as_nanos() as u64
+        );
     }
     // the reference clock's system time distributed (FRMW 0x0910) in
     // the cyclic frames
@@ -262,8 +271,7 @@ fn the_drives_get_a_velocity_offset_of_the_commanded_velocity() {
         i32::from_le_bytes([b[0], b[1], b[2], b[3]])
     };
     // the ramp's velocity in counts/s, times the feed-forward fraction
-    let ramp = RAMP / (RAMP_CYCLES - 1) as f64 / 1e-3 * COUNTS_PER_RAD;
-    let expected = (DEFAULT_VELOCITY_FEEDFORWARD * ramp).round() as i32;
+    let expected = (DEFAULT_VELOCITY_FEEDFORWARD * ramp_speed() * COUNTS_PER_RAD).round() as i32;
     for j in 0..NQ {
         let mut moving = 0;
         for w in outputs.windows(2) {

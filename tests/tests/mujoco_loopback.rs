@@ -43,8 +43,7 @@ fn e2e(name: &str) -> Vec<String> {
     let sim_mu = sim.metrics.knee.knee_mu();
     let steps = run_steps(j);
     let mu = j["knee_mu"].as_f64().unwrap_or(f64::NAN);
-    let within = j["zmp_within_2cm_ticks"].as_f64().unwrap_or(0.0)
-        / j["zmp_ticks"].as_f64().unwrap_or(0.0).max(1.0);
+    let within = zmp_within_2cm(j);
     println!(
         "{name} (MuJoCo): run steps {steps} (person {strikes} strikes, sim {}), fall {} (sim {}), knee mu run {mu:.4} sim {sim_mu:.4}, ZMP within 2 cm {:.1} %, shaper clamped {} ticks, missed deadlines {}, cpu p99 {} us",
         sim.result.steps[0] + sim.result.steps[1],
@@ -69,21 +68,12 @@ fn e2e(name: &str) -> Vec<String> {
     if !j["mujoco"]["fall"].is_null() {
         failures.push(format!("the robot fell: {}", j["mujoco"]["fall"]));
     }
-    if steps as usize != strikes {
-        failures.push(format!(
-            "the robot took {steps} steps, the person {strikes}"
-        ));
-    }
-    if within < 0.9 {
-        failures.push(format!(
-            "measured ZMP within 2 cm of the support polygon on {:.1} % of the walking ticks",
-            100.0 * within
-        ));
-    }
-    let close = (mu - sim_mu).abs() <= 0.1 * sim_mu;
-    if !close {
-        failures.push(format!("knee mu {mu:.4} vs sim {sim_mu:.4}"));
-    }
+    failures.extend(walking_failures(
+        j,
+        strikes,
+        sim_mu,
+        sim_zmp_within_2cm(&sim.result),
+    ));
     failures
 }
 

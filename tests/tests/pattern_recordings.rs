@@ -724,8 +724,14 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
             };
             let t_swing = ph.t_start - prev.t_start;
             let reach = 0.5 * limit.swing_speed * t_swing;
+            // the footprint from `from`, along and leftward across the
+            // support foot
             let (c, s) = (sp.yaw.cos(), sp.yaw.sin());
-            let fwd = (fp.position[0] - sp.position[0]) * c + (fp.position[1] - sp.position[1]) * s;
+            let in_support_axes = |from: [f64; 2]| {
+                let (dx, dy) = (fp.position[0] - from[0], fp.position[1] - from[1]);
+                (dx * c + dy * s, dy * c - dx * s)
+            };
+            let (fwd, left) = in_support_axes(sp.position);
             assert!(
                 fwd.abs() <= reach + 1e-9,
                 "{name}: step {fwd:.3} m ahead of the support foot, reach {reach:.3} m"
@@ -735,8 +741,6 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
             }
             // across the support foot: on the foot's own side, within the
             // widths
-            let left =
-                (fp.position[1] - sp.position[1]) * c - (fp.position[0] - sp.position[0]) * s;
             let out = if f == Side::Left { left } else { -left };
             assert!(
                 out >= limit.min_width - 1e-9 && out <= limit.max_width + 1e-9,
@@ -749,12 +753,8 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
             // the travel from the footprint the foot lifted off (none for a
             // foot in the air at the first sample)
             if let Some(from) = prev.feet[f.index()] {
-                let (dx, dy) = (
-                    fp.position[0] - from.position[0],
-                    fp.position[1] - from.position[1],
-                );
-                let (along, across) = (dx * c + dy * s, dy * c - dx * s);
-                let travel = dx.hypot(dy);
+                let (along, across) = in_support_axes(from.position);
+                let travel = along.hypot(across);
                 let max = 2.0 * reach * TRAVEL_HEADROOM;
                 assert!(
                     travel <= max + 1e-9 || (across.abs() > max && along.abs() < 1e-9),

@@ -49,15 +49,12 @@ fn e2e(name: &str) -> E2e {
     let (from, options) = (live.from, live.sim_options);
     let sim = run_in_thread(move || simulate(&from, &options).unwrap());
     let (j, last, strikes) = (live.json, live.last, live.strikes);
-    let walking: Vec<_> = sim.ticks.iter().filter(|t| t.walking).collect();
-    let within = walking.iter().filter(|t| t.zmp_margin >= -0.02).count() as f64
-        / walking.len().max(1) as f64;
     let out = E2e {
         name: name.to_string(),
         strikes,
         sim_steps: sim.steps[0] + sim.steps[1],
         sim_knee_mu: sim.metrics.knee_mu(),
-        sim_zmp_within: within,
+        sim_zmp_within: sim_zmp_within_2cm(&sim),
         run: j,
     };
     let r = &out.run;
@@ -99,39 +96,12 @@ fn e2e(name: &str) -> E2e {
 }
 
 /// What of the walking the issue asks for a live run missed (empty: all
-/// of it held).
+/// of it held; see [`walking_failures`]).
 fn quality(e: &E2e) -> Vec<String> {
-    let r = &e.run;
-    let mut failures = Vec::new();
-    let steps = run_steps(r);
-    if steps as usize != e.strikes {
-        failures.push(format!(
-            "{}: the robot took {steps} steps, the person {}",
-            e.name, e.strikes
-        ));
-    }
-    let mu = r["knee_mu"].as_f64().unwrap_or(f64::NAN);
-    let close = (mu - e.sim_knee_mu).abs() <= 0.1 * e.sim_knee_mu;
-    if !close {
-        failures.push(format!(
-            "{}: knee mu {mu:.4} vs sim {:.4} ({:+.1} %)",
-            e.name,
-            e.sim_knee_mu,
-            100.0 * (mu - e.sim_knee_mu) / e.sim_knee_mu
-        ));
-    }
-    let within = r["zmp_within_2cm_ticks"].as_f64().unwrap_or(0.0)
-        / r["zmp_ticks"].as_f64().unwrap_or(f64::NAN);
-    let balanced = within >= 0.9;
-    if !balanced {
-        failures.push(format!(
-            "{}: measured ZMP within 2 cm of the support polygon on {:.1} % of the walking ticks (sim: {:.1} %)",
-            e.name,
-            100.0 * within,
-            100.0 * e.sim_zmp_within
-        ));
-    }
-    failures
+    walking_failures(&e.run, e.strikes, e.sim_knee_mu, e.sim_zmp_within)
+        .into_iter()
+        .map(|f| format!("{}: {f}", e.name))
+        .collect()
 }
 
 /// The walking of one recording's live run. A run whose walking falls

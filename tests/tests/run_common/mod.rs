@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use walkmimic::lifecycle::{LifecycleParams, Phase};
 use walkmimic::mvn_net::{ReplayOptions, replay};
 use walkmimic::recording::{self, Recording};
-use walkmimic::sim::SimOptions;
+use walkmimic::sim::{SimOptions, SimResult};
 use walkmimic_core::control::controller::ROBOT_WALK_IN;
 use walkmimic_core::control::imitation::Mode;
 use walkmimic_core::pattern::stance::{StanceEstimator, StanceParams};
@@ -313,6 +313,58 @@ pub fn live_run(robot: &str, name: &str) -> LiveRun {
 /// The steps a run's JSON summary counts (both feet).
 pub fn run_steps(j: &Value) -> u64 {
     j["steps"]["right"].as_u64().unwrap() + j["steps"]["left"].as_u64().unwrap()
+}
+
+/// What of the walking the issue asks for a live run (JSON summary `j`)
+/// missed, against the person's `strikes` it takes and the simulation of
+/// the same stream (`sim_knee_mu`, `sim_zmp_within`: its share of walking
+/// ticks with the ZMP within 2 cm): as many steps, knee μ within 10 %, the
+/// measured ZMP within 2 cm of the support polygon on 90 % of the walking
+/// ticks. Empty: all of it held.
+pub fn walking_failures(
+    j: &Value,
+    strikes: usize,
+    sim_knee_mu: f64,
+    sim_zmp_within: f64,
+) -> Vec<String> {
+    let mut failures = Vec::new();
+    let steps = run_steps(j);
+    if steps as usize != strikes {
+        failures.push(format!(
+            "the robot took {steps} steps, the person {strikes}"
+        ));
+    }
+    let mu = j["knee_mu"].as_f64().unwrap_or(f64::NAN);
+    let close = (mu - sim_knee_mu).abs() <= 0.1 * sim_knee_mu;
+    if !close {
+        failures.push(format!(
+            "knee mu {mu:.4} vs sim {sim_knee_mu:.4} ({:+.1} %)",
+            100.0 * (mu - sim_knee_mu) / sim_knee_mu
+        ));
+    }
+    let within = zmp_within_2cm(j);
+    let balanced = within >= 0.9;
+    if !balanced {
+        failures.push(format!(
+            "measured ZMP within 2 cm of the support polygon on {:.1} % of the walking ticks (sim: {:.1} %)",
+            100.0 * within,
+            100.0 * sim_zmp_within
+        ));
+    }
+    failures
+}
+
+/// The share of a simulation's walking ticks with the ZMP within 2 cm of
+/// the support polygon, as [`zmp_within_2cm`] counts a live run's.
+pub fn sim_zmp_within_2cm(sim: &SimResult) -> f64 {
+    let walking: Vec<_> = sim.ticks.iter().filter(|t| t.walking).collect();
+    walking.iter().filter(|t| t.zmp_margin >= -0.02).count() as f64 / walking.len().max(1) as f64
+}
+
+/// The share of a live run's walking ticks with the measured ZMP within
+/// 2 cm of the support polygon (NaN without any).
+pub fn zmp_within_2cm(j: &Value) -> f64 {
+    j["zmp_within_2cm_ticks"].as_f64().unwrap_or(0.0) / j["zmp_ticks"].as_f64().unwrap_or(f64::NAN)
 }
 
 /// Share of a live run's ticks that missed their deadline beyond which the
