@@ -187,6 +187,9 @@ pub struct SimResult {
     /// The step limit's widest step (m, centre to centre across the support
     /// foot; infinite: none).
     pub step_limit_max_width: f64,
+    /// The step limit's largest turn of a footprint from its support foot
+    /// (rad; infinite: none).
+    pub step_limit_max_turn: f64,
 }
 
 /// The nearest-rank `p`-quantile of `sorted` (ascending); `None` if empty.
@@ -504,6 +507,7 @@ pub fn simulate_on<J: JointInterface>(
         velocity_limit_scale: options.controller.tracker.qp.velocity_limit_scale,
         step_limit_swing_speed: controller.params().pattern.step_limit.swing_speed,
         step_limit_max_width: controller.params().pattern.step_limit.max_width,
+        step_limit_max_turn: controller.params().pattern.step_limit.max_turn,
     })
 }
 

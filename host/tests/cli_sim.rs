@@ -68,7 +68,7 @@ const DOCUMENTED: [&str; 9] = [
     "tick_us_max",
 ];
 
-const EXTRA: [&str; 16] = [
+const EXTRA: [&str; 17] = [
     "knee_std",
     "knee_mu_right",
     "knee_mu_left",
@@ -82,6 +82,7 @@ const EXTRA: [&str; 16] = [
     "velocity_limit_scale",
     "step_limit_swing_speed_m_s",
     "step_limit_max_width_m",
+    "step_limit_max_turn_rad",
     "ticks",
     "walking_ticks",
     "input",
@@ -122,6 +123,11 @@ fn sim_json_has_the_documented_keys() {
         assert!(
             (0.34..0.36).contains(&width),
             "{name}: widest step {width} m"
+        );
+        let turn = m["step_limit_max_turn_rad"].as_f64().unwrap();
+        assert!(
+            (turn - std::f64::consts::FRAC_PI_4).abs() < 1e-9,
+            "{name}: largest turn {turn} rad"
         );
         assert!(m["steps"]["right"].is_u64() && m["steps"]["left"].is_u64());
         // 6 s of walk and the default tail (3 s: the preview delay, the

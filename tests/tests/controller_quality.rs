@@ -249,8 +249,8 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
     // the person's foot path, which already moves at toe-off, its swing
     // knee reached the velocity limit within 40 ms of lift-off and the
     // steady ticks were 77-82 % balanced on the recordings (96.6 % built
-    // in). Measured now: 98.1 (built-in), 96.3, 95.9, 96.4, 94.0 (turn
-    // left), 92.8 (turn right), 96.9 % (C3D); the rest are the first 50 ms
+    // in). Measured now: 98.1 (built-in), 96.2, 96.0, 96.6, 95.5 (turn
+    // left), 93.1 (turn right), 96.9 % (C3D); the rest are the first 50 ms
     // of single support, where the swing leg speeds up and the pattern's
     // pendulum does not know its inertia.
     for (name, rec) in every_walk() {
@@ -270,7 +270,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 99.9 %, dataset-1 99.8 %, dataset-2 walk 1 99.8 %, walk 2 99.6 %, turn left 99.7 %, turn right 99.5 %, C3D 99.7 %; conventional 92.6-98.1 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (one tick 4 mm short), dataset-1 99.9 %, dataset-2 walk 1 99.8 %, walk 2 99.7 %, turn left 99.3 %, turn right 99.4 %, C3D 99.8 %; conventional 93.1-98.1 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {

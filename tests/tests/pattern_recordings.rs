@@ -815,6 +815,96 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
 }
 
 #[test]
+fn each_footprint_turns_at_most_max_turn_from_its_support_foot_and_the_turn_is_kept() {
+    // The controller's pattern (turning yaws, walk-in, the robot's step
+    // limit). A person joined mid-turn (the left-turn stream joined at
+    // 0.467 s) had the left foot land 66 deg off the right one; on MuJoCo
+    // the stance sole then rolled onto a corner and spun. Each footprint
+    // is held within `max_turn` of its support foot, and the turn not
+    // taken is the foot's next step's: the feet end as turned as without
+    // the limit.
+    use walkmimic_core::control::controller::ControllerParams;
+    use walkmimic_core::control::imitation::Mode;
+    use walkmimic_core::pattern::StepLimit;
+    let mut data = Data::<NQ, NV>::new(&MODEL);
+    let limit = StepLimit::for_robot(&MODEL, &ROBOT, &mut data, 1.0).expect("TORO has hips");
+    assert_eq!(limit.max_turn, StepLimit::MAX_TURN);
+    let params = PatternParams {
+        step_limit: limit,
+        stance_width: 0.226,
+        ..ControllerParams::new(Mode::Imitation).pattern
+    };
+    let unlimited = PatternParams {
+        step_limit: StepLimit {
+            max_turn: f64::INFINITY,
+            ..limit
+        },
+        ..params
+    };
+    let pi = std::f64::consts::PI;
+    let wrap = |a: f64| (a + pi).rem_euclid(2.0 * pi) - pi;
+    let mut limited_total = 0;
+    for name in BVH.iter().copied().chain([C3D]) {
+        let whole = load(name);
+        for from in [0.0, 0.467] {
+            let mut rec = whole.clone();
+            rec.samples.retain(|s| s.time >= from - 1e-9);
+            let (mut worst, mut worst_free, mut limited) = (0.0_f64, 0.0_f64, 0);
+            let runs = [&params, &unlimited].map(|p| run(&rec, p).expect("runs"));
+            for (k, r) in runs.iter().enumerate() {
+                for ph in &r.phases {
+                    let Some(f) = ph.strike else { continue };
+                    let (Some(fp), Some(sp)) = (ph.feet[f.index()], ph.feet[f.other().index()])
+                    else {
+                        continue;
+                    };
+                    let d = wrap(fp.yaw - sp.yaw).abs();
+                    if k == 0 {
+                        worst = worst.max(d);
+                        if d >= limit.max_turn - 1e-9 {
+                            limited += 1;
+                        }
+                    } else {
+                        worst_free = worst_free.max(d);
+                    }
+                }
+            }
+            limited_total += limited;
+            assert!(
+                worst <= limit.max_turn + 1e-9,
+                "{name} from {from} s: a footprint {:.1} deg off its support foot",
+                worst.to_degrees()
+            );
+            // the last footprint of each foot, with and without the limit
+            let last = |r: &PatternRun, side: Side| {
+                r.footprints()
+                    .iter()
+                    .rev()
+                    .find(|f| f.side == side)
+                    .map(|f| f.yaw)
+                    .expect("a footprint")
+            };
+            let kept = Side::BOTH
+                .map(|s| wrap(last(&runs[0], s) - last(&runs[1], s)).abs())
+                .into_iter()
+                .fold(0.0_f64, f64::max);
+            println!(
+                "{name} from {from} s: at most {:.1} deg off the support foot ({:.1} unlimited), {limited} limited, last footprints {:.1} deg from the unlimited ones",
+                worst.to_degrees(),
+                worst_free.to_degrees(),
+                kept.to_degrees()
+            );
+            assert!(
+                kept < 2f64.to_radians(),
+                "{name} from {from} s: the feet end {:.1} deg short of the person's turn",
+                kept.to_degrees()
+            );
+        }
+    }
+    assert!(limited_total > 0, "no footprint was limited");
+}
+
+#[test]
 fn builtin_strikes_and_foot_offs_match_the_walks_own_events() {
     // The built-in human knows its heel strikes and toe offs. At its slow
     // default (0.44 m/s) the swing foot stays under v_off for 160 ms

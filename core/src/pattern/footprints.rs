@@ -57,6 +57,10 @@
 //! left turn's side-step of 0.50 m). Unlimited by default
 //! ([`StepLimit::NONE`]): the footprints are then the human's scaled to the
 //! robot.
+//! The footprint's heading is held within [`StepLimit::max_turn`] of the
+//! support foot's ([`StepLimit::turn`]); with the turning yaws
+//! ([`super::FootYaw::Turning`]) the turn not taken is added to that
+//! foot's next footprint, so the robot ends as turned as the person.
 //! The first footprints (at the first sample) are the marionette's soles
 //! with its base placed at the human pelvis, so the footprints lie in the
 //! human's world frame near the human's own feet.
@@ -115,6 +119,9 @@ pub struct StepLimit {
     /// within a 75 ms double support; on MuJoCo the stance sole then rolled
     /// on its edge and both controllers fell (5.6 s).
     pub max_width: f64,
+    /// Largest turn (rad) of a footprint's heading from its support
+    /// foot's, either way (`f64::INFINITY`: none); see [`StepLimit::turn`].
+    pub max_turn: f64,
 }
 
 /// How much further than `v_swing T_swing` a swinging foot may travel from
@@ -132,7 +139,22 @@ impl StepLimit {
         swing_speed: f64::INFINITY,
         min_width: 0.0,
         max_width: f64::INFINITY,
+        max_turn: f64::INFINITY,
     };
+
+    /// [`StepLimit::for_robot`]'s `max_turn` (rad, 45°). The recordings'
+    /// straight walks turn a footprint at most 8-23° from its support
+    /// foot; the turns' sharpest steps are 46-53° (whole recordings) and
+    /// 66-67° joined at 0.467 s, as the live runs are. There the step
+    /// began with the COM on the other foot, the landing sole rolled onto
+    /// a corner and spun on it, and MuJoCo fell. Chosen on MuJoCo
+    /// (imitation and conventional, `K_c` scaled by 0.99 to 1.01: 182
+    /// runs; falls, sensor-ZMP-outside ticks): none 0, 155 592; 55° 0,
+    /// 155 592; 50° 0, 155 285; 45° 0, 150 881; 40° 0, 151 130; 35° 3,
+    /// 155 959. Joined later (the recordings from 0.2 to 1.2 s, 108 runs)
+    /// none fell 11 times (both turns, dataset-2 walk 1), 30-55° 7 times
+    /// (the left turn and dataset-2 walk 1).
+    pub const MAX_TURN: f64 = core::f64::consts::FRAC_PI_4;
 
     /// [`StepLimit::for_robot`]'s `max_width` as a multiple of the
     /// distance between the soles' centres across at zero joint angles
@@ -199,7 +221,19 @@ impl StepLimit {
             swing_speed: v,
             min_width,
             max_width,
+            max_turn: Self::MAX_TURN,
         })
+    }
+
+    /// `yaw` turned back to within `max_turn` of `support_yaw` (by the
+    /// shorter way round; unchanged when within, or when either is not
+    /// finite).
+    pub fn turn(&self, yaw: f64, support_yaw: f64) -> f64 {
+        let d = unwrap_near(yaw - support_yaw, 0.0);
+        if !d.is_finite() || libm::fabs(d) <= self.max_turn {
+            return yaw;
+        }
+        yaw - d + d.clamp(-self.max_turn, self.max_turn)
     }
 
     /// Whether the parameter is valid (positive, possibly infinite).
@@ -209,6 +243,9 @@ impl StepLimit {
         }
         if self.max_width.is_nan() || self.max_width <= self.min_width {
             return Err(("step_limit.max_width", self.max_width));
+        }
+        if self.max_turn.is_nan() || self.max_turn <= 0.0 {
+            return Err(("step_limit.max_turn", self.max_turn));
         }
         if self.swing_speed > 0.0 && !self.swing_speed.is_nan() {
             Ok(())
@@ -648,4 +685,45 @@ pub fn swing(
         via,
         complete,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::f64::consts::PI;
+
+    #[test]
+    fn a_turn_is_held_to_max_turn_the_shorter_way_round() {
+        let limit = StepLimit {
+            max_turn: 0.5,
+            ..StepLimit::NONE
+        };
+        // within: unchanged
+        assert_eq!(limit.turn(0.3, 0.0), 0.3);
+        assert_eq!(limit.turn(-0.4, 0.1), -0.4);
+        // beyond, either way
+        assert!((limit.turn(1.2, 0.0) - 0.5).abs() < 1e-12);
+        assert!((limit.turn(-1.2, 0.1) - -0.4).abs() < 1e-12);
+        // the yaw keeps its own turn count: 2 pi + 1.2 against 0 is 0.7
+        // beyond the limit, not 5.6
+        assert!((limit.turn(2.0 * PI + 1.2, 0.0) - (2.0 * PI + 0.5)).abs() < 1e-12);
+        // and across the wrap: 3.0 against -3.0 is 0.28 the other way
+        assert_eq!(limit.turn(3.0, -3.0), 3.0);
+        // nothing to hold a NaN to
+        assert!(limit.turn(f64::NAN, 0.0).is_nan());
+        assert_eq!(StepLimit::NONE.turn(3.0, 0.0), 3.0);
+    }
+
+    #[test]
+    fn a_max_turn_that_is_not_positive_is_refused_by_name() {
+        for bad in [0.0, -0.1, f64::NAN] {
+            let limit = StepLimit {
+                max_turn: bad,
+                ..StepLimit::NONE
+            };
+            let err = limit.check().unwrap_err();
+            assert_eq!(err.0, "step_limit.max_turn");
+        }
+        assert!(StepLimit::NONE.check().is_ok());
+    }
 }

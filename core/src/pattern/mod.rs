@@ -1157,11 +1157,17 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
                     {
                         // the person's heading, continuous with the last
                         let r = &mut self.toe_ref[f.index()];
-                        let psi = footprints::continued(fp.yaw, *r);
-                        if self.params.foot_yaw == FootYaw::Turning
-                            && let Some(p) = prev_f
-                        {
+                        let mut psi = footprints::continued(fp.yaw, *r);
+                        let turning = self.params.foot_yaw == FootYaw::Turning;
+                        if turning && let Some(p) = prev_f {
                             fp.yaw = p.yaw + r.map_or(0.0, |r0| psi - r0);
+                        }
+                        // within the robot's turn of its support foot; the
+                        // turn not taken is the foot's next step's
+                        let wanted = fp.yaw;
+                        fp.yaw = self.params.step_limit.turn(wanted, support.yaw);
+                        if turning {
+                            psi -= wanted - fp.yaw;
                         }
                         *r = Some(psi);
                     }

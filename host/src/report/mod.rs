@@ -145,7 +145,8 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
         f64::NAN
     };
     let acc = r.acceleration_stats(DEFAULT_ACCELERATION);
-    json!({
+    // (two objects: one `json!` of every key exceeds the macro's recursion limit)
+    let mut v = json!({
         "knee_mu": num(m.knee_mu()),
         "knee_sigma": num(m.knee_sigma_printed()),
         "knee_std": num(m.knee_std()),
@@ -187,7 +188,9 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
         "input": info.input,
         "zmp_noise_m": num(info.zmp_noise_m),
         "zmp_delay_ms": num(info.zmp_delay_ms),
-    })
+    });
+    v["step_limit_max_turn_rad"] = num(r.step_limit_max_turn);
+    v
 }
 
 /// `{"imitation": {...}, "conventional": {...}}` for the runs given.
@@ -646,6 +649,7 @@ mod tests {
                 velocity_limit_scale: 1.0,
                 step_limit_swing_speed: 0.84,
                 step_limit_max_width: 0.35,
+                step_limit_max_turn: 0.785,
             },
             zmp_plant: vec![[f64::NAN; 2]; n],
             com_plant: Vec::new(),

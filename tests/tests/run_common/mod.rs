@@ -297,7 +297,9 @@ pub fn live_run(robot: &str, name: &str) -> LiveRun {
     );
     let h0 = json["times"]["imitating_human_time"].as_f64().unwrap();
     let mut from = stream.clone();
-    from.samples.retain(|s| s.time >= h0 - 1e-9);
+    // the stream's clock counts milliseconds (MVN time codes): the sample
+    // at 0.4667 s of a 30 Hz recording arrives as 0.467 s
+    from.samples.retain(|s| s.time >= h0 - 0.5e-3);
     let mut sim_options = SimOptions::new(Mode::Imitation);
     sim_options.tail = STALE_S + LifecycleParams::default().stale_finish;
     LiveRun {
