@@ -348,26 +348,26 @@ fn a_command_changed_after_the_tracker_is_where_it_continues() {
 }
 
 #[test]
-fn a_conventional_swing_ramp_outside_its_range_is_refused_by_name() {
+fn a_planned_swing_ramp_outside_its_range_is_refused_by_name() {
     use walkmimic_core::control::ControlError;
     let com_height = 0.92;
     let (base, q) = standing_pose(com_height).expect("standing pose");
     for ramp in [0.0, -0.1, 0.51, f64::NAN] {
         let mut p = TrackerParams::new(com_height);
-        p.conventional_swing_ramp = ramp;
+        p.planned_swing_ramp = ramp;
         match Tracker::new(Mode::Conventional, p, base, q) {
             Err(ControlError::Parameter { name, .. }) => {
-                assert_eq!(name, "conventional_swing_ramp")
+                assert_eq!(name, "planned_swing_ramp")
             }
             other => panic!("ramp {ramp}: {:?}", other.err()),
         }
     }
     let mut p = TrackerParams::new(com_height);
-    p.conventional_swing_height = -0.01;
+    p.planned_swing_height = -0.01;
     assert!(matches!(
         Tracker::new(Mode::Conventional, p, base, q),
         Err(ControlError::Parameter {
-            name: "conventional_swing_height",
+            name: "planned_swing_height",
             ..
         })
     ));

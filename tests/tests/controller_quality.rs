@@ -133,6 +133,29 @@ fn table_one_knee_error_on_the_builtin_walk() {
     );
 }
 
+#[test]
+#[ignore = "not met yet: imitation knee mu dataset-1 0.254, dataset-2 walk 1 0.214, walk 2 0.223, C3D 0.269 rad (paper 0.2154); 0.26 / 0.21 / 0.22 / 0.20 of the conventional controller's (at most 0.2 asked)"]
+fn table_one_knee_error_on_the_straight_recordings() {
+    // [P] Table I on the recorded straight walks, TORO's URDF velocity
+    // limits (the paper's simulation released them; the robot steps at most
+    // what its hip-flexion limit allows, see StepLimit::for_robot).
+    let mut failures = Vec::new();
+    for name in RECORDINGS.iter().filter(|n| !n.contains("turn")) {
+        let rec = load(name);
+        let mu_i = sim(&rec, SimOptions::new(Mode::Imitation))
+            .metrics
+            .knee_mu();
+        let mu_c = sim(&rec, SimOptions::new(Mode::Conventional))
+            .metrics
+            .knee_mu();
+        println!("{name}: knee mu imitation {mu_i:.4}, conventional {mu_c:.4}");
+        if mu_i > PAPER_KNEE_MU || mu_i > 0.2 * mu_c {
+            failures.push(format!("{name}: {mu_i:.4} (conventional {mu_c:.4})"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("; "));
+}
+
 fn balanced_share(r: &SimResult) -> f64 {
     r.metrics.zmp_balanced_fraction()
 }
@@ -245,7 +268,7 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
 #[test]
 fn conventional_balance_holds_on_most_ticks_of_every_walk() {
     // The conventional baseline plans a rest-to-rest swing to the
-    // footprint (TrackerParams::conventional_swing_ramp). Taken over from
+    // footprint (TrackerParams::planned_swing_ramp). Taken over from
     // the person's foot path, which already moves at toe-off, its swing
     // knee reached the velocity limit within 40 ms of lift-off and the
     // steady ticks were 77-82 % balanced on the recordings (96.6 % built
@@ -270,7 +293,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): built-in 100.0 % (one tick 4 mm short), dataset-1 99.9 %, dataset-2 walk 1 99.8 %, walk 2 99.7 %, turn left 99.3 %, turn right 99.4 %, C3D 99.8 %; conventional 93.1-98.1 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): the built-in walk and the right turn hold; dataset-1 99.9 %, dataset-2 walk 1 100.0 %, walk 2 99.8 % (each with single ticks of metres where the QP lifted its ZMP rows), turn left 99.5 % (0.7 mm at least), C3D 99.9 % (7 mm); conventional 93.1-98.1 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {
@@ -305,7 +328,7 @@ fn table_one_body_orientation_on_the_builtin_walk() {
 }
 
 #[test]
-#[ignore = "not met yet: COM height range 3.8 cm on the built-in walk (imitation); a range under 2 cm costs knee mu about 0.37 (QpParams::w_com_height)"]
+#[ignore = "not met yet: COM height range 3.6 cm on the built-in walk (imitation); a range under 2 cm costs knee mu about 0.38 (QpParams::w_com_height)"]
 fn table_one_com_height_range() {
     let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
     let range = r.metrics.com_height_range();
@@ -318,8 +341,9 @@ fn the_activation_buffer_removes_the_joint_velocity_jumps() {
     // (QpParams::acceleration_max) hold every tick's change to 0.1 rad/s
     // wherever they are feasible, with the buffer or without (with them
     // the built-in walk's largest jump is 0.100 rad/s either way), so both
-    // runs here go without them. Measured: 0.313 rad/s with the buffer,
-    // 1.838 without (0.17). It was 0.459 (0.25) with the conventional
+    // runs here go without them. Measured: 0.265 rad/s with the buffer,
+    // 1.833 without (0.14; 0.313 and 1.838 when the swing followed the
+    // person's foot path). It was 0.459 (0.25) with the conventional
     // balance gains: one tick of the closing step (11.28 s) where the
     // landing asked the knee to straighten at its velocity limit and the
     // QP lifted its ZMP rows.

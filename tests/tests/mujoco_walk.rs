@@ -14,7 +14,8 @@
 //! One test per input; each collects every violated requirement of both
 //! controllers into its message. A last test asks the same walks to stand
 //! when the balance gain `K_c` moves by 0.2 % either way: standing at
-//! exactly the defaults is not enough.
+//! exactly the defaults is not enough; another joins them late (cut at
+//! 0.2 to 1.2 s), as a live run does.
 //!
 //! Run with `WALKMIMIC_DATA=../shared/mocap cargo test -p walkmimic-tests
 //! --features mujoco --release --test mujoco_walk` after
@@ -179,6 +180,57 @@ fn the_walks_stand_when_the_com_gain_moves_by_a_fifth_of_a_percent() {
             }
         }
     }
+    assert!(
+        falls.is_empty(),
+        "{} of {runs} walks fell:\n{}",
+        falls.len(),
+        falls.join("\n")
+    );
+}
+
+#[test]
+fn the_walks_stand_when_joined_late() {
+    // A live run joins the person wherever the stream is when the robot
+    // reaches its start pose: the recordings cut at 0.2 to 1.2 s (the
+    // robot's walk-in then skips a different number of the person's steps)
+    // walk to the end with both controllers. With the imitation's swing on
+    // the person's foot path (SwingPath::Human) 7 of these 108 runs fell:
+    // the left turn joined at 0.2-0.6 s (its first step a 0.40 m diagonal,
+    // the stance sole then on its toe edge, spinning on one contact point)
+    // and dataset-2 walk 1 at 0.7 and 0.8 s.
+    use walkmimic_core::control::SwingPath;
+    let mut falls = Vec::new();
+    let mut human_falls = 0;
+    let mut runs = 0;
+    for f in RECORDINGS {
+        let whole = recording(f);
+        for start in [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0, 1.2] {
+            let mut rec = whole.clone();
+            rec.samples.retain(|s| s.time >= start - 1e-9);
+            for mode in MODES {
+                let r = mujoco_with(&rec, SimOptions::new(mode), PhysicsOptions::default());
+                runs += 1;
+                if let Some(fall) = &r.metrics.fall {
+                    falls.push(format!(
+                        "{f} from {start} s, {}: fell at {:.3} s ({})",
+                        name(mode),
+                        fall.time,
+                        fall.reason
+                    ));
+                }
+            }
+            if f.contains("turn-left") && start <= 0.6 {
+                let mut o = SimOptions::new(walkmimic_core::control::imitation::Mode::Imitation);
+                o.controller.tracker.imitation_swing = SwingPath::Human;
+                let r = mujoco_with(&rec, o, PhysicsOptions::default());
+                human_falls += usize::from(r.metrics.fall.is_some());
+            }
+        }
+    }
+    eprintln!(
+        "{} of {runs} runs fell; on the person's foot path the left turn joined at 0.2-0.6 s fell {human_falls} of 5 times",
+        falls.len()
+    );
     assert!(
         falls.is_empty(),
         "{} of {runs} walks fell:\n{}",

@@ -109,6 +109,20 @@ pub enum FootPhase {
     Landing,
 }
 
+/// What the imitation's swing foot follows in the swing phase, through its
+/// x/z cost (`w₃`, below the knee's `w₂`: the knee still leads) and its
+/// y row (see [`TrackerParams::imitation_swing`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SwingPath {
+    /// The person's foot path, scaled to the robot's step (the swing via
+    /// points of [`crate::pattern::footprints`]).
+    Human,
+    /// A rest-to-rest path from where the foot stood to its footprint,
+    /// the conventional controller's ([`TrackerParams::planned_swing_ramp`],
+    /// [`TrackerParams::planned_swing_height`]).
+    Planned,
+}
+
 /// One foot's controller state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FootState {
@@ -238,14 +252,35 @@ pub struct TrackerParams {
     /// leads the swing, and on some steps the human's knee alone carried
     /// the sole across at a few micrometres: on a real floor a scuff, and
     /// a foot that lands already flat on the ground while still moving
-    /// forward. Human minimum toe clearance is 1–2 cm.
+    /// forward. Human minimum toe clearance is 1–2 cm. (In the swing phase
+    /// only with [`SwingPath::Human`]: the planned path rises
+    /// [`TrackerParams::planned_swing_height`] itself.)
     pub swing_clearance: f64,
-    /// Peak height (m, default 0.04) of the conventional controller's
-    /// swing foot: [`swing_bump`](foot::swing_bump) over the single
+    /// What the imitation's swing foot follows in the swing phase (default
+    /// [`SwingPath::Planned`]; its x/z task is off there, \[P\] IV-E, and
+    /// the knee leads). With the person's foot path the cost pulled the
+    /// foot along a path made for a human step 2-3 times as long as the
+    /// robot's, against the knee; the landing phase then had to bring it
+    /// back. Measured against [`SwingPath::Human`] on the built-in walk
+    /// and the six recordings (imitation): kinematic knee μ 0.166 / 0.282
+    /// / 0.298 / 0.283 / 0.278 / 0.324 / 0.316 → 0.165 / 0.254 / 0.214 /
+    /// 0.223 / 0.262 / 0.284 / 0.269 rad, balanced share 99.27-99.97 →
+    /// 99.50-100.00 %, COM height range 3.8-8.5 → 3.6-7.0 cm; MuJoCo,
+    /// knee μ 0.193-0.371 → 0.191-0.307 rad; both controllers with `K_c`
+    /// scaled by 0.99 to 1.01 (182 runs): 0 falls either way, sensor-ZMP-
+    /// outside ticks 150 881 → 112 527; the recordings joined at 0.2-1.2 s
+    /// (108 runs): 7 falls → 0 (the left turn joined before 0.7 s had
+    /// fallen at every start, dataset-2 walk 1 at 0.7 and 0.8 s); the live
+    /// MuJoCo runs (`walkmimic run` over loopback) of all six recordings
+    /// walk to the end (the left turn fell before).
+    pub imitation_swing: SwingPath,
+    /// Peak height (m, default 0.04) of the planned swing (the
+    /// conventional controller's, and the imitation's with
+    /// [`SwingPath::Planned`]): [`swing_bump`](foot::swing_bump) over the single
     /// support, with zero vertical speed and acceleration at lift-off.
-    pub conventional_swing_height: f64,
+    pub planned_swing_height: f64,
     /// Share of the single support (in `(0, 0.5]`, default 0.1) over which
-    /// the conventional swing foot speeds up towards its footprint, and
+    /// the planned swing foot speeds up towards its footprint, and
     /// again slows down ([`ramped_blend`](foot::ramped_blend)). The
     /// conventional walker's swing is a rest-to-rest trajectory from the
     /// foot's stance to its footprint, as ZMP walking plans it, not the
@@ -258,7 +293,7 @@ pub struct TrackerParams {
     /// velocity limit mid-swing; with a 0.1 ramp (peak 1.11 times the
     /// mean) the steady ticks are 92-98 % balanced and every walk reaches
     /// its end in MuJoCo (ramps 0.2-0.4: 87-96 %, and falls).
-    pub conventional_swing_ramp: f64,
+    pub planned_swing_ramp: f64,
     /// The foot stabiliser (acts only on measured foot wrenches).
     pub stabilizer: stabilizer::StabilizerParams,
 }
@@ -312,8 +347,9 @@ impl TrackerParams {
             knee_lead_in: 0.4,
             com_lead_in: 0.4,
             swing_clearance: 0.01,
-            conventional_swing_height: 0.04,
-            conventional_swing_ramp: 0.1,
+            imitation_swing: SwingPath::Planned,
+            planned_swing_height: 0.04,
+            planned_swing_ramp: 0.1,
             stabilizer: stabilizer::StabilizerParams::DEFAULT,
         }
     }
@@ -582,15 +618,12 @@ impl Tracker {
             ("swing_clearance", params.swing_clearance),
             ("com_yield", params.com_yield),
             ("lift_off_wait", params.lift_off_wait),
-            (
-                "conventional_swing_height",
-                params.conventional_swing_height,
-            ),
+            ("planned_swing_height", params.planned_swing_height),
         ])
         .map_err(bad)?;
-        let ramp = params.conventional_swing_ramp;
+        let ramp = params.planned_swing_ramp;
         if !(ramp > 0.0 && ramp <= 0.5) {
-            return Err(bad(("conventional_swing_ramp", ramp)));
+            return Err(bad(("planned_swing_ramp", ramp)));
         }
         let mut data = Data::new(&MODEL);
         forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q))?;
@@ -786,6 +819,8 @@ impl Tracker {
             let switch = self.params.switch_duration.min(half / 2.0);
             let o = side.other().index();
             let other_in_contact = self.feet[o].phase == FootPhase::Contact;
+            let human_swing =
+                self.mode == Mode::Imitation && self.params.imitation_swing == SwingPath::Human;
             let foot = &mut self.feet[i];
             let new_phase = if contact {
                 FootPhase::Contact
@@ -858,7 +893,7 @@ impl Tracker {
                     t.yaw = foot.liftoff_yaw + b * dyaw;
                     t.yaw_rate = db * dyaw / frame.phase_duration.max(dt);
                     t.task_yaw = fp.yaw;
-                    if foot.phase == FootPhase::Swing && self.mode == Mode::Imitation {
+                    if foot.phase == FootPhase::Swing && human_swing {
                         // the x/z equality switches off from the hold
                         // target, the soft cost follows the swing; the y
                         // row (always an equality) follows the swing too
@@ -876,18 +911,19 @@ impl Tracker {
                         t.soft = frame.swing[i];
                         t.clearance = clearance(self.params.swing_clearance, frame);
                     } else if foot.phase == FootPhase::Swing {
-                        // conventional: the swing is an equality throughout,
-                        // from rest where the foot stood towards its
-                        // footprint (the landing phase re-plans the rest)
+                        // planned: from rest where the foot stood towards
+                        // its footprint (the landing phase re-plans the
+                        // rest); the conventional controller's equality
+                        // throughout, the imitation's cost
                         let duration = frame.phase_duration.max(dt);
                         let sphase = frame.phase_elapsed / duration;
-                        let (b, db) = ramped_blend(sphase, self.params.conventional_swing_ramp);
+                        let (b, db) = ramped_blend(sphase, self.params.planned_swing_ramp);
                         for (k, (&from, &to)) in hold.iter().zip(&fp.position).enumerate() {
                             t.position[k] = from + b * (to - from);
                             t.velocity[k] = db / duration * (to - from);
                         }
                         let (z, dz) = swing_bump(sphase);
-                        let height = self.params.conventional_swing_height;
+                        let height = self.params.planned_swing_height;
                         t.position[2] = hold[2] + height * z;
                         t.velocity[2] = height * dz / duration;
                     } else {
@@ -914,7 +950,7 @@ impl Tracker {
                     }
                 }
             }
-            if !(foot.phase == FootPhase::Swing && !released && self.mode == Mode::Imitation) {
+            if !(foot.phase == FootPhase::Swing && !released && human_swing) {
                 t.soft = [t.position, t.velocity];
             }
             t.h = foot.activation.value();

@@ -153,7 +153,9 @@ impl StepLimit {
     /// 155 592; 50° 0, 155 285; 45° 0, 150 881; 40° 0, 151 130; 35° 3,
     /// 155 959. Joined later (the recordings from 0.2 to 1.2 s, 108 runs)
     /// none fell 11 times (both turns, dataset-2 walk 1), 30-55° 7 times
-    /// (the left turn and dataset-2 walk 1).
+    /// (the left turn and dataset-2 walk 1; all of these with the
+    /// imitation's swing on the person's foot path: with the planned swing,
+    /// [`crate::control::SwingPath::Planned`], none fall).
     pub const MAX_TURN: f64 = core::f64::consts::FRAC_PI_4;
 
     /// [`StepLimit::for_robot`]'s `max_width` as a multiple of the

@@ -385,22 +385,43 @@ pub fn stalled(j: &Value) -> Option<(u64, u64)> {
     (missed as f64 > STALLED_SHARE * ticks as f64).then_some((missed, ticks))
 }
 
-/// Two tests per recording: `$test` runs `$e2e(file)` (what the host
-/// guarantees; it asserts that itself), `$quality` runs `$walks(file)`
-/// (the walking), ignored for `$why` while it does not hold.
+/// The walking of one recording's live run: `attempt(name)` runs it (and
+/// asserts the host's guarantees) and returns what of its walking failed
+/// with its stall ([`stalled`]). A run whose walking falls short while the
+/// machine stalled is run once more, and the second run's walking decides.
+pub fn walks_or_retry_when_stalled(
+    name: &str,
+    attempt: impl Fn(&str) -> (Vec<String>, Option<(u64, u64)>),
+) {
+    let (failures, stall) = attempt(name);
+    if failures.is_empty() {
+        return;
+    }
+    let Some((missed, ticks)) = stall else {
+        panic!("{name}: {}", failures.join("\n"));
+    };
+    eprintln!(
+        "{name}: {missed} of {ticks} ticks missed their deadline (the machine stalled), and: {}; running it again",
+        failures.join("; ")
+    );
+    let (again, second) = attempt(name);
+    assert!(
+        again.is_empty(),
+        "{name}: {} (the first run stalled: {missed} of {ticks} ticks missed their deadline; the second missed {})",
+        again.join("\n"),
+        second.map_or("fewer".to_string(), |(m, _)| m.to_string())
+    );
+}
+
+/// One test per recording, each `$walks(file)`.
 #[allow(unused_macros)]
-macro_rules! e2e_tests {
-    ($e2e:ident, $walks:ident, $why:literal; $($test:ident, $quality:ident: $file:expr;)*) => {$(
+macro_rules! walk_tests {
+    ($walks:ident; $($test:ident: $file:expr;)*) => {$(
         #[test]
         fn $test() {
-            let _ = $e2e($file);
-        }
-        #[test]
-        #[ignore = $why]
-        fn $quality() {
             $walks($file);
         }
     )*};
 }
 #[allow(unused_imports)]
-pub(crate) use e2e_tests;
+pub(crate) use walk_tests;
