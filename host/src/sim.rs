@@ -181,15 +181,11 @@ pub struct SimResult {
     pub steps: [u32; 2],
     /// The joint velocity limit scale used.
     pub velocity_limit_scale: f64,
-    /// The step limit's largest mean swing speed (m/s; infinite: the
-    /// human's footprints unlimited).
-    pub step_limit_swing_speed: f64,
-    /// The step limit's widest step (m, centre to centre across the support
-    /// foot; infinite: none).
-    pub step_limit_max_width: f64,
-    /// The step limit's largest turn of a footprint from its support foot
-    /// (rad; infinite: none).
-    pub step_limit_max_turn: f64,
+    /// The step limit the pattern used ([`StepLimit::NONE`] when the
+    /// human's footprints go unlimited).
+    ///
+    /// [`StepLimit::NONE`]: walkmimic_core::pattern::StepLimit::NONE
+    pub step_limit: walkmimic_core::pattern::StepLimit,
 }
 
 /// The nearest-rank `p`-quantile of `sorted` (ascending); `None` if empty.
@@ -505,9 +501,7 @@ pub fn simulate_on<J: JointInterface>(
         tick_ns: [pct(0.5), pct(0.99), tick_times.last().copied().unwrap_or(0)],
         steps,
         velocity_limit_scale: options.controller.tracker.qp.velocity_limit_scale,
-        step_limit_swing_speed: controller.params().pattern.step_limit.swing_speed,
-        step_limit_max_width: controller.params().pattern.step_limit.max_width,
-        step_limit_max_turn: controller.params().pattern.step_limit.max_turn,
+        step_limit: controller.params().pattern.step_limit,
     })
 }
 

@@ -22,7 +22,7 @@
 //! `bash host/mujoco-setup.sh`.
 mod mujoco_common;
 use mujoco_common::{MODES, kinematic, mujoco, mujoco_with, name, summary};
-use walkmimic::mujoco::run::PhysicsOptions;
+use walkmimic::mujoco::run::{PhysicsOptions, PhysicsRun};
 use walkmimic::recording::{self, Recording};
 use walkmimic::sim::SimOptions;
 use walkmimic_tests::RECORDINGS;
@@ -169,17 +169,25 @@ fn the_walks_stand_when_the_com_gain_moves_by_a_fifth_of_a_percent() {
                 o.controller.tracker.balance.k_c *= scale;
                 let r = mujoco_with(rec, o, PhysicsOptions::default());
                 runs += 1;
-                if let Some(f) = &r.metrics.fall {
-                    falls.push(format!(
-                        "K_c x {scale}: {input} {}: fell at {:.3} s ({})",
-                        name(mode),
-                        f.time,
-                        f.reason
-                    ));
-                }
+                falls.extend(fall_of(
+                    &format!("K_c x {scale}: {input} {}", name(mode)),
+                    &r,
+                ));
             }
         }
     }
+    assert_none_fell(&falls, runs);
+}
+
+/// `"<what>: fell at <time> s (<reason>)"` if the run fell.
+fn fall_of(what: &str, r: &PhysicsRun) -> Option<String> {
+    r.metrics
+        .fall
+        .as_ref()
+        .map(|f| format!("{what}: fell at {:.3} s ({})", f.time, f.reason))
+}
+
+fn assert_none_fell(falls: &[String], runs: usize) {
     assert!(
         falls.is_empty(),
         "{} of {runs} walks fell:\n{}",
@@ -210,14 +218,7 @@ fn the_walks_stand_when_joined_late() {
             for mode in MODES {
                 let r = mujoco_with(&rec, SimOptions::new(mode), PhysicsOptions::default());
                 runs += 1;
-                if let Some(fall) = &r.metrics.fall {
-                    falls.push(format!(
-                        "{f} from {start} s, {}: fell at {:.3} s ({})",
-                        name(mode),
-                        fall.time,
-                        fall.reason
-                    ));
-                }
+                falls.extend(fall_of(&format!("{f} from {start} s, {}", name(mode)), &r));
             }
             if f.contains("turn-left") && start <= 0.6 {
                 let mut o = SimOptions::new(walkmimic_core::control::imitation::Mode::Imitation);
@@ -231,10 +232,5 @@ fn the_walks_stand_when_joined_late() {
         "{} of {runs} runs fell; on the person's foot path the left turn joined at 0.2-0.6 s fell {human_falls} of 5 times",
         falls.len()
     );
-    assert!(
-        falls.is_empty(),
-        "{} of {runs} walks fell:\n{}",
-        falls.len(),
-        falls.join("\n")
-    );
+    assert_none_fell(&falls, runs);
 }

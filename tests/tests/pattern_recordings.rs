@@ -841,8 +841,8 @@ fn each_footprint_turns_at_most_max_turn_from_its_support_foot_and_the_turn_is_k
         },
         ..params
     };
-    let pi = std::f64::consts::PI;
-    let wrap = |a: f64| (a + pi).rem_euclid(2.0 * pi) - pi;
+    use walkmimic_core::pattern::footprints::unwrap_near;
+    let wrap = |a: f64| unwrap_near(a, 0.0);
     let mut limited_total = 0;
     for name in BVH.iter().copied().chain([C3D]) {
         let whole = load(name);

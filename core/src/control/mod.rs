@@ -785,6 +785,9 @@ impl Tracker {
             clearance: [0.0; 2],
             tilt: [0.0; 2],
         }; 2];
+        // whether an imitation swing follows the person's foot path
+        let human_swing =
+            self.mode == Mode::Imitation && self.params.imitation_swing == SwingPath::Human;
         for side in Side::BOTH {
             let i = side.index();
             let pose = self.soles.pose[i];
@@ -819,8 +822,6 @@ impl Tracker {
             let switch = self.params.switch_duration.min(half / 2.0);
             let o = side.other().index();
             let other_in_contact = self.feet[o].phase == FootPhase::Contact;
-            let human_swing =
-                self.mode == Mode::Imitation && self.params.imitation_swing == SwingPath::Human;
             let foot = &mut self.feet[i];
             let new_phase = if contact {
                 FootPhase::Contact

@@ -180,8 +180,8 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
         "tick_us_max": us(r.tick_ns[2]),
         "steps": {"right": r.steps[0], "left": r.steps[1]},
         "velocity_limit_scale": num(r.velocity_limit_scale),
-        "step_limit_swing_speed_m_s": num(r.step_limit_swing_speed),
-        "step_limit_max_width_m": num(r.step_limit_max_width),
+        "step_limit_swing_speed_m_s": num(r.step_limit.swing_speed),
+        "step_limit_max_width_m": num(r.step_limit.max_width),
         "ticks": r.ticks.len(),
         "walking_ticks": walking,
         "duration_s": num(r.ticks.len() as f64 * dt),
@@ -189,7 +189,7 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
         "zmp_noise_m": num(info.zmp_noise_m),
         "zmp_delay_ms": num(info.zmp_delay_ms),
     });
-    v["step_limit_max_turn_rad"] = num(r.step_limit_max_turn);
+    v["step_limit_max_turn_rad"] = num(r.step_limit.max_turn);
     v
 }
 
@@ -647,9 +647,12 @@ mod tests {
                 tick_ns: [10_000, 20_000, 30_000],
                 steps: [0, 0],
                 velocity_limit_scale: 1.0,
-                step_limit_swing_speed: 0.84,
-                step_limit_max_width: 0.35,
-                step_limit_max_turn: 0.785,
+                step_limit: walkmimic_core::pattern::StepLimit {
+                    swing_speed: 0.84,
+                    min_width: 0.15,
+                    max_width: 0.35,
+                    max_turn: 0.785,
+                },
             },
             zmp_plant: vec![[f64::NAN; 2]; n],
             com_plant: Vec::new(),
