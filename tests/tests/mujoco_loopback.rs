@@ -12,7 +12,7 @@
 //! steps as the person, does not fall, keeps its measured ZMP within 2 cm
 //! of the support polygon on 90 % of its walking ticks, and its knee μ (of
 //! the encoders) is within 10 % of the simulation's. A run whose walking
-//! falls short while the machine stalled is run once more (as in
+//! falls short while the machine stalled is run again, up to three runs (as in
 //! `run_loopback.rs`). Measured in three runs of each (2026-12-21): all
 //! walk to the end, ZMP within 2 cm on 96.4-99.6 % of the walking ticks,
 //! knee μ 4.5 % below to 2.9 % above the simulation's. Before the

@@ -24,7 +24,7 @@
 //! number of steps as the person, stays balanced (measured ZMP within 2 cm
 //! of the support polygon on 90 % of the walking ticks) and its knee μ is
 //! within 10 % of `walkmimic sim` on the same stream (a run that falls
-//! short of it while the machine stalled is run once more, see `walks`).
+//! short of it while the machine stalled is run again, up to three runs, see `walks`).
 //! Measured in two runs
 //! of each: ZMP within 2 cm on 94.9-99.4 % of the walking ticks (the left
 //! turn 94.9 and 97.4 %), knee μ 1.5-7.1 % above the simulation's.
@@ -96,7 +96,7 @@ fn e2e(name: &str) -> E2e {
 }
 
 /// The walking of one recording's live run ([`walking_failures`]; run
-/// once more when it falls short while the machine stalled; the host's
+/// again when it falls short while the machine stalled; the host's
 /// guarantees held on it: `e2e` asserted them).
 fn walks(name: &str) {
     walks_or_retry_when_stalled(name, |n| {

@@ -391,32 +391,45 @@ pub fn stalled(j: &Value) -> Option<(u64, u64)> {
     (missed as f64 > STALLED_SHARE * ticks as f64).then_some((missed, ticks))
 }
 
+/// How many live runs a recording's walking check gets while each one
+/// stalls the machine ([`walks_or_retry_when_stalled`]). One retry was
+/// not enough on a loaded CI machine: dataset-2 walks 1 and 2 stalled
+/// twice running (9-12 % of the deadlines missed) and their knee μ came
+/// out 11-15 % above the simulation's.
+pub const STALLED_ATTEMPTS: usize = 3;
+
 /// The walking of one recording's live run: `attempt(name)` runs it (and
 /// asserts the host's guarantees) and returns what of its walking failed
 /// with its stall ([`stalled`]). A run whose walking falls short while the
-/// machine stalled is run once more, and the second run's walking decides.
+/// machine stalled is run again, up to [`STALLED_ATTEMPTS`] runs; the
+/// first run that did not stall, or the last, decides.
 pub fn walks_or_retry_when_stalled(
     name: &str,
     attempt: impl Fn(&str) -> (Vec<String>, Option<(u64, u64)>),
 ) {
-    let (failures, stall) = attempt(name);
-    if failures.is_empty() {
-        return;
+    let mut stalls = Vec::new();
+    for k in 1..=STALLED_ATTEMPTS {
+        let (failures, stall) = attempt(name);
+        if failures.is_empty() {
+            return;
+        }
+        let Some((missed, ticks)) = stall.filter(|_| k < STALLED_ATTEMPTS) else {
+            panic!(
+                "{name}: {}{}",
+                failures.join("\n"),
+                if stalls.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (the runs before stalled: {})", stalls.join(", "))
+                }
+            );
+        };
+        eprintln!(
+            "{name}: {missed} of {ticks} ticks missed their deadline (the machine stalled), and: {}; running it again",
+            failures.join("; ")
+        );
+        stalls.push(format!("{missed} of {ticks} ticks missed their deadline"));
     }
-    let Some((missed, ticks)) = stall else {
-        panic!("{name}: {}", failures.join("\n"));
-    };
-    eprintln!(
-        "{name}: {missed} of {ticks} ticks missed their deadline (the machine stalled), and: {}; running it again",
-        failures.join("; ")
-    );
-    let (again, second) = attempt(name);
-    assert!(
-        again.is_empty(),
-        "{name}: {} (the first run stalled: {missed} of {ticks} ticks missed their deadline; the second missed {})",
-        again.join("\n"),
-        second.map_or("fewer".to_string(), |(m, _)| m.to_string())
-    );
 }
 
 /// One test per recording of `$WALKMIMIC_DATA`, each `$walks(file)`, and
