@@ -64,6 +64,24 @@ impl std::fmt::Display for JointError {
 
 impl std::error::Error for JointError {}
 
+/// How time passes for a backend: what the live loop does with the
+/// periods a stalled machine missed (`lifecycle::runner`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RobotClock {
+    /// Real hardware: time passes whether the loop runs or not, and the
+    /// drives hold the last command through a stall. The loop skips the
+    /// missed periods: the drives see one command per period they lived,
+    /// each within what one period allows (a burst would put several
+    /// periods of motion into one drive cycle).
+    Wall,
+    /// A simulation: its time advances one period per
+    /// [`JointInterface::write`] and waits while the loop stalls. The loop
+    /// runs the missed periods once it is back (up to a bound), so that the
+    /// simulated robot and the controller live every period, in step with
+    /// the person's stream, which kept its wall time.
+    Steps,
+}
+
 /// A robot driven by joint position commands at the control period.
 pub trait JointInterface {
     /// The current state.
@@ -73,6 +91,11 @@ pub trait JointInterface {
     fn write(&mut self, q_cmd: &[f64; NQ]) -> Result<(), JointError>;
     /// A short name for reports.
     fn name(&self) -> &str;
+    /// How time passes for this robot; real hardware unless a simulation
+    /// says otherwise.
+    fn clock(&self) -> RobotClock {
+        RobotClock::Wall
+    }
 }
 
 /// Checks a command against the model's limits (every backend does).

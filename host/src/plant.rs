@@ -24,7 +24,7 @@
 //! TORO's force/torque sensors, so a difference between the plant's world
 //! and the controller's (the base is integrated differently, and on a turn
 //! the two headings drift apart) does not leak into the balance feedback.
-use crate::joint::{JointError, JointInterface, JointState, check_command};
+use crate::joint::{JointError, JointInterface, JointState, RobotClock, check_command};
 use nalgebra::{Matrix3, SVector, Vector3};
 use walkmimic_core::control::balance::{FootWrench, GRAVITY, multibody_zmp};
 use walkmimic_core::control::imitation::rotation_vector;
@@ -291,5 +291,9 @@ impl JointInterface for KinematicPlant {
 
     fn name(&self) -> &str {
         "kinematic"
+    }
+
+    fn clock(&self) -> RobotClock {
+        RobotClock::Steps
     }
 }

@@ -25,9 +25,13 @@
 //! of the support polygon on 90 % of the walking ticks) and its knee μ is
 //! within 10 % of `walkmimic sim` on the same stream (a run that falls
 //! short of it while the machine stalled is run again, up to three runs, see `walks`).
-//! Measured in two runs
-//! of each: ZMP within 2 cm on 94.9-99.4 % of the walking ticks (the left
-//! turn 94.9 and 97.4 %), knee μ 1.5-7.1 % above the simulation's.
+//! The kinematic robot is a simulation: the loop runs the periods a stall
+//! made it miss (`RunOptions::catch_up`), so a stalled machine no longer
+//! slows the robot's walk against the person's. Measured on this machine
+//! while it missed 1 355-3 066 deadlines per run of 9 000-15 000 ticks: ZMP
+//! within 2 cm on 99.5-99.9 % of the walking ticks, knee μ 1.4-4.4 % above
+//! the simulation's (before the catch-up, CI measured +12 to +40 % and
+//! 60-89 % within 2 cm on runs that missed a fifth of their deadlines).
 mod run_common;
 use run_common::*;
 use serde_json::Value;

@@ -8,7 +8,7 @@
 //! `walkmimic::lifecycle`).
 use super::inspect::BvhArgs;
 use crate::joint::JointInterface;
-use crate::lifecycle::runner::{Input, RunOptions, report_json, run as run_live};
+use crate::lifecycle::runner::{DEFAULT_CATCH_UP, Input, RunOptions, report_json, run as run_live};
 use crate::lifecycle::{LifecycleParams, StopReason, signals};
 use crate::mvn_net::{Receiver, ReceiverConfig};
 use crate::plant::{KinematicPlant, PlantNoise};
@@ -100,6 +100,11 @@ pub struct Args {
     /// the start pose).
     #[arg(long, value_name = "X", default_value_t = 0.5)]
     pub plant_start: f64,
+    /// Kinematic and MuJoCo robots: when the machine stalled the loop past
+    /// several deadlines, run up to this many of the missed periods at once
+    /// (0: skip them all, as the loop always does for hardware).
+    #[arg(long, value_name = "PERIODS", default_value_t = DEFAULT_CATCH_UP)]
+    pub catch_up: u64,
 }
 
 /// The joint interface of a run.
@@ -349,6 +354,7 @@ pub fn execute(
         log: a.log.clone(),
         stop: Some(stop),
         hold_after_stop: 0.2,
+        catch_up: a.catch_up,
         progress: true,
         phase_watch,
     };
@@ -436,10 +442,11 @@ pub fn execute(
 fn print_summary(j: &serde_json::Value) {
     let g = |p: &str| j.pointer(p).cloned().unwrap_or(serde_json::Value::Null);
     println!(
-        "{} ticks, {} overruns ({} deadlines missed); compute p50 {} µs, p99 {} µs, max {} µs; wake-up latency p99 {} µs, max {} µs",
+        "{} ticks, {} overruns ({} deadlines missed, {} of them run late); compute p50 {} µs, p99 {} µs, max {} µs; wake-up latency p99 {} µs, max {} µs",
         g("/ticks"),
         g("/overruns"),
         g("/missed_deadlines"),
+        g("/caught_up"),
         g("/compute_us/p50"),
         g("/compute_us/p99"),
         g("/compute_us/max"),

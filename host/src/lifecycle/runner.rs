@@ -10,14 +10,27 @@
 //! nothing allocates, locks or does I/O but the joint interface (the one
 //! exception is a joint fault, whose message the backend formats once, after
 //! which the run is stopping).
+//!
+//! Stalls: a wake-up after one or more deadlines passed (the virtual machines
+//! here stall for tens of milliseconds) runs the tick of its own deadline,
+//! then what is done with the missed periods depends on the robot's
+//! [`RobotClock`]. Hardware lived them holding its last command: they are
+//! skipped (counted), and the controller's time falls behind the person's
+//! by them. A simulated robot waited: up to [`RunOptions::catch_up`] of them
+//! are run at once, each a whole tick on its own deadline's time (measure,
+//! step, shape, write: the simulation advances one period each), so that
+//! the simulated robot, the controller and the person's stream stay on one
+//! clock; without that, a run on a machine that stalled a fifth of the time
+//! walked a fifth slower than the person (its knee μ 20-40 % above the
+//! simulation's of the same stream, seen in CI).
 use super::{
     HumanInput, LifecycleParams, Phase, PhaseTimes, StopReason, Supervisor, SupervisorCounts,
 };
-use crate::joint::{JointError, JointInterface};
+use crate::joint::{JointError, JointInterface, RobotClock};
 use crate::mvn_net::{HandoffReader, LiveSample, Receiver, ReceiverStats};
 use crate::recording::Recording;
 use crate::rt::{
-    CsvRecord, LogQueue, LogReport, Periodic, RtBuilder, RtConfig, RtError, TickStats,
+    CsvRecord, LogQueue, LogReport, Periodic, RtBuilder, RtConfig, RtError, TickStats, Wake,
     monotonic_ns, thread_cpu_ns,
 };
 use crate::safety::SafetyLimits;
@@ -69,6 +82,11 @@ pub struct RunOptions {
     pub stop: Option<&'static AtomicI32>,
     /// How long to keep holding once stopped (s).
     pub hold_after_stop: f64,
+    /// A simulated robot ([`RobotClock::Steps`]): at most this many of the
+    /// periods missed at one late wake-up are run at once ([`DEFAULT_CATCH_UP`]);
+    /// the rest are skipped, as for hardware, and the simulation falls
+    /// behind the person by them.
+    pub catch_up: u64,
     /// Print phase changes on stderr.
     pub progress: bool,
     /// The current phase ([`Phase::code`]) is stored here every tick (for
@@ -236,6 +254,10 @@ impl std::fmt::Display for RunError {
 
 impl std::error::Error for RunError {}
 
+/// [`RunOptions::catch_up`] by default: 100 periods, the default stale
+/// timeout at 1 kHz.
+pub const DEFAULT_CATCH_UP: u64 = 100;
+
 /// Log queue capacity (records): 8 s at 1 kHz.
 pub const LOG_QUEUE: usize = 8192;
 
@@ -392,6 +414,7 @@ pub fn run<J: JointInterface + Send>(
     };
     let hold_ticks = (opts.hold_after_stop / dt).ceil().max(1.0) as u64;
     let progress = opts.progress;
+    let catch_up = opts.catch_up;
     let duration = opts.duration;
     let stop_flag = opts.stop;
     let phase_watch = opts.phase_watch.clone();
@@ -442,9 +465,14 @@ pub fn run<J: JointInterface + Send>(
             let mut timer = Periodic::start(period_ns);
             let t0 = timer.next_deadline_ns();
             let knees = [ROBOT.legs[0].knee, ROBOT.legs[1].knee];
-            loop {
-                let wake = timer.wait();
+            // One tick of the deadline `wake` was for; true once the run
+            // has held its stop long enough.
+            let clock = robot.clock();
+            let mut tick = |wake: &Wake, late: bool| -> bool {
                 let cpu0 = thread_cpu_ns();
+                if late {
+                    stats_ref.caught_up += 1;
+                }
                 let t = (wake.deadline_ns - t0) as f64 * 1e-9;
                 // measurement
                 let (q_meas, zmp) = match robot.read() {
@@ -557,7 +585,7 @@ pub fn run<J: JointInterface + Send>(
                     last_phase = phase;
                 }
                 producer.push(TickLog {
-                    tick: timer.ticks(),
+                    tick: ((wake.deadline_ns - t0) / period_ns) as u64 + 1,
                     t,
                     phase: out.phase.code(),
                     latency_ns: wake.latency_ns,
@@ -581,12 +609,35 @@ pub fn run<J: JointInterface + Send>(
                 });
                 let end = monotonic_ns();
                 last_compute = end - wake.woke_ns;
-                stats_ref.record_with_cpu(&wake, end, thread_cpu_ns() - cpu0);
+                stats_ref.record_with_cpu(wake, end, thread_cpu_ns() - cpu0);
                 if phase == Phase::Stopped {
                     stopped_ticks += 1;
-                    if stopped_ticks >= hold_ticks {
+                }
+                stopped_ticks >= hold_ticks
+            };
+            let mut done = false;
+            while !done {
+                let wake = timer.wait();
+                done = tick(&wake, false);
+                // the periods a stall made the loop miss: a simulated robot
+                // lives them now, hardware lived them holding its command
+                let late = match clock {
+                    RobotClock::Steps => wake.missed.min(catch_up),
+                    RobotClock::Wall => 0,
+                };
+                for k in 1..=late as i64 {
+                    if done {
                         break;
                     }
+                    let deadline_ns = wake.deadline_ns + k * period_ns;
+                    let woke_ns = monotonic_ns();
+                    let wake = Wake {
+                        deadline_ns,
+                        woke_ns,
+                        latency_ns: woke_ns - deadline_ns,
+                        missed: 0,
+                    };
+                    done = tick(&wake, true);
                 }
             }
             LoopOut {
@@ -674,6 +725,7 @@ pub fn report_json(r: &RunReport, robot: &str, input: &str) -> serde_json::Value
         "ticks": r.stats.ticks,
         "overruns": r.stats.overruns,
         "missed_deadlines": r.stats.missed_deadlines,
+        "caught_up": r.stats.caught_up,
         "compute_overruns": r.stats.compute_overruns,
         "compute_us": {
             "p50": us(r.stats.compute.quantile_ns(0.5)),

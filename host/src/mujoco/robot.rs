@@ -29,7 +29,7 @@
 //! geom other than the two sole boxes touches the ground — which, with a
 //! pelvis lower than [`FALL_PELVIS_HEIGHT`], is a fall ([`Fall`]).
 use super::model::{Mjcf, ModelError, PhysicsParams};
-use crate::joint::{JointError, JointInterface, JointState, check_command};
+use crate::joint::{JointError, JointInterface, JointState, RobotClock, check_command};
 use mujoco_rs::prelude::*;
 use walkmimic_core::control::balance::{FootWrench, GRAVITY, zmp_from_wrenches};
 use walkmimic_core::kinematics::Pose;
@@ -735,5 +735,9 @@ impl JointInterface for MujocoRobot {
 
     fn name(&self) -> &str {
         "mujoco"
+    }
+
+    fn clock(&self) -> RobotClock {
+        RobotClock::Steps
     }
 }

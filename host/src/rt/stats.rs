@@ -195,6 +195,10 @@ pub struct TickStats {
     pub overruns: u64,
     /// Deadlines skipped after overruns or late wake-ups.
     pub missed_deadlines: u64,
+    /// Of them, the ones whose tick was run late, right after the late
+    /// wake-up (a simulated robot's, see `lifecycle::runner`); counted in
+    /// `ticks` too.
+    pub caught_up: u64,
     /// Ticks whose own compute time alone exceeded the period.
     pub compute_overruns: u64,
 }
@@ -210,6 +214,7 @@ impl TickStats {
             cpu: Histogram::new(100),
             overruns: 0,
             missed_deadlines: 0,
+            caught_up: 0,
             compute_overruns: 0,
         }
     }
@@ -257,6 +262,7 @@ impl TickStats {
             "ticks": self.ticks,
             "overruns": self.overruns,
             "missed_deadlines": self.missed_deadlines,
+            "caught_up": self.caught_up,
             "compute_overruns": self.compute_overruns,
             "latency": h(&self.latency),
             "compute": h(&self.compute),

@@ -4,8 +4,10 @@
 //! absolute deadlines `t_k = t_0 + k T` and sleeps with
 //! `clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, t_k)`, so errors never
 //! accumulate. A tick that wakes after its *next* deadline has passed is an
-//! *overrun*: the missed deadlines are skipped (counted, never replayed in a
-//! burst) and the schedule continues on the period grid.
+//! *overrun*: the schedule skips the missed deadlines (counted in
+//! [`Wake::missed`]) and continues on the period grid; whether their work is
+//! run late is the caller's choice (`lifecycle::runner` runs it for a
+//! simulated robot, never for hardware).
 
 /// Now, on `CLOCK_MONOTONIC` (ns).
 #[inline]

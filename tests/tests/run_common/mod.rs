@@ -376,11 +376,12 @@ pub fn zmp_within_2cm(j: &Value) -> f64 {
 }
 
 /// Share of a live run's ticks that missed their deadline beyond which the
-/// run no longer shows what the controller does live but what the machine
-/// did: a normal run here misses a few ticks in ten thousand; a run during
-/// which the virtual machine stalled (seen once in CI: 1 562 to 2 146
-/// missed of 13 000 to 20 000, and the knee μ 23-68 % off the simulation's)
-/// misses a tenth.
+/// run may show what the machine did rather than what the controller does
+/// live. The simulated robots live the missed periods late
+/// (`RunOptions::catch_up`), which keeps them on the person's clock; the
+/// share still marks a machine whose stalls also delay the sender's
+/// datagrams. A quiet run here misses a few ticks in ten thousand, a busy
+/// one a tenth to a fifth (seen in CI and here).
 pub const STALLED_SHARE: f64 = 0.02;
 
 /// `(missed deadlines, ticks)` of a run's JSON summary when more than
