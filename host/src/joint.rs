@@ -11,9 +11,9 @@ use walkmimic_core::robot::NQ;
 /// the commanded joint velocity (the difference of consecutive commands over
 /// the control period): MuJoCo's servos
 /// (`mujoco::PhysicsParams::velocity_feedforward`, where the reasons for
-/// 0.75 are) and the EtherCAT drives' velocity offset (0x60B1) by default,
+/// 0.85 are) and the EtherCAT drives' velocity offset (0x60B1) by default,
 /// so the robot is driven as it was simulated.
-pub const DEFAULT_VELOCITY_FEEDFORWARD: f64 = 0.75;
+pub const DEFAULT_VELOCITY_FEEDFORWARD: f64 = 0.85;
 
 /// What a robot reports each tick.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -21,7 +21,7 @@ use std::time::Duration;
 use walkmimic::ethercat::replay::{Capture, LAST_REPORT};
 use walkmimic::ethercat::{DriveConfig, EthercatConfig, EthercatRobot, Transport};
 use walkmimic::ethercat::{IN_LEN, OUT_LEN};
-use walkmimic::joint::{DEFAULT_VELOCITY_FEEDFORWARD, JointInterface};
+use walkmimic::joint::JointInterface;
 use walkmimic_core::cia402::{FaultPolicy, JointScaling, State};
 use walkmimic_core::robot::{MODEL, NQ};
 
@@ -30,6 +30,10 @@ const FIXTURE: &str = "fixtures/ethercat/kickcat-12-drives.pcap";
 const VENDOR: u32 = 0x0000_029c;
 const PRODUCT: u32 = 61_935_618;
 const COUNTS_PER_RAD: f64 = 10_000.0;
+/// The velocity feed-forward fraction the capture was recorded with (the
+/// default then, `DEFAULT_VELOCITY_FEEDFORWARD` was 0.75; the frames carry
+/// its velocity offsets).
+const CAPTURE_FEEDFORWARD: f64 = 0.75;
 
 fn config() -> EthercatConfig {
     let mut drives = [DriveConfig {
@@ -49,7 +53,7 @@ fn config() -> EthercatConfig {
         period: PERIOD,
         dc: true,
         faults: FaultPolicy::DEFAULT,
-        velocity_feedforward: DEFAULT_VELOCITY_FEEDFORWARD,
+        velocity_feedforward: CAPTURE_FEEDFORWARD,
         enable_cycles: 3000,
         // the emulator on a virtual machine answers within ~100 ms at worst
         pdu_timeout: Duration::from_secs(1),
@@ -271,7 +275,7 @@ fn the_drives_get_a_velocity_offset_of_the_commanded_velocity() {
         i32::from_le_bytes([b[0], b[1], b[2], b[3]])
     };
     // the ramp's velocity in counts/s, times the feed-forward fraction
-    let expected = (DEFAULT_VELOCITY_FEEDFORWARD * ramp_speed() * COUNTS_PER_RAD).round() as i32;
+    let expected = (CAPTURE_FEEDFORWARD * ramp_speed() * COUNTS_PER_RAD).round() as i32;
     for j in 0..NQ {
         let mut moving = 0;
         for w in outputs.windows(2) {

@@ -289,7 +289,7 @@ fn slip_is_measured_at_the_contacts() {
 #[test]
 fn the_servo_velocity_feedforward_is_a_fraction() {
     use walkmimic::mujoco::model::{ModelError, PhysicsParams};
-    assert_eq!(PhysicsParams::default().velocity_feedforward, 0.75);
+    assert_eq!(PhysicsParams::default().velocity_feedforward, 0.85);
     for f in [0.0, 0.5, 1.0] {
         let p = PhysicsParams {
             velocity_feedforward: f,

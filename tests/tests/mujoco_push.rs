@@ -54,7 +54,7 @@ const PUSH_DURATION: f64 = 0.1;
 const PUSH_START: f64 = 4.0;
 
 #[test]
-#[ignore = "not met yet: with the feedback (and the foot stabiliser it feeds) the imitation falls at 5.60 s (6.89 s without), the conventional controller at 5.67 s (it recovers without); with it they survive 26.0 / 30.3 N s, without 35.8 / 36.8, and the capture-point bound of an ankle strategy is 37.2 / 39.1 N s (see the module docs): passing needs a hip strategy or a step"]
+#[ignore = "not met yet: with the feedback (and the foot stabiliser it feeds) the imitation falls at 5.59 s (6.89 s without), the conventional controller at 5.66 s (it recovers without); with it they survived 26.0 / 30.3 N s, without 35.8 / 36.8 (servo feed-forward 0.75), and the capture-point bound of an ankle strategy is 37.2 / 39.1 N s (see the module docs): passing needs a hip strategy or a step"]
 fn a_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
     let rec = standing_recording(7.0).expect("standing recording");
     let push = Push {

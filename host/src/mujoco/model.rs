@@ -105,13 +105,20 @@ impl Default for PhysicsParams {
     /// * contact solref (0.005 s, 1): stiffer than MuJoCo's default 0.02 s
     ///   (≥ 2 time steps as MuJoCo advises), so the 75 kg robot sinks about
     ///   a millimetre;
-    /// * velocity feed-forward 0.75. Single runs of the 14 walks (seven
+    /// * velocity feed-forward 0.85. Single runs of the 14 walks (seven
     ///   inputs, both controllers) are a poor guide: with `K_c` moved by
     ///   0.2 % a different walk falls. Over 98 runs (the 14 with `K_c`
     ///   scaled by 0.99 to 1.01, before `lift_off_wait`) 0 / 0.4 / 0.6 /
-    ///   0.75 stood 78 / 87 / 89 / 91; the feed-forward also takes the
-    ///   25 ms servo lag out of the knees (the imitation's measured knee
-    ///   mu within 10-18 % of the kinematic plant's instead of 22-31 %).
+    ///   0.75 stood 78 / 87 / 89 / 91. With today's controller every run
+    ///   of 0.75, 0.85 and 1.0 stands (182 runs with `K_c` scaled by 0.99
+    ///   to 1.01; 108 recordings joined at 0.2 to 1.2 s for 0.85 and 1.0),
+    ///   and the sensor ZMP left the support polygon on 112 527 / 105 104 /
+    ///   108 634 ticks of the 182 (the 14 defaults: 9 186 / 7 805 / 8 385).
+    ///   The feed-forward takes the 25 ms servo lag out of the knees,
+    ///   `(1 − f)` of it remaining: the imitation's measured knee μ came
+    ///   out 2.8-25.7 / 2.3-18.1 / 0.7-12.9 % above the kinematic plant's
+    ///   (dataset-2 walks 1 and 2 the highest; at most 25 % is asked).
+    ///   0.85 keeps the sensor ZMP inside best with the knees well within.
     fn default() -> Self {
         let g = |effort: f64| ServoGains {
             kp: effort / 0.01,
