@@ -53,7 +53,7 @@ fn e2e(name: &str) -> (Vec<String>, Option<(u64, u64)>) {
     let mu = j["knee_mu"].as_f64().unwrap_or(f64::NAN);
     let within = zmp_within_2cm(j);
     println!(
-        "{name} (MuJoCo): run steps {steps} (person {strikes} strikes, sim {}), fall {} (sim {}), knee mu run {mu:.4} sim {sim_mu:.4}, ZMP within 2 cm {:.1} %, shaper clamped {} ticks, missed deadlines {}, cpu p99 {} us",
+        "{name} (MuJoCo): run steps {steps} (person {strikes} strikes, sim {}), fall {} (sim {}), knee mu run {mu:.4} sim {sim_mu:.4}, ZMP within 2 cm {:.1} %, shaper clamped {} ticks, missed deadlines {} (run late {}), cpu p99 {} us",
         sim.result.steps[0] + sim.result.steps[1],
         j["mujoco"]["fall"],
         sim.metrics
@@ -66,6 +66,7 @@ fn e2e(name: &str) -> (Vec<String>, Option<(u64, u64)>) {
         100.0 * within,
         j["shaper"]["shaped_ticks"],
         j["missed_deadlines"],
+        j["caught_up"],
         j["cpu_us"]["p99"],
     );
     // what the real-time host guarantees, whatever the physics does

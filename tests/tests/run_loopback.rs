@@ -63,7 +63,7 @@ fn e2e(name: &str) -> E2e {
     };
     let r = &out.run;
     println!(
-        "{}: run steps {}+{} (person {} strikes, sim {}), knee mu run {:.4} sim {:.4}, ZMP within 2 cm run {}/{} sim {:.3}, missed deadlines {}, shaper clamped {} ticks, max deviation {:.3} rad, cpu p99 {} us max {} us",
+        "{}: run steps {}+{} (person {} strikes, sim {}), knee mu run {:.4} sim {:.4}, ZMP within 2 cm run {}/{} sim {:.3}, missed deadlines {} (run late {}), shaper clamped {} ticks, max deviation {:.3} rad, cpu p99 {} us max {} us",
         out.name,
         r["steps"]["right"],
         r["steps"]["left"],
@@ -75,6 +75,7 @@ fn e2e(name: &str) -> E2e {
         r["zmp_ticks"],
         out.sim_zmp_within,
         r["missed_deadlines"],
+        r["caught_up"],
         r["shaper"]["shaped_ticks"],
         r["shaper"]["max_deviation_rad"]
             .as_f64()

@@ -276,12 +276,12 @@ pub struct TrackerParams {
     pub imitation_swing: SwingPath,
     /// Peak height (m, default 0.04) of the planned swing (the
     /// conventional controller's, and the imitation's with
-    /// [`SwingPath::Planned`]): [`swing_bump`](foot::swing_bump) over the single
+    /// [`SwingPath::Planned`]): [`swing_bump`] over the single
     /// support, with zero vertical speed and acceleration at lift-off.
     pub planned_swing_height: f64,
     /// Share of the single support (in `(0, 0.5]`, default 0.1) over which
     /// the planned swing foot speeds up towards its footprint, and
-    /// again slows down ([`ramped_blend`](foot::ramped_blend)). The
+    /// again slows down ([`ramped_blend`]). The
     /// conventional walker's swing is a rest-to-rest trajectory from the
     /// foot's stance to its footprint, as ZMP walking plans it, not the
     /// person's foot path: taken over from the person's path (which

@@ -105,15 +105,15 @@ use walkmimic_core::model::Side;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GaitParams {
     /// Step length (m): distance along the path between successive
-    /// footprints. Default 0.35 ([P]: "around 35cm").
+    /// footprints. Default 0.35 (\[P\]: "around 35cm").
     pub step_length: f64,
-    /// Cadence (steps per minute). Default 75 ([P]: 0.8 s per step).
+    /// Cadence (steps per minute). Default 75 (\[P\]: 0.8 s per step).
     pub cadence: f64,
     /// Length of the recording (s). Default 12.
     pub duration: f64,
     /// Turn rate while walking (deg/s, positive to the left). Default 0.
     pub turn_rate: f64,
-    /// Body height (m). Default 1.8 ([P]'s subject).
+    /// Body height (m). Default 1.8 (\[P\]'s subject).
     pub height: f64,
     /// Sample rate (Hz). Default 100.
     pub rate_hz: f64,

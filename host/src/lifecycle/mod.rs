@@ -23,7 +23,7 @@
 //!   imitation begins.
 //! - **Imitating**: the human sample and the measurement go to
 //!   [`Controller::step`]; its command goes through the
-//!   [`CommandShaper`](crate::safety::CommandShaper).
+//!   [`CommandShaper`].
 //! - **Stopping**: every joint decelerates at its acceleration limit
 //!   (through the same shaper), then **Stopped** holds the last command.
 //!
