@@ -468,11 +468,8 @@ pub fn run<J: JointInterface + Send>(
             // One tick of the deadline `wake` was for; true once the run
             // has held its stop long enough.
             let clock = robot.clock();
-            let mut tick = |wake: &Wake, late: bool| -> bool {
+            let mut tick = |wake: &Wake| -> bool {
                 let cpu0 = thread_cpu_ns();
-                if late {
-                    stats_ref.caught_up += 1;
-                }
                 let t = (wake.deadline_ns - t0) as f64 * 1e-9;
                 // measurement
                 let (q_meas, zmp) = match robot.read() {
@@ -616,9 +613,10 @@ pub fn run<J: JointInterface + Send>(
                 stopped_ticks >= hold_ticks
             };
             let mut done = false;
+            let mut caught_up = 0;
             while !done {
                 let wake = timer.wait();
-                done = tick(&wake, false);
+                done = tick(&wake);
                 // the periods a stall made the loop miss: a simulated robot
                 // lives them now, hardware lived them holding its command
                 let late = match clock {
@@ -637,9 +635,11 @@ pub fn run<J: JointInterface + Send>(
                         latency_ns: woke_ns - deadline_ns,
                         missed: 0,
                     };
-                    done = tick(&wake, true);
+                    done = tick(&wake);
+                    caught_up += 1;
                 }
             }
+            stats_ref.caught_up = caught_up;
             LoopOut {
                 reason_fault: fault,
                 metrics,
