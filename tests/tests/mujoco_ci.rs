@@ -149,11 +149,7 @@ fn a_short_walk_on_mujoco_through_the_joint_interface() {
 #[test]
 fn a_hard_shove_is_a_fall() {
     let rec = standing_recording(5.0).expect("standing recording");
-    let push = Push {
-        start: 3.0,
-        duration: 0.1,
-        force: [0.0, 1500.0, 0.0],
-    };
+    let push = Push::shove(3.0, 0.1, [0.0, 1500.0, 0.0]);
     let run = mujoco(
         &rec,
         Mode::Conventional,
@@ -189,11 +185,7 @@ fn run_options_out_of_range_are_refused_by_name() {
     use walkmimic::mujoco::run::simulate_mujoco;
     use walkmimic::sim::SimError;
     let rec = standing_recording(1.0).expect("standing recording");
-    let push = Push {
-        start: 0.5,
-        duration: 0.1,
-        force: [0.0, f64::NAN, 0.0],
-    };
+    let push = Push::shove(0.5, 0.1, [0.0, f64::NAN, 0.0]);
     let cases = [
         (
             PhysicsOptions {
@@ -248,11 +240,7 @@ fn slip_is_measured_at_the_contacts() {
     // feet less than a fifth of that (MuJoCo's soft contacts creep a
     // little).
     let rec = standing_recording(4.0).expect("standing recording");
-    let push = Push {
-        start: 2.0,
-        duration: 0.3,
-        force: [0.0, 100.0, 0.0],
-    };
+    let push = Push::shove(2.0, 0.3, [0.0, 100.0, 0.0]);
     let run_on = |sliding: f64| {
         let mut physics = PhysicsOptions {
             push: Some(push),

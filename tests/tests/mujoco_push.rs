@@ -1,41 +1,62 @@
 //! The balance feedback earns its place: a lateral push on the pelvis while
-//! TORO stands (both controllers) is recovered with the feedback (\[P\]
-//! eq. 15 fed by the foot F/T sensors) and not without it (the controller
-//! gets no measured ZMP). Both runs also report the ZMP error.
+//! TORO stands (both controllers) is recovered with the feedback and not
+//! without it (the controller gets no measured ZMP: no \[P\] eq. 15 ZMP
+//! term, no lean, no foot stabiliser). Every run also reports the ZMP
+//! error. Pushes act on the pelvis body (trunk and arms welded to it) at
+//! its centre of mass, to the left (+y).
 //!
-//! The push: [`PUSH_FORCE`] N to the left (+y) for [`PUSH_DURATION`] s,
-//! an impulse of 36 N s, applied to the pelvis body (trunk and arms welded
-//! to it) at its centre of mass, 4 s into the run (2.4 s after the
-//! controller took over from its initial hold). It is just above the
-//! largest lateral impulse TORO survives on MuJoCo without the feedback
-//! (35.8 N s with the default physics): a feedback that helps at all must
-//! turn it into a recovery.
+//! # A steady push (someone leaning on the robot): recovered
+//! [`STEADY_FORCE`] N, rising over [`STEADY_RAMP`] s from 4 s into the
+//! run, held, and falling again over the last [`STEADY_RAMP`] s of
+//! [`STEADY_DURATION`] s (an impulse of 600 N s). A steady force moves
+//! the ZMP by `F h / (M g)` with the COM at rest; with the feedback the
+//! controller estimates that shift from the foot sensors and leans into
+//! it (the COM reference moves by up to 8 cm, `balance`'s module docs,
+//! "External forces"), and its foot stabiliser is ten times stiffer while
+//! the robot stands, so the feet do not yield to the steady torque.
+//! Measured (2026-12-22, the largest force stood, by bisection to 5 N):
 //!
-//! How much room that leaves: standing on stiff position servos, TORO
-//! already takes nearly what any ankle strategy can. A push that gives the
-//! COM a lateral velocity `v` is survivable with the feet where they are
-//! only while the capture point `y + v/ω` (`ω = √(g/z)`, the linear
-//! inverted pendulum) stays on the sole, so the impulse is bounded by
-//! `M ω d`, `d` the distance from the COM to the far edge of the sole the
-//! push drives it toward (0.16 m): 37.2 N s for the imitation (which
-//! stands with its COM 1.02 m high), 39.1 N s for the conventional
-//! controller (0.92 m).
+//! | controller | no feedback | feedback |
+//! |---|---|---|
+//! | imitation | 85 N | 110 N |
+//! | conventional | 85 N | 120 N |
+//!
+//! Before the lean and the standing stiffening (a 2 s push without ramps)
+//! the feedback made it far worse: 18.8 / 25.0 N with it, 81.2 / 81.2 N
+//! without, the stabiliser's ankle damping turning the feet with the
+//! torque, and eq. 15 moving the COM with the force.
+//!
+//! # A shove: not recovered (ignored test)
+//! [`PUSH_FORCE`] N for [`PUSH_DURATION`] s, an impulse of 36 N s, 4 s
+//! into the run (2.4 s after the controller took over from its initial
+//! hold): just above the largest lateral impulse TORO survives without
+//! the feedback (35.8 N s with the default physics).
+//!
+//! Standing on stiff position servos, TORO already takes nearly what any
+//! ankle strategy can. A push that gives the COM a lateral velocity `v`
+//! is survivable with the feet where they are only while the capture
+//! point `y + v/ω` (`ω = √(g/z)`, the linear inverted pendulum) stays on
+//! the sole, so the impulse is bounded by `M ω d`, `d` the distance from
+//! the COM to the far edge of the sole the push drives it toward
+//! (0.16 m): 37.2 N s for the imitation (which stands with its COM 1.02 m
+//! high), 39.1 N s for the conventional controller (0.92 m).
 //! `without_feedback_toro_takes_pushes_up_to_the_capture_point_bound`
 //! holds TORO to it: without the feedback it survives 35.8 and 36.8 N s
-//! (96 and 94 % of the bound). Measured (2026-12-21, the push of this
-//! file, the largest survived impulse by bisection to 0.2 N s):
+//! (96 and 94 % of the bound). Measured (the largest survived impulse by
+//! bisection; 2026-12-21 to 0.2 N s, servo feed-forward 0.75; the last
+//! column 2026-12-22 to 0.7 N s):
 //!
-//! | controller | no feedback | feedback + stabiliser | feedback, no stabiliser |
-//! |---|---|---|---|
-//! | imitation | 35.8 N s | 26.0 N s | 35.6 N s |
-//! | conventional | 36.8 N s | 30.3 N s | 36.8 N s |
+//! | controller | no feedback | feedback + stabiliser | feedback, no stabiliser | feedback now (lean, stiffened) |
+//! |---|---|---|---|---|
+//! | imitation | 35.8 N s | 26.0 N s | 35.6 N s | 28.1 N s |
+//! | conventional | 36.8 N s | 30.3 N s | 36.8 N s | 27.5 N s |
 //!
-//! The feedback alone changes nothing; the foot stabiliser it feeds yields
-//! (imitation with `D_z` 20 000: 34.3 N s; `dz_max` 5 mm: 33.0; DCM gain 4,
-//! 8, 16: 31.1, 33.2, 33.8). A recovery the feet cannot give needs the
-//! trunk (a hip strategy: its angular momentum moves the centroidal moment
-//! pivot beyond the sole, which the 1.5° body-tilt bound and the ZMP rows
-//! forbid) or a step.
+//! The feedback cannot add to a shove what the feet cannot give; the foot
+//! stabiliser it feeds yields (imitation with `D_z` 20 000: 34.3 N s;
+//! `dz_max` 5 mm: 33.0; DCM gain 4, 8, 16: 31.1, 33.2, 33.8). A recovery
+//! needs the trunk (a hip strategy: its angular momentum moves the
+//! centroidal moment pivot beyond the sole, which the 1.5° body-tilt
+//! bound and the ZMP rows forbid) or a step.
 //!
 //! Run with `cargo test -p walkmimic-tests --features mujoco --test mujoco_push`
 //! after `bash host/mujoco-setup.sh`.
@@ -53,14 +74,25 @@ const PUSH_DURATION: f64 = 0.1;
 /// When it starts (s).
 const PUSH_START: f64 = 4.0;
 
+/// The steady push: its force at full strength (N, to the left).
+const STEADY_FORCE: f64 = 100.0;
+/// Its whole duration (s).
+const STEADY_DURATION: f64 = 8.0;
+/// Its rise and fall (s).
+const STEADY_RAMP: f64 = 2.0;
+/// When it starts (s).
+const STEADY_START: f64 = 4.0;
+
 #[test]
-#[ignore = "not met yet: with the feedback (and the foot stabiliser it feeds) the imitation falls at 5.59 s (6.89 s without), the conventional controller at 5.66 s (it recovers without); with it they survived 26.0 / 30.3 N s, without 35.8 / 36.8 (servo feed-forward 0.75), and the capture-point bound of an ankle strategy is 37.2 / 39.1 N s (see the module docs): passing needs a hip strategy or a step"]
-fn a_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
-    let rec = standing_recording(7.0).expect("standing recording");
+fn a_steady_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
+    // someone leaning on TORO: the push of the module docs' second table,
+    // a third beyond what the robot takes without the feedback
+    let rec = standing_recording(STEADY_START + STEADY_DURATION + 4.0).expect("standing recording");
     let push = Push {
-        start: PUSH_START,
-        duration: PUSH_DURATION,
-        force: [0.0, PUSH_FORCE, 0.0],
+        start: STEADY_START,
+        duration: STEADY_DURATION,
+        force: [0.0, STEADY_FORCE, 0.0],
+        ramp: STEADY_RAMP,
     };
     let mut failures = Vec::new();
     for mode in MODES {
@@ -71,16 +103,50 @@ fn a_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
         let with = mujoco(&rec, mode, on);
         on.zmp_feedback = false;
         let without = mujoco(&rec, mode, on);
+        for (what, run) in [("with", &with), ("without", &without)] {
+            eprintln!(
+                "{} steady push {STEADY_FORCE} N ({:.0} N s), {what} feedback: {}",
+                name(mode),
+                push.impulse()[1],
+                summary(run)
+            );
+        }
+        if let Some(f) = &with.metrics.fall {
+            failures.push(format!(
+                "{}: with the balance feedback TORO fell at {:.3} s ({})",
+                name(mode),
+                f.time,
+                f.reason
+            ));
+        }
+        if without.metrics.fall.is_none() {
+            failures.push(format!(
+                "{}: without the balance feedback TORO stood the push too",
+                name(mode)
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+#[ignore = "not met: a shove beyond what the ankles take without the feedback (36 N s in 0.1 s) needs a hip strategy or a step; with the feedback TORO takes 28.1 / 27.5 N s (imitation / conventional), without it 35.8 / 36.8 N s, the capture-point bound is 37.2 / 39.1 N s (see the module docs)"]
+fn a_lateral_shove_is_recovered_with_balance_feedback_and_not_without() {
+    let rec = standing_recording(7.0).expect("standing recording");
+    let push = Push::shove(PUSH_START, PUSH_DURATION, [0.0, PUSH_FORCE, 0.0]);
+    let mut failures = Vec::new();
+    for mode in MODES {
+        let mut on = PhysicsOptions {
+            push: Some(push),
+            ..PhysicsOptions::default()
+        };
+        let with = mujoco(&rec, mode, on);
+        on.zmp_feedback = false;
+        let without = mujoco(&rec, mode, on);
+        eprintln!("{} shove, with feedback: {}", name(mode), summary(&with));
         eprintln!(
-            "{} push {:.1} N s, with feedback: {}",
+            "{} shove, without feedback: {}",
             name(mode),
-            push.impulse()[1],
-            summary(&with)
-        );
-        eprintln!(
-            "{} push {:.1} N s, without feedback: {}",
-            name(mode),
-            push.impulse()[1],
             summary(&without)
         );
         if let Some(f) = &with.metrics.fall {
@@ -126,11 +192,11 @@ fn without_feedback_toro_takes_pushes_up_to_the_capture_point_bound() {
         let d = at.sole[1][1] + ROBOT.legs[1].sole.y_max - at.com[1];
         let bound = mass * omega * d;
         let push = |impulse: f64| PhysicsOptions {
-            push: Some(Push {
-                start: PUSH_START,
-                duration: PUSH_DURATION,
-                force: [0.0, impulse / PUSH_DURATION, 0.0],
-            }),
+            push: Some(Push::shove(
+                PUSH_START,
+                PUSH_DURATION,
+                [0.0, impulse / PUSH_DURATION, 0.0],
+            )),
             ..open
         };
         let below = mujoco(&rec, mode, push(0.9 * bound));
@@ -169,11 +235,7 @@ fn balance_feedback_reduces_the_zmp_error_of_a_small_push() {
     // a push both runs survive: the feedback must bring the ZMP closer to
     // the reference
     let rec = standing_recording(7.0).expect("standing recording");
-    let push = Push {
-        start: PUSH_START,
-        duration: PUSH_DURATION,
-        force: [0.0, 150.0, 0.0],
-    };
+    let push = Push::shove(PUSH_START, PUSH_DURATION, [0.0, 150.0, 0.0]);
     for mode in MODES {
         let mut o = PhysicsOptions {
             push: Some(push),

@@ -76,11 +76,39 @@
 //! standing, `p_d = c_d`) `K_p e_p = K_c e_c` with `e_p = e_c − s`, so
 //! `e_c = −K_p s / (K_c − K_p)`: the COM settles `K_p / (K_c − K_p)` of
 //! the shift further *with* the force (a quarter with the imitation
-//! gains), where leaning into it would bring the ZMP back. Eq. 15 is
-//! therefore not what keeps a pushed robot up. On MuJoCo (imitation,
-//! standing, a 1 s push on the pelvis) TORO stands 80 N and falls at 100 N
-//! with and without the ZMP feedback alike; with the foot stabiliser on as
-//! well it falls already at 40 N.
+//! gains), where leaning into it would bring the ZMP back. Eq. 15 alone
+//! is therefore not what keeps a pushed robot up.
+//!
+//! So the controller also *leans*. [`Balance::observe`] estimates the
+//! shift as the measured ZMP's offset from the measured COM beyond the
+//! one the pattern asks for, low-passed with `T_s`:
+//! `T_s ŝ̇ = (p_r − c_r) − (p_d − c_d) − ŝ`, and the COM reference moves
+//! by the lean `δ = −ŝ` (clamped to the lean limit). At rest under the
+//! force the loop settles at `c_r = c_d − s`, `p_r = p_d`: both errors
+//! vanish. The estimate runs only while the robot stands (both feet in
+//! contact and the reference COM at rest, the controller's
+//! `STANDING_COM_SPEED`); walking, the offset also carries the swing
+//! leg's momentum the pattern does not model, and the estimate decays
+//! with `T_s` (on the kinematic plant a lean while walking turned steady
+//! margins of 1-13 mm into single-tick excursions of metres on the two
+//! turns and the C3D walk). With the COM following `u` the loop with `ŝ`
+//! and the ZMP filter is of third order:
+//! `c₃ λ³ + c₂ λ² + c₁ λ + K` with `c₃ = (T_f + a) T_s − b T_f`,
+//! `c₂ = T_f + a + (1 + K_c T_f) T_s − b`, `c₁ = 1 + K_c T_f + K T_s`,
+//! `a = K_p / ω²`, `b = K_c / ω²` and `K = K_c − K_p`; stable (Routh)
+//! when every coefficient is positive and `c₂ c₁ > c₃ K`
+//! ([`BalanceGains::lean_stable`]): `T_s > 0.28 s` for the imitation
+//! gains at 1.0 m, `0.37 s` for the conventional ones at 0.92 m
+//! ([`BalanceGains::lean_time_minimum`]).
+//! The default `T_s = 2 s`, lean limit 8 cm. On MuJoCo, standing, with
+//! the foot stabiliser stiffened while the robot stands (a push on the
+//! pelvis rising over 2 s, held 4 s, falling over 2 s; `mujoco_push`)
+//! TORO takes 110 N (imitation) and 120 N (conventional) with the
+//! feedback and 85 N without it. `T_s = 1 s` took about as much
+//! (108.8 / 120 N for a 1-2-1 s push) but after a 15 N s shove the
+//! conventional controller rocked from foot to foot and fell 4.5 s later;
+//! with the lean but the stabiliser as soft as walking TORO fell at 30 /
+//! 37.5 N, the feet yielding to the steady torque.
 //!
 //! # Defaults
 //! * Conventional ([`BalanceGains::CONVENTIONAL`], also `Default`):
@@ -115,6 +143,11 @@ pub struct BalanceGains {
     pub error_limit: f64,
     /// Time constant `T_f` of the ZMP error filter (s, default 0.05).
     pub zmp_filter: f64,
+    /// Time constant `T_s` of the lean's force estimate (s, default 2; 0:
+    /// no lean). See "External forces" in the module docs.
+    pub lean_time: f64,
+    /// Largest lean `|δ|` per axis (m, default 0.08).
+    pub lean_limit: f64,
 }
 
 impl Default for BalanceGains {
@@ -130,6 +163,8 @@ impl BalanceGains {
         k_c: 6.0,
         error_limit: 0.05,
         zmp_filter: 0.05,
+        lean_time: 2.0,
+        lean_limit: 0.08,
     };
     /// The imitation controller's gains (see the module docs).
     pub const IMITATION: Self = BalanceGains {
@@ -137,6 +172,8 @@ impl BalanceGains {
         k_c: 6.0,
         error_limit: 0.05,
         zmp_filter: 0.1,
+        lean_time: 2.0,
+        lean_limit: 0.08,
     };
 }
 
@@ -161,6 +198,16 @@ pub enum BalanceError {
     ComHeight(f64),
     /// The error limit must be positive and finite.
     ErrorLimit(f64),
+    /// The lean's time constant must exceed the stability bound (see the
+    /// module docs), and its limit be finite and not negative.
+    Lean {
+        /// `T_s`.
+        t_s: f64,
+        /// The smallest stable `T_s`.
+        minimum: f64,
+        /// The limit.
+        limit: f64,
+    },
     /// The ZMP filter must be slower than `K_p / ω²`.
     ZmpFilter {
         /// `T_f`.
@@ -187,6 +234,14 @@ impl core::fmt::Display for BalanceError {
             }
             BalanceError::ComHeight(z) => write!(f, "COM height {z} must be positive"),
             BalanceError::ErrorLimit(l) => write!(f, "balance error limit {l} must be positive"),
+            BalanceError::Lean {
+                t_s,
+                minimum,
+                limit,
+            } => write!(
+                f,
+                "lean time constant {t_s} s must be 0 or exceed {minimum:.3} s, and its limit {limit} m finite and not negative"
+            ),
             BalanceError::ZmpFilter { t_f, minimum } => write!(
                 f,
                 "ZMP filter time constant {t_f} s must exceed K_p/ω² = {minimum:.4} s"
@@ -214,7 +269,53 @@ impl BalanceGains {
                 omega,
             });
         }
+        let t_s = self.lean_time;
+        let minimum = self.lean_time_minimum(com_height);
+        if !(t_s == 0.0 || t_s.is_finite() && self.lean_stable(t_s, com_height))
+            || !(self.lean_limit >= 0.0 && self.lean_limit.is_finite())
+        {
+            return Err(BalanceError::Lean {
+                t_s,
+                minimum,
+                limit: self.lean_limit,
+            });
+        }
         Ok(())
+    }
+
+    /// Whether the loop with the lean (see the module docs) is stable for
+    /// `T_s = t_s` at `com_height`: Routh's conditions on its cubic.
+    pub fn lean_stable(&self, t_s: f64, com_height: f64) -> bool {
+        let w2 = GRAVITY / com_height;
+        let (a, b, k, t_f) = (
+            self.k_p / w2,
+            self.k_c / w2,
+            self.k_c - self.k_p,
+            self.zmp_filter,
+        );
+        let c3 = (t_f + a) * t_s - b * t_f;
+        let c2 = (t_f + a) + (1.0 + self.k_c * t_f) * t_s - b;
+        let c1 = 1.0 + self.k_c * t_f + k * t_s;
+        c3 > 0.0 && c2 > 0.0 && c1 > 0.0 && k > 0.0 && c2 * c1 > c3 * k
+    }
+
+    /// The smallest stable lean time constant `T_s` at `com_height`
+    /// ([`BalanceGains::lean_stable`] holds above it; bisection to 1 ms
+    /// over 0-10 s, 10 s when none is stable there).
+    pub fn lean_time_minimum(&self, com_height: f64) -> f64 {
+        let (mut lo, mut hi) = (0.0, 10.0);
+        if !self.lean_stable(hi, com_height) {
+            return hi;
+        }
+        while hi - lo > 1e-3 {
+            let mid = 0.5 * (lo + hi);
+            if self.lean_stable(mid, com_height) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        hi
     }
 
     /// The closed-loop error poles `(re, im)` of the LIPM loop with the ZMP
@@ -244,6 +345,8 @@ pub struct Balance {
     e_p: [f64; 2],
     /// The last clamped ZMP error (NaN: none yet).
     raw_prev: [f64; 2],
+    /// The estimated ZMP shift of an external force, `ŝ`.
+    shift: [f64; 2],
 }
 
 impl Balance {
@@ -253,7 +356,50 @@ impl Balance {
             gains,
             e_p: [0.0; 2],
             raw_prev: [f64::NAN; 2],
+            shift: [0.0; 2],
         }
+    }
+
+    /// The lean `δ = −ŝ`, clamped to the lean limit: the offset of the
+    /// COM reference that brings the ZMP of a robot under a steady
+    /// external force back to the reference (see the module docs).
+    pub fn lean(&self) -> [f64; 2] {
+        let lim = self.gains.lean_limit;
+        self.shift.map(|s| (-s).clamp(-lim, lim))
+    }
+
+    /// One tick of length `dt` of the force estimate `ŝ`, before
+    /// [`Balance::command`]: the measured ZMP's offset from the measured
+    /// COM beyond the one the pattern asks for, `(p_r − c_r) − (p_d −
+    /// c_d)` (each axis clamped to twice the lean limit), low-passed with
+    /// `T_s`. Without a measured ZMP (`p_r` `None`) the estimate decays
+    /// with `T_s`. `c_d` is the COM reference without the lean. Returns
+    /// [`Balance::lean`].
+    pub fn observe(
+        &mut self,
+        dt: f64,
+        p_d: [f64; 2],
+        p_r: Option<[f64; 2]>,
+        c_d: [f64; 2],
+        c_r: [f64; 2],
+    ) -> [f64; 2] {
+        let t_s = self.gains.lean_time;
+        if t_s.is_nan() || t_s <= 0.0 {
+            self.shift = [0.0; 2];
+            return [0.0; 2];
+        }
+        let a = (dt / t_s).clamp(0.0, 1.0);
+        let lim = 2.0 * self.gains.lean_limit;
+        for k in 0..2 {
+            let z = match p_r {
+                Some(p) => ((p[k] - c_r[k]) - (p_d[k] - c_d[k])).clamp(-lim, lim),
+                None => 0.0,
+            };
+            if z.is_finite() {
+                self.shift[k] += a * (z - self.shift[k]);
+            }
+        }
+        self.lean()
     }
 
     /// The filtered ZMP error.
@@ -578,6 +724,99 @@ mod tests {
             );
             assert!(c.abs() < 1e-6, "{gains:?}: the COM settled at {c}");
         }
+    }
+
+    #[test]
+    fn leaning_brings_the_zmp_of_a_steadily_pushed_robot_back() {
+        // the loop of the module docs with the lean: the COM follows `u`,
+        // the ZMP is the COM's plus the force's shift `s` less the COM
+        // acceleration over ω²; the robot leans `s` into the force, up to
+        // the limit
+        for (gains, c_z) in [
+            (BalanceGains::CONVENTIONAL, 0.92),
+            (BalanceGains::IMITATION, 1.0),
+        ] {
+            assert!(gains.lean_time > gains.lean_time_minimum(c_z));
+            for s in [0.03, -0.05, 0.12] {
+                let (dt, w2) = (0.001, GRAVITY / c_z);
+                let mut b = Balance::new(gains);
+                let (mut c, mut u_prev) = ([0.0; 2], [0.0; 2]);
+                let mut p = [0.0; 2];
+                for _ in 0..30_000 {
+                    let lean = b.observe(dt, [0.0; 2], Some(p), [0.0; 2], c);
+                    let u = b.command(dt, [0.0; 2], [0.0; 2], p, lean, c);
+                    for k in 0..2 {
+                        let shift = if k == 1 { s } else { 0.0 };
+                        p[k] = c[k] + shift - (u[k] - u_prev[k]) / dt / w2;
+                        c[k] += u[k] * dt;
+                    }
+                    u_prev = u;
+                }
+                let lean = s.clamp(-gains.lean_limit, gains.lean_limit);
+                assert!(c[0].abs() < 1e-9, "{gains:?} {s}: x moved to {}", c[0]);
+                // inside the limit the ZMP returns to the reference; past
+                // it eq. 15 takes the rest as before
+                let settled = (gains.k_p * s - gains.k_c * lean) / (gains.k_c - gains.k_p);
+                assert!(
+                    (c[1] - settled).abs() < 1e-4,
+                    "{gains:?} {s}: the COM settled at {} m, {settled} m expected",
+                    c[1]
+                );
+                if s.abs() <= gains.lean_limit {
+                    assert!(p[1].abs() < 1e-4, "{gains:?} {s}: ZMP at {}", p[1]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_lean_time_below_the_stability_bound_is_refused() {
+        let g = BalanceGains::IMITATION;
+        let minimum = g.lean_time_minimum(1.0);
+        assert!((minimum - 0.28).abs() < 0.01, "{minimum}");
+        let conventional = BalanceGains::CONVENTIONAL.lean_time_minimum(0.92);
+        assert!((conventional - 0.37).abs() < 0.01, "{conventional}");
+        let slow = BalanceGains {
+            lean_time: 0.9 * minimum,
+            ..g
+        };
+        assert!(matches!(slow.validate(1.0), Err(BalanceError::Lean { .. })));
+        let off = BalanceGains {
+            lean_time: 0.0,
+            ..g
+        };
+        assert_eq!(off.validate(1.0), Ok(()));
+        let unbounded = BalanceGains {
+            lean_limit: f64::INFINITY,
+            ..g
+        };
+        assert!(matches!(
+            unbounded.validate(1.0),
+            Err(BalanceError::Lean { .. })
+        ));
+        // below the bound the loop of the test above diverges
+        let mut b = Balance::new(BalanceGains {
+            lean_time: 0.5 * minimum,
+            lean_limit: 1.0,
+            error_limit: 1.0,
+            ..g
+        });
+        let (dt, w2) = (0.001, GRAVITY);
+        let (mut c, mut u_prev, mut p) = (0.0_f64, 0.0, 0.0);
+        let mut peak = 0.0_f64;
+        for _ in 0..20_000 {
+            let lean = b.observe(dt, [0.0; 2], Some([0.0, p]), [0.0; 2], [0.0, c])[1];
+            let u = b.command(dt, [0.0; 2], [0.0; 2], [0.0, p], [0.0, lean], [0.0, c])[1];
+            p = c + 0.01 - (u - u_prev) / dt / w2;
+            c += u * dt;
+            u_prev = u;
+            peak = peak.max(c.abs());
+        }
+        assert!(
+            peak > 0.05,
+            "T_s {} s stayed within {peak} m",
+            0.5 * minimum
+        );
     }
 
     #[test]

@@ -316,6 +316,8 @@ impl Controller {
                     k_c: 0.0,
                     error_limit: 0.0,
                     zmp_filter: 0.0,
+                    lean_time: 0.0,
+                    lean_limit: 0.0,
                 },
                 switch_duration: 0.0,
                 fallback_deceleration: 0.0,

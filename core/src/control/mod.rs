@@ -323,6 +323,11 @@ pub const TRACKER_MAX_SOLVES: u32 = LADDER.len() as u32 + 2 + 3;
 /// standing, and both feet stay on the ground.
 pub const WALKING_DOUBLE_SUPPORT_MAX: f64 = 0.6;
 
+/// Below this speed of the reference COM (m/s), with both feet in contact,
+/// the robot stands: it leans into a steady external force and its foot
+/// stabiliser stiffens.
+pub const STANDING_COM_SPEED: f64 = 0.02;
+
 impl TrackerParams {
     /// Defaults for a pendulum of `com_height`.
     pub fn new(com_height: f64) -> Self {
@@ -1089,8 +1094,8 @@ impl Tracker {
         crate::kinematics::center_of_mass(&MODEL, &mut self.measured);
         let c_r = base_meas.transform_point(&self.measured.com.into()).coords;
         let mut loads = None;
-        let p_r = match m.zmp {
-            ZmpSource::Point(p) => p,
+        let measured_zmp = match m.zmp {
+            ZmpSource::Point(p) => Some(p),
             ZmpSource::Wrenches(w_sole) => {
                 let mut soles = [[0.0; 3]; 2];
                 let mut w = [FootWrench::ZERO; 2];
@@ -1111,14 +1116,34 @@ impl Tracker {
                     wrench: w[side.index()],
                 };
                 loads = Some([load(Side::Right), load(Side::Left)]);
-                zmp_from_wrenches(soles, w, fp_ground()).unwrap_or(frame.zmp)
+                zmp_from_wrenches(soles, w, fp_ground())
             }
-            ZmpSource::None => frame.zmp,
+            ZmpSource::None => None,
         };
+        let p_r = measured_zmp.unwrap_or(frame.zmp);
         self.zmp_prev = Some(p_r);
-        let (com_ref, zmp_ref) = self.com_lead_in(frame);
+        let (mut com_ref, zmp_ref) = self.com_lead_in(frame);
+        // standing: both feet down, the reference COM at rest; there the
+        // robot leans into a steady external force (balance's module docs)
+        // and the stabiliser stiffens
+        let standing = self.feet.iter().all(|f| f.phase == FootPhase::Contact)
+            && libm::hypot(com_ref[1][0], com_ref[1][1]) < STANDING_COM_SPEED;
+        let lean = self.balance.observe(
+            dt,
+            zmp_ref,
+            measured_zmp.filter(|_| standing),
+            com_ref[0],
+            [c_r.x, c_r.y],
+        );
+        com_ref[0][0] += lean[0];
+        com_ref[0][1] += lean[1];
+        let mut stabilizer = self.params.stabilizer;
+        if standing {
+            stabilizer.force_damping *= stabilizer.standing_stiffening;
+            stabilizer.torque_damping *= stabilizer.standing_stiffening;
+        }
         self.stabilizer.update(
-            &self.params.stabilizer,
+            &stabilizer,
             dt,
             loads.as_ref(),
             (zmp_ref, [com_ref[0], com_ref[1]]),

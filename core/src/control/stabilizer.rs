@@ -66,6 +66,11 @@ pub struct StabilizerParams {
     /// Time constant (s, default 0.02) of the low-pass filter on the
     /// measured COM's velocity.
     pub velocity_filter: f64,
+    /// While the robot stands (both feet in contact, the reference COM at
+    /// rest) `D_z` and `D_θ` are this many times larger (default 10): no
+    /// foot lands to be cushioned, and a steady push must not make the
+    /// feet yield (see `balance`'s module docs).
+    pub standing_stiffening: f64,
 }
 
 impl Default for StabilizerParams {
@@ -88,6 +93,7 @@ impl StabilizerParams {
         cop_margin: 0.02,
         dcm_gain: 1.0,
         velocity_filter: 0.02,
+        standing_stiffening: 10.0,
     };
 
     /// The first parameter out of range, by name.
@@ -98,6 +104,7 @@ impl StabilizerParams {
             ("stabilizer.torque_damping", self.torque_damping),
             ("stabilizer.torque_leak", self.torque_leak),
             ("stabilizer.velocity_filter", self.velocity_filter),
+            ("stabilizer.standing_stiffening", self.standing_stiffening),
         ])?;
         crate::param::nonnegative(&[
             ("stabilizer.dz_max", self.dz_max),

@@ -42,22 +42,50 @@ pub const SETTLE_TIME: f64 = 0.5;
 /// A pelvis (base body origin) lower than this (m) is a fall.
 pub const FALL_PELVIS_HEIGHT: f64 = 0.6;
 
-/// An impulse on the base body: a constant force (world axes, at the base
-/// body's centre of mass) over a time window.
+/// A push on the base body: a force (world axes, at the base body's centre
+/// of mass) over a time window, at full strength in between its ramps: it
+/// rises linearly over the first `ramp` seconds and falls over the last
+/// (`ramp` 0: a constant force, a shove).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Push {
     /// Start (s, simulation time).
     pub start: f64,
     /// Duration (s).
     pub duration: f64,
-    /// Force (N, world axes).
+    /// Force at full strength (N, world axes).
     pub force: [f64; 3],
+    /// Rise and fall time (s, at most half the duration).
+    pub ramp: f64,
 }
 
 impl Push {
+    /// A constant force (no ramps).
+    pub const fn shove(start: f64, duration: f64, force: [f64; 3]) -> Push {
+        Push {
+            start,
+            duration,
+            force,
+            ramp: 0.0,
+        }
+    }
+
     /// The impulse (N s).
     pub fn impulse(&self) -> [f64; 3] {
-        self.force.map(|f| f * self.duration)
+        self.force.map(|f| f * (self.duration - self.ramp))
+    }
+
+    /// The force at time `t` (N).
+    pub fn force_at(&self, t: f64) -> [f64; 3] {
+        let (s, e) = (t - self.start, self.start + self.duration - t);
+        if s < 0.0 || e <= 0.0 {
+            return [0.0; 3];
+        }
+        let w = if self.ramp > 0.0 {
+            (s.min(e) / self.ramp).min(1.0)
+        } else {
+            1.0
+        };
+        self.force.map(|f| w * f)
     }
 }
 
@@ -665,10 +693,7 @@ impl MujocoRobot {
     fn advance(&mut self) {
         for _ in 0..self.substeps {
             let t = self.time();
-            let force = match self.push {
-                Some(p) if t >= p.start && t < p.start + p.duration => p.force,
-                _ => [0.0; 3],
-            };
+            let force = self.push.map_or([0.0; 3], |p| p.force_at(t));
             {
                 let x = &mut self.data.xfrc_applied_mut()[self.ix.base_body];
                 x[0] = force[0];

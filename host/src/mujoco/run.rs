@@ -95,7 +95,14 @@ impl PhysicsOptions {
             crate::sim::check_nonnegative(&[
                 ("push.start", p.start),
                 ("push.duration", p.duration),
+                ("push.ramp", p.ramp),
             ])?;
+            if p.ramp > p.duration / 2.0 {
+                return Err(SimError::BadOption {
+                    name: "push.ramp (more than half the duration)",
+                    value: p.ramp,
+                });
+            }
             let names = ["push.force.x", "push.force.y", "push.force.z"];
             if let Some(k) = (0..3).find(|&k| !p.force[k].is_finite()) {
                 return Err(SimError::BadOption {
