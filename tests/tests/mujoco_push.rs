@@ -64,6 +64,7 @@ mod mujoco_common;
 use mujoco_common::{MODES, mujoco, name, summary};
 use walkmimic::mujoco::Push;
 use walkmimic::mujoco::run::{PhysicsOptions, standing_recording};
+use walkmimic::recording::Recording;
 use walkmimic_core::control::balance::GRAVITY;
 use walkmimic_core::robot::ROBOT;
 
@@ -85,8 +86,8 @@ const STEADY_START: f64 = 4.0;
 
 #[test]
 fn a_steady_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
-    // someone leaning on TORO: the push of the module docs' second table,
-    // a third beyond what the robot takes without the feedback
+    // someone leaning on TORO (the module docs' first table): 100 N, where
+    // without the feedback it takes 85 N and with it 110 / 120 N
     let rec = standing_recording(STEADY_START + STEADY_DURATION + 4.0).expect("standing recording");
     let push = Push {
         start: STEADY_START,
@@ -94,18 +95,32 @@ fn a_steady_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
         force: [0.0, STEADY_FORCE, 0.0],
         ramp: STEADY_RAMP,
     };
+    recovered_with_feedback_only(&rec, push, "steady push");
+}
+
+#[test]
+#[ignore = "not met: a shove beyond what the ankles take without the feedback (36 N s in 0.1 s) needs a hip strategy or a step; with the feedback TORO takes 28.1 / 27.5 N s (imitation / conventional), without it 35.8 / 36.8 N s, the capture-point bound is 37.2 / 39.1 N s (see the module docs)"]
+fn a_lateral_shove_is_recovered_with_balance_feedback_and_not_without() {
+    let rec = standing_recording(7.0).expect("standing recording");
+    let push = Push::shove(PUSH_START, PUSH_DURATION, [0.0, PUSH_FORCE, 0.0]);
+    recovered_with_feedback_only(&rec, push, "shove");
+}
+
+/// Runs `push` on both controllers with and without the balance feedback
+/// and fails unless each stands it with the feedback and falls without.
+fn recovered_with_feedback_only(rec: &Recording, push: Push, what: &str) {
     let mut failures = Vec::new();
     for mode in MODES {
         let mut on = PhysicsOptions {
             push: Some(push),
             ..PhysicsOptions::default()
         };
-        let with = mujoco(&rec, mode, on);
+        let with = mujoco(rec, mode, on);
         on.zmp_feedback = false;
-        let without = mujoco(&rec, mode, on);
-        for (what, run) in [("with", &with), ("without", &without)] {
+        let without = mujoco(rec, mode, on);
+        for (feedback, run) in [("with", &with), ("without", &without)] {
             eprintln!(
-                "{} steady push {STEADY_FORCE} N ({:.0} N s), {what} feedback: {}",
+                "{} {what} {:.0} N s, {feedback} feedback: {}",
                 name(mode),
                 push.impulse()[1],
                 summary(run)
@@ -121,45 +136,7 @@ fn a_steady_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
         }
         if without.metrics.fall.is_none() {
             failures.push(format!(
-                "{}: without the balance feedback TORO stood the push too",
-                name(mode)
-            ));
-        }
-    }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
-}
-
-#[test]
-#[ignore = "not met: a shove beyond what the ankles take without the feedback (36 N s in 0.1 s) needs a hip strategy or a step; with the feedback TORO takes 28.1 / 27.5 N s (imitation / conventional), without it 35.8 / 36.8 N s, the capture-point bound is 37.2 / 39.1 N s (see the module docs)"]
-fn a_lateral_shove_is_recovered_with_balance_feedback_and_not_without() {
-    let rec = standing_recording(7.0).expect("standing recording");
-    let push = Push::shove(PUSH_START, PUSH_DURATION, [0.0, PUSH_FORCE, 0.0]);
-    let mut failures = Vec::new();
-    for mode in MODES {
-        let mut on = PhysicsOptions {
-            push: Some(push),
-            ..PhysicsOptions::default()
-        };
-        let with = mujoco(&rec, mode, on);
-        on.zmp_feedback = false;
-        let without = mujoco(&rec, mode, on);
-        eprintln!("{} shove, with feedback: {}", name(mode), summary(&with));
-        eprintln!(
-            "{} shove, without feedback: {}",
-            name(mode),
-            summary(&without)
-        );
-        if let Some(f) = &with.metrics.fall {
-            failures.push(format!(
-                "{}: with the balance feedback TORO fell at {:.3} s ({})",
-                name(mode),
-                f.time,
-                f.reason
-            ));
-        }
-        if without.metrics.fall.is_none() {
-            failures.push(format!(
-                "{}: without the balance feedback TORO recovered too",
+                "{}: without the balance feedback TORO stood the {what} too",
                 name(mode)
             ));
         }
