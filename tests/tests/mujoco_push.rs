@@ -72,25 +72,23 @@ use walkmimic_core::robot::ROBOT;
 const PUSH_FORCE: f64 = 360.0;
 /// Its duration (s).
 const PUSH_DURATION: f64 = 0.1;
-/// When it starts (s).
+/// When a push starts (s).
 const PUSH_START: f64 = 4.0;
 
 /// The steady push: its force at full strength (N, to the left).
 const STEADY_FORCE: f64 = 100.0;
 /// Its whole duration (s).
 const STEADY_DURATION: f64 = 8.0;
-/// Its rise and fall (s).
+/// Its rise and fall (s). It starts at [`PUSH_START`] too.
 const STEADY_RAMP: f64 = 2.0;
-/// When it starts (s).
-const STEADY_START: f64 = 4.0;
 
 #[test]
 fn a_steady_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
     // someone leaning on TORO (the module docs' first table): 100 N, where
     // without the feedback it takes 85 N and with it 110 / 120 N
-    let rec = standing_recording(STEADY_START + STEADY_DURATION + 4.0).expect("standing recording");
+    let rec = standing_recording(PUSH_START + STEADY_DURATION + 4.0).expect("standing recording");
     let push = Push {
-        start: STEADY_START,
+        start: PUSH_START,
         duration: STEADY_DURATION,
         force: [0.0, STEADY_FORCE, 0.0],
         ramp: STEADY_RAMP,

@@ -270,13 +270,12 @@ impl BalanceGains {
             });
         }
         let t_s = self.lean_time;
-        let minimum = self.lean_time_minimum(com_height);
         if !(t_s == 0.0 || t_s.is_finite() && self.lean_stable(t_s, com_height))
             || !(self.lean_limit >= 0.0 && self.lean_limit.is_finite())
         {
             return Err(BalanceError::Lean {
                 t_s,
-                minimum,
+                minimum: self.lean_time_minimum(com_height),
                 limit: self.lean_limit,
             });
         }
@@ -726,32 +725,44 @@ mod tests {
         }
     }
 
+    /// The loop of the module docs with the lean, at 1 kHz for `ticks`:
+    /// the COM follows `u`, the ZMP is the COM's plus a force's shift `s`
+    /// (on y) less the COM acceleration over ω², read a tick late by the
+    /// next command. Returns the last COM and ZMP and the largest `|c_y|`.
+    fn leaning_loop(
+        gains: BalanceGains,
+        c_z: f64,
+        s: f64,
+        ticks: usize,
+    ) -> ([f64; 2], [f64; 2], f64) {
+        let (dt, w2) = (0.001, GRAVITY / c_z);
+        let mut b = Balance::new(gains);
+        let (mut c, mut u_prev, mut p) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        let mut peak = 0.0_f64;
+        for _ in 0..ticks {
+            let lean = b.observe(dt, [0.0; 2], Some(p), [0.0; 2], c);
+            let u = b.command(dt, [0.0; 2], [0.0; 2], p, lean, c);
+            for k in 0..2 {
+                let shift = if k == 1 { s } else { 0.0 };
+                p[k] = c[k] + shift - (u[k] - u_prev[k]) / dt / w2;
+                c[k] += u[k] * dt;
+            }
+            u_prev = u;
+            peak = peak.max(c[1].abs());
+        }
+        (c, p, peak)
+    }
+
     #[test]
     fn leaning_brings_the_zmp_of_a_steadily_pushed_robot_back() {
-        // the loop of the module docs with the lean: the COM follows `u`,
-        // the ZMP is the COM's plus the force's shift `s` less the COM
-        // acceleration over ω²; the robot leans `s` into the force, up to
-        // the limit
+        // the robot leans `s` into the force, up to the limit
         for (gains, c_z) in [
             (BalanceGains::CONVENTIONAL, 0.92),
             (BalanceGains::IMITATION, 1.0),
         ] {
             assert!(gains.lean_time > gains.lean_time_minimum(c_z));
             for s in [0.03, -0.05, 0.12] {
-                let (dt, w2) = (0.001, GRAVITY / c_z);
-                let mut b = Balance::new(gains);
-                let (mut c, mut u_prev) = ([0.0; 2], [0.0; 2]);
-                let mut p = [0.0; 2];
-                for _ in 0..30_000 {
-                    let lean = b.observe(dt, [0.0; 2], Some(p), [0.0; 2], c);
-                    let u = b.command(dt, [0.0; 2], [0.0; 2], p, lean, c);
-                    for k in 0..2 {
-                        let shift = if k == 1 { s } else { 0.0 };
-                        p[k] = c[k] + shift - (u[k] - u_prev[k]) / dt / w2;
-                        c[k] += u[k] * dt;
-                    }
-                    u_prev = u;
-                }
+                let (c, p, _) = leaning_loop(gains, c_z, s, 30_000);
                 let lean = s.clamp(-gains.lean_limit, gains.lean_limit);
                 assert!(c[0].abs() < 1e-9, "{gains:?} {s}: x moved to {}", c[0]);
                 // inside the limit the ZMP returns to the reference; past
@@ -795,23 +806,13 @@ mod tests {
             Err(BalanceError::Lean { .. })
         ));
         // below the bound the loop of the test above diverges
-        let mut b = Balance::new(BalanceGains {
+        let fast = BalanceGains {
             lean_time: 0.5 * minimum,
             lean_limit: 1.0,
             error_limit: 1.0,
             ..g
-        });
-        let (dt, w2) = (0.001, GRAVITY);
-        let (mut c, mut u_prev, mut p) = (0.0_f64, 0.0, 0.0);
-        let mut peak = 0.0_f64;
-        for _ in 0..20_000 {
-            let lean = b.observe(dt, [0.0; 2], Some([0.0, p]), [0.0; 2], [0.0, c])[1];
-            let u = b.command(dt, [0.0; 2], [0.0; 2], [0.0, p], [0.0, lean], [0.0, c])[1];
-            p = c + 0.01 - (u - u_prev) / dt / w2;
-            c += u * dt;
-            u_prev = u;
-            peak = peak.max(c.abs());
-        }
+        };
+        let (_, _, peak) = leaning_loop(fast, 1.0, 0.01, 20_000);
         assert!(
             peak > 0.05,
             "T_s {} s stayed within {peak} m",

@@ -1137,18 +1137,14 @@ impl Tracker {
         );
         com_ref[0][0] += lean[0];
         com_ref[0][1] += lean[1];
-        let mut stabilizer = self.params.stabilizer;
-        if standing {
-            stabilizer.force_damping *= stabilizer.standing_stiffening;
-            stabilizer.torque_damping *= stabilizer.standing_stiffening;
-        }
         self.stabilizer.update(
-            &stabilizer,
+            &self.params.stabilizer,
             dt,
             loads.as_ref(),
             (zmp_ref, [com_ref[0], com_ref[1]]),
             [c_r.x, c_r.y],
             self.omega,
+            standing,
         );
         for side in Side::BOTH {
             let f = &mut feet[side.index()];

@@ -151,7 +151,10 @@ impl Stabilizer {
 
     /// One tick of `dt` with the feet's loads (`None`: nothing measured,
     /// everything leaks), the reference ZMP and COM (position, velocity),
-    /// the measured COM (x, y) and the pendulum's `ω = √(g / z_c)`.
+    /// the measured COM (x, y), the pendulum's `ω = √(g / z_c)` and
+    /// whether the robot stands (then `D_z` and `D_θ` are
+    /// [`StabilizerParams::standing_stiffening`] times larger).
+    #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         p: &StabilizerParams,
@@ -160,7 +163,19 @@ impl Stabilizer {
         reference: ([f64; 2], [[f64; 2]; 2]),
         com: [f64; 2],
         omega: f64,
+        standing: bool,
     ) {
+        let stiffened;
+        let p = if standing {
+            stiffened = StabilizerParams {
+                force_damping: p.force_damping * p.standing_stiffening,
+                torque_damping: p.torque_damping * p.standing_stiffening,
+                ..*p
+            };
+            &stiffened
+        } else {
+            p
+        };
         let (zmp_ref, com_ref) = reference;
         let vel = match self.com {
             Some((c0, v0)) => {
@@ -305,7 +320,7 @@ mod tests {
             ..StabilizerParams::DEFAULT
         };
         for _ in 0..ticks {
-            s.update(&p, 0.001, feet, (zmp, [zmp, [0.0; 2]]), zmp, 3.13);
+            s.update(&p, 0.001, feet, (zmp, [zmp, [0.0; 2]]), zmp, 3.13, false);
         }
     }
 
