@@ -26,18 +26,24 @@ struct Stalling<J> {
     every: u64,
     commands: Vec<[f64; NQ]>,
     clock: RobotClock,
-    // wall time of the first and the last write
+    // wall time of the last read (a tick reads when it wakes)
+    read_at: Option<std::time::Instant>,
+    // wall time from the first tick's wake-up (its read) to the last write:
+    // not from the first write, which comes a whole first tick later (10 ms
+    // of it once, in a debug build on a loaded machine)
     span: Option<(std::time::Instant, std::time::Instant)>,
 }
 
 impl<J: JointInterface> JointInterface for Stalling<J> {
     fn read(&mut self) -> Result<JointState, JointError> {
+        self.read_at = Some(std::time::Instant::now());
         self.inner.read()
     }
     fn write(&mut self, q: &[f64; NQ]) -> Result<(), JointError> {
         self.commands.push(*q);
         let now = std::time::Instant::now();
-        self.span = Some((self.span.map_or(now, |s| s.0), now));
+        let start = self.span.map_or(self.read_at.unwrap_or(now), |s| s.0);
+        self.span = Some((start, now));
         if (self.commands.len() as u64).is_multiple_of(self.every) {
             // a busy stall (the thread's own CPU time grows too)
             while now.elapsed() < std::time::Duration::from_micros(3500) {}
@@ -53,8 +59,8 @@ impl<J: JointInterface> JointInterface for Stalling<J> {
 }
 
 /// What [`stalling_run`] gives: the report, the stalls injected, every
-/// command written, and the periods of wall time from the first write to
-/// the last.
+/// command written, and the periods of wall time from the first tick's
+/// wake-up to the last write.
 struct Stalled {
     report: RunReport,
     stalls: u64,
@@ -75,6 +81,7 @@ fn stalling_run(clock: RobotClock, catch_up: u64) -> Stalled {
             every: 400,
             commands: Vec::with_capacity(10_000),
             clock,
+            read_at: None,
             span: None,
         };
         let rec =
