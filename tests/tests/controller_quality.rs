@@ -84,7 +84,54 @@ fn assert_safe(name: &str, r: &SimResult) {
         "{what}: a sole {:.2} mm under the floor at {t:.3} s",
         -z * 1e3
     );
+    let (sink, t) = lift_off_sink(r);
+    println!(
+        "{what}: a lifting sole sank at most {:.4} mm, at {t:.3} s",
+        sink * 1e3
+    );
+    assert!(
+        sink <= LIFT_OFF_SINK_MAX,
+        "{what}: a lifting sole went {:.4} mm below where it stood, at {t:.3} s",
+        sink * 1e3
+    );
 }
+
+/// The most a sole of the reference state went below the height it stood
+/// at, from its lift-off until it is 1 mm above that height, and when (s).
+/// A lifting foot pushed down where its pattern's ground is a little lower
+/// than where it stands lifts the robot off the other foot (on the
+/// kinematic plant dataset 1 then showed a multibody ZMP 48 m out).
+fn lift_off_sink(r: &SimResult) -> (f64, f64) {
+    let mut worst = (0.0, 0.0);
+    for side in 0..2 {
+        let mut stood: Option<f64> = None;
+        let mut last_contact_z = None;
+        for t in r.ticks.iter().filter(|t| t.walking) {
+            let z = t.soles[side][2];
+            if t.contact[side] {
+                stood = None;
+                last_contact_z = Some(z);
+                continue;
+            }
+            if let Some(s) = last_contact_z.take() {
+                stood = Some(s);
+            }
+            if let Some(s) = stood {
+                if z > s + 1e-3 {
+                    stood = None;
+                } else if s - z > worst.0 {
+                    worst = (s - z, t.t);
+                }
+            }
+        }
+    }
+    worst
+}
+
+/// How far (m) a lifting sole may go below where it stood: numerical
+/// noise (it went 36 µm down, to the pattern's ground, before lift-off
+/// kept the height it stands at).
+const LIFT_OFF_SINK_MAX: f64 = 5e-6;
 
 /// How far a sole of the reference state may sink under the floor (m):
 /// the kinematic plant's tolerance for "both feet on the ground" (the

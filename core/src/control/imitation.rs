@@ -46,7 +46,13 @@
 //!   then never asking more than the target's own vertical velocity,
 //!   which in turn is held to what reaches the floor within the tick. In
 //!   an imitation swing the floor is raised to a clearance profile
-//!   ([`TrackerParams::swing_clearance`](super::TrackerParams::swing_clearance)).
+//!   ([`TrackerParams::swing_clearance`](super::TrackerParams::swing_clearance)),
+//!   and through a swing at least to the height the foot stood at: the
+//!   soles of the reference state stand some 20–40 µm above the pattern's
+//!   ground, and a released trailing foot whose rows the ladder relaxed
+//!   came down those micrometres within three ticks, which on the
+//!   kinematic plant lifts the robot off the other foot (dataset 1: a
+//!   multibody ZMP 48 m out for a tick).
 //! - **Angular momentum.** Knee tracking with the COM and the feet
 //!   prescribed moves the legs and the trunk against each other; the rate
 //!   of the resulting centroidal angular momentum `k` shifts the ZMP by

@@ -854,6 +854,12 @@ impl Tracker {
                     }
                     FootPhase::Swing => {
                         foot.liftoff_yaw = yaw_now;
+                        // lift from where the sole stands (tens of µm
+                        // above the pattern's ground in the reference
+                        // state), not from the ground below it
+                        if self.mode == Mode::Imitation {
+                            foot.hold[2] = foot.hold[2].max(p.z);
+                        }
                         foot.activation.switch_to(0.0, switch);
                     }
                     FootPhase::Landing => {
@@ -958,6 +964,14 @@ impl Tracker {
             }
             if !(foot.phase == FootPhase::Swing && !released && human_swing) {
                 t.soft = [t.position, t.velocity];
+            }
+            if foot.phase == FootPhase::Swing && self.mode == Mode::Imitation {
+                // a lifting foot never goes below where it stood: the floor
+                // row's clearance at least that height
+                let stood = foot.hold[2] - fp_ground();
+                if t.clearance[0] < stood {
+                    t.clearance = [stood, 0.0];
+                }
             }
             t.h = foot.activation.value();
             let airborne = foot.phase != FootPhase::Contact;
