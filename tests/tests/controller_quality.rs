@@ -340,7 +340,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): the built-in walk and the right turn hold; dataset-1 99.9 %, dataset-2 walk 1 100.0 %, walk 2 99.8 % (each with single ticks of metres where the QP lifted its ZMP rows), turn left 99.5 % (0.7 mm at least), C3D 99.9 % (7 mm); conventional 93.1-98.1 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): the built-in walk and the right turn hold; dataset-1 99.89 % (4.7 m out for a tick: the trailing foot lifted when the lift-off wait ran out with the ZMP between the feet), dataset-2 walk 1 99.98 %, walk 2 99.76 % (single ticks of metres after the QP lifted its ZMP rows mid-swing), turn left 99.52 % (down to 0.6 mm outside), C3D 99.97 % (7 mm inside at worst); conventional 93.1-98.1 %"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {

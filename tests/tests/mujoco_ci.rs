@@ -123,6 +123,8 @@ fn a_short_walk_on_mujoco_through_the_joint_interface() {
     for key in [
         "fell",
         "zmp_margin_min_steady_m",
+        "zmp_outside_ticks",
+        "cop_outside_ticks",
         "zmp_error_rms_m",
         "normal_force_max_n",
         "stance_slip_max_m",

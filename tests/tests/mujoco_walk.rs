@@ -49,8 +49,8 @@ fn check(input: &str, rec: &Recording) {
         }
         if m.zmp_margin_min_steady.is_nan() || m.zmp_margin_min_steady < 0.0 {
             failures.push(format!(
-                "{n}: sensor ZMP outside the support polygon by {:.4} m at {:.3} s ({} ticks outside the 50 ms windows)",
-                -m.zmp_margin_min_steady, m.zmp_margin_min_steady_t, m.zmp_outside_ticks
+                "{n}: sensor ZMP outside the support polygon by {:.4} m at {:.3} s ({} ticks outside the 50 ms windows; the true centre of pressure {})",
+                -m.zmp_margin_min_steady, m.zmp_margin_min_steady_t, m.zmp_outside_ticks, m.cop_outside_ticks
             ));
         }
         if m.slip().is_nan() || m.slip() >= 0.01 {

@@ -122,6 +122,7 @@ pub fn physics_json(r: &PhysicsReport) -> Value {
         "zmp_margin_min_steady_time_s": num(m.zmp_margin_min_steady_t),
         "zmp_margin_min_m": num(m.zmp_margin_min),
         "zmp_outside_ticks": m.zmp_outside_ticks,
+        "cop_outside_ticks": m.cop_outside_ticks,
         "zmp_margin_loaded_min_m": num(m.zmp_margin_loaded_min),
         "support_change_window_s": r.options.support_change_window,
         "zmp_error_rms_m": num(m.zmp_error_rms),
@@ -286,6 +287,10 @@ pub fn table(runs: &[PhysicsReport]) -> String {
     });
     row(&mut s, "ZMP margin min, steady (m)", &|r| {
         g(r.metrics.zmp_margin_min_steady, 4)
+    });
+    row(&mut s, "ticks outside, sensor ZMP / CoP", &|r| {
+        let m = &r.metrics;
+        format!("{} / {}", m.zmp_outside_ticks, m.cop_outside_ticks)
     });
     row(&mut s, "ZMP error rms / max (m)", &|r| {
         format!(

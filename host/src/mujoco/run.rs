@@ -10,7 +10,11 @@
 //!   actual placements), leaving out the ticks within
 //!   [`PhysicsOptions::support_change_window`] of a support change of the
 //!   pattern; and, for comparison, against the soles actually carrying load
-//!   (more than [`LOADED`] of the weight);
+//!   (more than [`LOADED`] of the weight). Beside it the same count for
+//!   the true centre of pressure of MuJoCo's contact forces: the sensor
+//!   ZMP is an estimate (the feet's own dynamics are not compensated, as
+//!   on the robot), and this tells a foot that really rolled onto its edge
+//!   from an estimate that strayed past it;
 //! * **ZMP error**: sensor ZMP minus the pattern's reference ZMP while
 //!   walking (RMS and largest);
 //! * **contact forces**: per foot the largest normal force and the largest
@@ -180,6 +184,9 @@ pub struct PhysicsMetrics {
     /// Ticks (outside the windows) with the sensor ZMP outside the planned
     /// polygon.
     pub zmp_outside_ticks: u64,
+    /// Ticks (outside the windows) with the true centre of pressure of the
+    /// contact forces outside the planned polygon (or no contact at all).
+    pub cop_outside_ticks: u64,
     /// Smallest margin to the loaded soles' polygon (m).
     pub zmp_margin_loaded_min: f64,
     /// RMS of |sensor ZMP − reference ZMP| while walking (m).
@@ -286,8 +293,9 @@ struct Tracker {
     err2: f64,
     err_n: u64,
     step_times: Vec<u64>,
-    // planned margins (t, margin, support) for the windowed check afterwards
-    planned: Vec<(f64, f64)>,
+    // planned margins (t, sensor ZMP's, true centre of pressure's) for the
+    // windowed check afterwards
+    planned: Vec<(f64, f64, f64)>,
     support: Vec<u8>,
 }
 
@@ -348,6 +356,7 @@ impl Tracker {
                 zmp_margin_min: f64::INFINITY,
                 zmp_margin_min_steady_t: f64::NAN,
                 zmp_outside_ticks: 0,
+                cop_outside_ticks: 0,
                 zmp_margin_loaded_min: f64::INFINITY,
                 zmp_error_rms: f64::NAN,
                 zmp_error_max: 0.0,
@@ -401,6 +410,9 @@ impl Tracker {
             SupportPolygon::from_soles(&v)
         };
         let margin_planned = soles(planned).margin(zmp);
+        let margin_cop = c
+            .cop
+            .map_or(f64::NEG_INFINITY, |p| soles(planned).margin(p));
         let fz = [c.wrench[0].force[2], c.wrench[1].force[2]];
         let loaded = [fz[0] > LOADED * self.weight, fz[1] > LOADED * self.weight];
         let margin_loaded = if loaded[0] || loaded[1] {
@@ -442,7 +454,7 @@ impl Tracker {
                 margin_planned
             };
             m.zmp_margin_min = m.zmp_margin_min.min(mp);
-            self.planned.push((rec.t, mp));
+            self.planned.push((rec.t, mp, margin_cop));
             self.support.push(rec.support);
         }
         if margin_loaded.is_finite() {
@@ -526,7 +538,7 @@ impl Tracker {
             }
         }
         let mut ci = 0;
-        for &(t, margin) in &self.planned {
+        for &(t, margin, margin_cop) in &self.planned {
             while ci < changes.len() && changes[ci] < t - window {
                 ci += 1;
             }
@@ -538,6 +550,9 @@ impl Tracker {
                 }
                 if margin < 0.0 {
                     self.m.zmp_outside_ticks += 1;
+                }
+                if !(margin_cop >= 0.0) {
+                    self.m.cop_outside_ticks += 1;
                 }
             }
         }

@@ -41,7 +41,7 @@ pub fn kinematic(recording: &Recording, mode: Mode) -> SimResult {
 pub fn summary(run: &PhysicsRun) -> String {
     let m = &run.metrics;
     format!(
-        "fall {}; ZMP margin steady {:.4} m (at {:.2} s, {} ticks outside), all {:.4} m, loaded soles {:.4} m; \
+        "fall {}; ZMP margin steady {:.4} m (at {:.2} s, {} ticks outside; true CoP {} ticks), all {:.4} m, loaded soles {:.4} m; \
          ZMP error rms {:.4} m max {:.4} m; slip {:.4} / {:.4} m (sole travel {:.4} / {:.4} m); normal force max {:.0} / {:.0} N; \
          friction use {:.2} / {:.2}; knee mu (measured) {:.4} rad; drift COM {:.4} pelvis {:.4} soles {:.4} m; \
          pelvis roll/pitch max {:.2} / {:.2} deg; servos at effort limit {:.1} % of walking ticks; physics per tick p50 {:.1} us",
@@ -52,6 +52,7 @@ pub fn summary(run: &PhysicsRun) -> String {
         m.zmp_margin_min_steady,
         m.zmp_margin_min_steady_t,
         m.zmp_outside_ticks,
+        m.cop_outside_ticks,
         m.zmp_margin_min,
         m.zmp_margin_loaded_min,
         m.zmp_error_rms,
