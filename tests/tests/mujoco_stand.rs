@@ -47,6 +47,15 @@ fn stands_still_for_10_s_without_drifting() {
                 tilt.to_degrees()
             ));
         }
+        // on both feet the ZMP, sensed and true, stays inside them
+        if m.zmp_outside_ticks > 0 || m.cop_outside_ticks > 0 {
+            failures.push(format!(
+                "{}: {} ticks with the sensor ZMP and {} with the true centre of pressure outside the feet",
+                name(mode),
+                m.zmp_outside_ticks,
+                m.cop_outside_ticks
+            ));
+        }
         if m.sole_drift_max >= 0.01 {
             failures.push(format!(
                 "{}: a sole drifted {:.4} m",
