@@ -551,7 +551,7 @@ impl Tracker {
                 if margin < 0.0 {
                     self.m.zmp_outside_ticks += 1;
                 }
-                if !(margin_cop >= 0.0) {
+                if margin_cop.is_nan() || margin_cop < 0.0 {
                     self.m.cop_outside_ticks += 1;
                 }
             }
