@@ -104,17 +104,14 @@ fn assert_safe(name: &str, r: &SimResult) {
 fn lift_off_sink(r: &SimResult) -> (f64, f64) {
     let mut worst = (0.0, 0.0);
     for side in 0..2 {
+        // the height of the last tick in contact, until the sole is 1 mm
+        // above it
         let mut stood: Option<f64> = None;
-        let mut last_contact_z = None;
         for t in r.ticks.iter().filter(|t| t.walking) {
             let z = t.soles[side][2];
             if t.contact[side] {
-                stood = None;
-                last_contact_z = Some(z);
+                stood = Some(z);
                 continue;
-            }
-            if let Some(s) = last_contact_z.take() {
-                stood = Some(s);
             }
             if let Some(s) = stood {
                 if z > s + 1e-3 {

@@ -409,10 +409,11 @@ impl Tracker {
                 .collect();
             SupportPolygon::from_soles(&v)
         };
-        let margin_planned = soles(planned).margin(zmp);
+        let planned_polygon = soles(planned);
+        let margin_planned = planned_polygon.margin(zmp);
         let margin_cop = c
             .cop
-            .map_or(f64::NEG_INFINITY, |p| soles(planned).margin(p));
+            .map_or(f64::NEG_INFINITY, |p| planned_polygon.margin(p));
         let fz = [c.wrench[0].force[2], c.wrench[1].force[2]];
         let loaded = [fz[0] > LOADED * self.weight, fz[1] > LOADED * self.weight];
         let margin_loaded = if loaded[0] || loaded[1] {
