@@ -1,9 +1,9 @@
 //! The balance feedback earns its place: a lateral push on the pelvis while
 //! TORO stands (both controllers) is recovered with the feedback and not
 //! without it (the controller gets no measured ZMP: no \[P\] eq. 15 ZMP
-//! term, no lean, no foot stabiliser). Every run also reports the ZMP
-//! error. Pushes act on the pelvis body (trunk and arms welded to it) at
-//! its centre of mass, to the left (+y).
+//! term, no lean, no foot stabiliser, no hip strategy). Every run also
+//! reports the ZMP error. Pushes act on the pelvis body (trunk and arms
+//! welded to it) at its centre of mass, to the left (+y).
 //!
 //! # A steady push (someone leaning on the robot): recovered
 //! [`STEADY_FORCE`] N, rising over [`STEADY_RAMP`] s from 4 s into the
@@ -14,49 +14,55 @@
 //! it (the COM reference moves by up to 8 cm, `balance`'s module docs,
 //! "External forces"), and its foot stabiliser is ten times stiffer while
 //! the robot stands, so the feet do not yield to the steady torque.
-//! Measured (2026-12-22, the largest force stood, by bisection to 5 N):
+//! Measured (the largest force stood, by bisection; 2026-12-22 to 5 N,
+//! 2026-12-24 to 2 N with the lean's estimate held while the ZMP is on
+//! the polygon's edge, see below):
 //!
-//! | controller | no feedback | feedback |
-//! |---|---|---|
-//! | imitation | 85 N | 110 N |
-//! | conventional | 85 N | 120 N |
+//! | controller | no feedback | feedback (12-22) | feedback (12-24) |
+//! |---|---|---|---|
+//! | imitation | 85 N | 110 N | 108 N |
+//! | conventional | 85 N | 120 N | 119 N |
 //!
 //! Before the lean and the standing stiffening (a 2 s push without ramps)
 //! the feedback made it far worse: 18.8 / 25.0 N with it, 81.2 / 81.2 N
 //! without, the stabiliser's ankle damping turning the feet with the
 //! torque, and eq. 15 moving the COM with the force.
 //!
-//! # A shove: not recovered (ignored test)
-//! [`PUSH_FORCE`] N for [`PUSH_DURATION`] s, an impulse of 36 N s, 4 s
-//! into the run (2.4 s after the controller took over from its initial
-//! hold): just above the largest lateral impulse TORO survives without
-//! the feedback (35.8 N s with the default physics).
+//! # A shove: recovered with the hip strategy
+//! A lateral shove of [`PUSH_DURATION`] s, [`PUSH_START`] s into the run
+//! (2.4 s after the controller took over from its initial hold), sized
+//! against what the ankles can take at all. A push that gives the COM a
+//! lateral velocity `v` is survivable with the feet where they are only
+//! while the capture point `y + v/ω` (`ω = √(g/z)`, the linear inverted
+//! pendulum) stays on the sole, so the impulse is bounded by `M ω d`, `d`
+//! the distance from the COM to the far edge of the sole the push drives
+//! it toward (0.16 m): 37.2 N s for the imitation (which stands with its
+//! COM 1.02 m high), 39.1 N s for the conventional controller (0.92 m).
+//! Standing on stiff position servos, TORO already takes nearly that
+//! without any feedback (96 and 94 %,
+//! `without_feedback_toro_takes_pushes_up_to_the_capture_point_bound`).
 //!
-//! Standing on stiff position servos, TORO already takes nearly what any
-//! ankle strategy can. A push that gives the COM a lateral velocity `v`
-//! is survivable with the feet where they are only while the capture
-//! point `y + v/ω` (`ω = √(g/z)`, the linear inverted pendulum) stays on
-//! the sole, so the impulse is bounded by `M ω d`, `d` the distance from
-//! the COM to the far edge of the sole the push drives it toward
-//! (0.16 m): 37.2 N s for the imitation (which stands with its COM 1.02 m
-//! high), 39.1 N s for the conventional controller (0.92 m).
-//! `without_feedback_toro_takes_pushes_up_to_the_capture_point_bound`
-//! holds TORO to it: without the feedback it survives 35.8 and 36.8 N s
-//! (96 and 94 % of the bound). Measured (the largest survived impulse by
-//! bisection; 2026-12-21 to 0.2 N s, servo feed-forward 0.75; the last
-//! column 2026-12-22 to 0.7 N s):
+//! With the feedback, while the measured ZMP sits on the polygon's edge,
+//! the lean's force estimate holds and the trunk swings toward the fall
+//! (`walkmimic_core::control::hip`): angular momentum brakes the COM
+//! beyond what the ZMP on the edge can. The shove of the test is
+//! [`SHOVE_SHARE`] of each controller's bound: 36.5 / 38.3 N s. Measured
+//! (2026-12-24, the largest survived impulse by bisection to 0.1 N s):
 //!
-//! | controller | no feedback | feedback + stabiliser | feedback, no stabiliser | feedback now (lean, stiffened) |
+//! | controller | no feedback | feedback, before | lean held | + hip strategy |
 //! |---|---|---|---|---|
-//! | imitation | 35.8 N s | 26.0 N s | 35.6 N s | 28.1 N s |
-//! | conventional | 36.8 N s | 30.3 N s | 36.8 N s | 27.5 N s |
+//! | imitation | 35.8 N s | 28.4 N s | 35.3 N s | 36.9 N s |
+//! | conventional | 36.8 N s | 27.5 N s | 36.6 N s | 38.7 N s |
 //!
-//! The feedback cannot add to a shove what the feet cannot give; the foot
-//! stabiliser it feeds yields (imitation with `D_z` 20 000: 34.3 N s;
-//! `dz_max` 5 mm: 33.0; DCM gain 4, 8, 16: 31.1, 33.2, 33.8). A recovery
-//! needs the trunk (a hip strategy: its angular momentum moves the
-//! centroidal moment pivot beyond the sole, which the 1.5° body-tilt
-//! bound and the ZMP rows forbid) or a step.
+//! (the column "before" to 0.5 N s.)
+//! Before, the lean read the edge the robot pivoted on as a steady force,
+//! leaned the COM reference 5 cm away from it, and on the way back TORO
+//! tipped over the other foot (a 30 N s shove: over the right foot 2.9 s
+//! later). The same test also shoves the robot with the feedback from 5
+//! N s up, so the hip strategy is seen not to topple it after the smaller
+//! shoves it would have stood anyway (a swing of 0.4 rad at 40 rad/s²
+//! did that to the imitation from 15 N s on, its trunk overshooting to
+//! 23°).
 //!
 //! Run with `cargo test -p walkmimic-tests --features mujoco --test mujoco_push`
 //! after `bash host/mujoco-setup.sh`.
@@ -66,11 +72,14 @@ use walkmimic::mujoco::Push;
 use walkmimic::mujoco::run::{PhysicsOptions, standing_recording};
 use walkmimic::recording::Recording;
 use walkmimic_core::control::balance::GRAVITY;
+use walkmimic_core::control::imitation::Mode;
 use walkmimic_core::robot::ROBOT;
 
-/// Lateral force (N).
-const PUSH_FORCE: f64 = 360.0;
-/// Its duration (s).
+/// The shove's impulse as a share of the capture-point bound.
+const SHOVE_SHARE: f64 = 0.98;
+/// The smaller shoves the feedback must stand too (N s).
+const SMALL_SHOVES: [f64; 7] = [5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 33.0];
+/// A shove's duration (s).
 const PUSH_DURATION: f64 = 0.1;
 /// When a push starts (s).
 const PUSH_START: f64 = 4.0;
@@ -97,11 +106,81 @@ fn a_steady_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
 }
 
 #[test]
-#[ignore = "not met: a shove beyond what the ankles take without the feedback (36 N s in 0.1 s) needs a hip strategy or a step; with the feedback TORO takes 28.1 / 27.5 N s (imitation / conventional), without it 35.8 / 36.8 N s, the capture-point bound is 37.2 / 39.1 N s (see the module docs)"]
 fn a_lateral_shove_is_recovered_with_balance_feedback_and_not_without() {
     let rec = standing_recording(7.0).expect("standing recording");
-    let push = Push::shove(PUSH_START, PUSH_DURATION, [0.0, PUSH_FORCE, 0.0]);
-    recovered_with_feedback_only(&rec, push, "shove");
+    let mut failures = Vec::new();
+    for mode in MODES {
+        let impulse = SHOVE_SHARE * capture_point_bound(&rec, mode);
+        let at = |impulse: f64, zmp_feedback: bool| PhysicsOptions {
+            push: Some(shove(impulse)),
+            zmp_feedback,
+            ..PhysicsOptions::default()
+        };
+        for small in SMALL_SHOVES.into_iter().chain([impulse]) {
+            let with = mujoco(&rec, mode, at(small, true));
+            eprintln!(
+                "{} shove {small:.1} N s, with feedback: {}",
+                name(mode),
+                summary(&with)
+            );
+            if let Some(f) = &with.metrics.fall {
+                failures.push(format!(
+                    "{}: with the balance feedback a {small:.1} N s shove toppled TORO at {:.3} s ({})",
+                    name(mode),
+                    f.time,
+                    f.reason
+                ));
+            }
+        }
+        let without = mujoco(&rec, mode, at(impulse, false));
+        eprintln!(
+            "{} shove {impulse:.1} N s, without feedback: {}",
+            name(mode),
+            summary(&without)
+        );
+        if without.metrics.fall.is_none() {
+            failures.push(format!(
+                "{}: without the balance feedback TORO stood the {impulse:.1} N s shove too",
+                name(mode)
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A lateral shove of `impulse` (N s, to the left) at [`PUSH_START`].
+fn shove(impulse: f64) -> Push {
+    Push::shove(
+        PUSH_START,
+        PUSH_DURATION,
+        [0.0, impulse / PUSH_DURATION, 0.0],
+    )
+}
+
+/// The capture-point bound `M ω d` (N s) of a shove to the left, from
+/// the robot as it stands (without feedback) when the shove comes.
+fn capture_point_bound(rec: &Recording, mode: Mode) -> f64 {
+    let open = PhysicsOptions {
+        zmp_feedback: false,
+        ..PhysicsOptions::default()
+    };
+    let quiet = mujoco(rec, mode, open);
+    let at = quiet
+        .ticks
+        .iter()
+        .find(|t| t.t >= PUSH_START)
+        .expect("a tick at the push");
+    let mass = quiet.robot.model().body_subtreemass()[0];
+    let omega = (GRAVITY / at.com[2]).sqrt();
+    // the push is toward +y: to the far edge of the left sole
+    let d = at.sole[1][1] + ROBOT.legs[1].sole.y_max - at.com[1];
+    let bound = mass * omega * d;
+    eprintln!(
+        "{}: capture-point bound {bound:.1} N s (M {mass:.1} kg, COM {:.3} m high, {d:.3} m from the edge)",
+        name(mode),
+        at.com[2]
+    );
+    bound
 }
 
 /// Runs `push` on both controllers with and without the balance feedback
@@ -146,42 +225,21 @@ fn recovered_with_feedback_only(rec: &Recording, push: Push, what: &str) {
 fn without_feedback_toro_takes_pushes_up_to_the_capture_point_bound() {
     // the stiff servos alone come within 10 % of what the feet can take
     // (the capture-point bound of the module docs), and not past it: the
-    // room the ignored test leaves a feedback that keeps the feet flat
+    // room the shove test leaves the hip strategy
     let rec = standing_recording(7.0).expect("standing recording");
     let mut failures = Vec::new();
     for mode in MODES {
-        let open = PhysicsOptions {
+        let bound = capture_point_bound(&rec, mode);
+        let push = |impulse: f64| PhysicsOptions {
+            push: Some(shove(impulse)),
             zmp_feedback: false,
             ..PhysicsOptions::default()
-        };
-        // the bound from the robot as it stands when the push comes
-        let quiet = mujoco(&rec, mode, open);
-        let at = quiet
-            .ticks
-            .iter()
-            .find(|t| t.t >= PUSH_START)
-            .expect("a tick at the push");
-        let mass = quiet.robot.model().body_subtreemass()[0];
-        let omega = (GRAVITY / at.com[2]).sqrt();
-        // the push is toward +y: to the far edge of the left sole
-        let d = at.sole[1][1] + ROBOT.legs[1].sole.y_max - at.com[1];
-        let bound = mass * omega * d;
-        let push = |impulse: f64| PhysicsOptions {
-            push: Some(Push::shove(
-                PUSH_START,
-                PUSH_DURATION,
-                [0.0, impulse / PUSH_DURATION, 0.0],
-            )),
-            ..open
         };
         let below = mujoco(&rec, mode, push(0.9 * bound));
         let above = mujoco(&rec, mode, push(1.05 * bound));
         eprintln!(
-            "{}: capture-point bound {bound:.1} N s (M {mass:.1} kg, COM {:.3} m high, {:.3} m from the edge); \
-             without feedback at 90 %: fall {:?}; at 105 %: fall {:?}",
+            "{}: without feedback at 90 % of the bound: fall {:?}; at 105 %: fall {:?}",
             name(mode),
-            at.com[2],
-            d,
             below.metrics.fall.as_ref().map(|f| f.time),
             above.metrics.fall.as_ref().map(|f| f.time)
         );
@@ -210,7 +268,7 @@ fn balance_feedback_reduces_the_zmp_error_of_a_small_push() {
     // a push both runs survive: the feedback must bring the ZMP closer to
     // the reference
     let rec = standing_recording(7.0).expect("standing recording");
-    let push = Push::shove(PUSH_START, PUSH_DURATION, [0.0, 150.0, 0.0]);
+    let push = shove(15.0);
     for mode in MODES {
         let mut o = PhysicsOptions {
             push: Some(push),

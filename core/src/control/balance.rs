@@ -91,7 +91,12 @@
 //! leg's momentum the pattern does not model, and the estimate decays
 //! with `T_s` (on the kinematic plant a lean while walking turned steady
 //! margins of 1-13 mm into single-tick excursions of metres on the two
-//! turns and the C3D walk). With the COM following `u` the loop with `ŝ`
+//! turns and the C3D walk). While the measured ZMP lies on the support
+//! polygon's edge (`hip::HipParams::edge_margin`) the estimate holds: the
+//! robot then pivots on that edge, and the offset measures the edge, not
+//! a force (after a shove the lean leaned on it, and TORO tipped over the
+//! other foot on the way back; `hip`'s module docs). With the COM
+//! following `u` the loop with `ŝ`
 //! and the ZMP filter is of third order:
 //! `c₃ λ³ + c₂ λ² + c₁ λ + K` with `c₃ = (T_f + a) T_s − b T_f`,
 //! `c₂ = T_f + a + (1 + K_c T_f) T_s − b`, `c₁ = 1 + K_c T_f + K T_s`,
@@ -104,7 +109,8 @@
 //! the foot stabiliser stiffened while the robot stands (a push on the
 //! pelvis rising over 2 s, held 4 s, falling over 2 s; `mujoco_push`)
 //! TORO takes 110 N (imitation) and 120 N (conventional) with the
-//! feedback and 85 N without it. `T_s = 1 s` took about as much
+//! feedback and 85 N without it (108 / 119 N since the estimate holds on
+//! the edge). `T_s = 1 s` took about as much
 //! (108.8 / 120 N for a 1-2-1 s push) but after a 15 N s shove the
 //! conventional controller rocked from foot to foot and fell 4.5 s later;
 //! with the lean but the stabiliser as soft as walking TORO fell at 30 /

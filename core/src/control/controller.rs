@@ -338,6 +338,7 @@ impl Controller {
                 planned_swing_height: 0.0,
                 planned_swing_ramp: 0.0,
                 stabilizer: super::stabilizer::StabilizerParams::DEFAULT,
+                hip: super::hip::HipParams::DEFAULT,
             },
         },
         initial: (

@@ -424,10 +424,16 @@ pub struct TaskReference {
     pub com_acceleration_xy: [f64; 2],
     /// Fixed COM height of the conventional controller (m, world z).
     pub com_height: f64,
-    /// Desired body heading (roll and pitch zero).
+    /// Desired body heading (roll and pitch: [`TaskReference::body_tilt`]).
     pub body_yaw: f64,
     /// Desired body yaw rate.
     pub body_yaw_rate: f64,
+    /// Desired body tilt away from upright (rad; rotation vector x, y in
+    /// world axes, applied after the heading): the hip strategy's, zero
+    /// but when a standing robot is shoved (see `control::hip`).
+    pub body_tilt: [f64; 2],
+    /// Its rate (rad/s).
+    pub body_tilt_rate: [f64; 2],
     /// Knee references `(q, q̇)` per side (robot joint coordinates).
     pub knee: [[f64; 2]; 2],
     /// Support polygon of the feet in contact (world x, y).
@@ -808,16 +814,29 @@ pub fn assemble(
 
     // Body orientation: base angular velocity rows are the identity.
     let base_rot = data.world_from_base.rotation.matrix();
-    let body_err = rotation_vector(&(rz(reference.body_yaw) * base_rot.transpose()));
-    let body_ref = Vector3::new(0.0, 0.0, reference.body_yaw_rate) + body_err * params.k_body;
+    let tilt_ref = Rotation3::from_scaled_axis(Vector3::new(
+        reference.body_tilt[0],
+        reference.body_tilt[1],
+        0.0,
+    ));
+    let body_err =
+        rotation_vector(&(tilt_ref.matrix() * rz(reference.body_yaw) * base_rot.transpose()));
+    let body_ref = Vector3::new(
+        reference.body_tilt_rate[0],
+        reference.body_tilt_rate[1],
+        reference.body_yaw_rate,
+    ) + body_err * params.k_body;
 
     match mode {
         Mode::Imitation => {
             if let Some(tilt) = params.body_tilt_max {
-                // body_err rotates the body onto the upright: θ = −body_err
+                // body_err rotates the body onto the reference (upright but
+                // for the hip strategy's tilt): θ = −body_err
                 for k in 0..2 {
-                    p.lb[3 + k] = params.k_body * (-tilt + body_err[k]);
-                    p.ub[3 + k] = params.k_body * (tilt + body_err[k]);
+                    p.lb[3 + k] =
+                        reference.body_tilt_rate[k] + params.k_body * (-tilt + body_err[k]);
+                    p.ub[3 + k] =
+                        reference.body_tilt_rate[k] + params.k_body * (tilt + body_err[k]);
                 }
             }
             if let Some(yaw) = params.body_yaw_max {

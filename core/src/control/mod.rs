@@ -21,6 +21,7 @@
 pub mod balance;
 pub mod controller;
 pub mod foot;
+pub mod hip;
 pub mod imitation;
 pub mod pose;
 pub mod stabilizer;
@@ -296,6 +297,9 @@ pub struct TrackerParams {
     pub planned_swing_ramp: f64,
     /// The foot stabiliser (acts only on measured foot wrenches).
     pub stabilizer: stabilizer::StabilizerParams,
+    /// The hip strategy of a standing robot shoved beyond what its ankles
+    /// take (acts only on a measured ZMP; see [`hip`]).
+    pub hip: hip::HipParams,
 }
 
 /// Iteration cap of each QP solve of the tracker (default of
@@ -356,6 +360,7 @@ impl TrackerParams {
             planned_swing_height: 0.04,
             planned_swing_ramp: 0.1,
             stabilizer: stabilizer::StabilizerParams::DEFAULT,
+            hip: hip::HipParams::DEFAULT,
         }
     }
 }
@@ -514,6 +519,8 @@ pub struct Tracker {
     momentum_prev: [f64; 6],
     /// The previous tick's measured ZMP (controller world).
     zmp_prev: Option<[f64; 2]>,
+    /// The hip strategy's body-tilt reference.
+    hip: hip::HipStrategy,
     /// The foot stabiliser's state.
     stabilizer: stabilizer::Stabilizer,
     /// The pendulum's `ω = √(g / z_c)` at the tracker's COM height.
@@ -607,6 +614,7 @@ impl Tracker {
         params.solver.validate().map_err(ControlError::Solver)?;
         let bad = |(name, value)| ControlError::Parameter { name, value };
         params.stabilizer.check().map_err(bad)?;
+        params.hip.check().map_err(bad)?;
         crate::param::positive(&[
             ("switch_duration", params.switch_duration),
             ("fallback_deceleration", params.fallback_deceleration),
@@ -658,6 +666,7 @@ impl Tracker {
             v_prev: [0.0; NV],
             momentum_prev: [0.0; 6],
             zmp_prev: None,
+            hip: hip::HipStrategy::UPRIGHT,
             stabilizer: stabilizer::Stabilizer::ZERO,
             omega: libm::sqrt(balance::GRAVITY / params.com_height),
             com_z_velocity_prev: 0.0,
@@ -1142,13 +1151,23 @@ impl Tracker {
         // and the stabiliser stiffens
         let standing = self.feet.iter().all(|f| f.phase == FootPhase::Contact)
             && libm::hypot(com_ref[1][0], com_ref[1][1]) < STANDING_COM_SPEED;
-        let lean = self.balance.observe(
-            dt,
-            zmp_ref,
-            measured_zmp.filter(|_| standing),
-            com_ref[0],
-            [c_r.x, c_r.y],
-        );
+        // standing with the measured ZMP on the support polygon's edge:
+        // the robot pivots on it (`hip`'s module docs); the lean's force
+        // estimate holds and the hip strategy acts
+        let support = self.contact_polygon();
+        let on_edge = standing
+            && measured_zmp.is_some_and(|p| support.margin(p) < self.params.hip.edge_margin);
+        let lean = if on_edge {
+            self.balance.lean()
+        } else {
+            self.balance.observe(
+                dt,
+                zmp_ref,
+                measured_zmp.filter(|_| standing),
+                com_ref[0],
+                [c_r.x, c_r.y],
+            )
+        };
         com_ref[0][0] += lean[0];
         com_ref[0][1] += lean[1];
         self.stabilizer.update(
@@ -1170,8 +1189,12 @@ impl Tracker {
         let u = self
             .balance
             .command(dt, com_ref[1], zmp_ref, p_r, com_ref[0], [c_r.x, c_r.y]);
+        self.hip.update(
+            &self.params.hip,
+            dt,
+            on_edge.then(|| [p_r[0] - zmp_ref[0], p_r[1] - zmp_ref[1]]),
+        );
 
-        let support = self.contact_polygon();
         let body_yaw = {
             let y0 = feet[0].yaw;
             y0 + wrap(feet[1].yaw - y0) / 2.0
@@ -1183,6 +1206,8 @@ impl Tracker {
             com_height: self.params.com_height,
             body_yaw,
             body_yaw_rate: (feet[0].yaw_rate + feet[1].yaw_rate) / 2.0,
+            body_tilt: self.hip.tilt(),
+            body_tilt_rate: self.hip.rate(),
             knee: self.knee_lead_in(frame.knee),
             support,
             ground,

@@ -1,0 +1,241 @@
+//! The hip strategy: a standing robot shoved beyond what its ankles can
+//! take swings its trunk toward the fall.
+//!
+//! # Why
+//! Standing on flat feet, a shove that gives the COM a horizontal velocity
+//! `v` is caught by the ankles alone only while the capture point
+//! `c + v/ω` (`ω = √(g/c_z)`, the linear inverted pendulum) stays on the
+//! support polygon: the impulse is bounded by `M ω d`, `d` the distance
+//! from the COM to the edge the shove drives it toward. Beyond that the
+//! ZMP sits on the edge and the robot tips over it.
+//!
+//! Angular momentum is what moves the ground reaction past the ZMP. With
+//! the ZMP `p` on the edge, the moment balance about the COM along the
+//! edge is `L̇ = d f_z + h f_t` (`h` the COM height, `f_t` the horizontal
+//! force toward the fall, `d` the COM's distance from the edge), so the
+//! horizontal force that brakes the COM is `f_t = −(d f_z − L̇)/h`: a rate
+//! of angular momentum *with* the fall (the trunk's top turning toward
+//! it, `L̇` of that sign) brakes harder than the ZMP alone can
+//! (the centroidal moment pivot moves beyond the edge by `L̇/f_z`). The
+//! trunk must then stop and come back, which gives the momentum back,
+//! but later and more slowly, once the COM has been turned around.
+//!
+//! # What it does
+//! While the robot stands (both feet down, the reference COM at rest)
+//! and its measured ZMP lies within [`HipParams::edge_margin`] of the
+//! support polygon's edge, the body-tilt reference turns toward the fall
+//! (the direction from the reference ZMP to the measured one) to
+//! [`HipParams::tilt_max`], as fast as [`HipParams::acceleration_max`] and
+//! [`HipParams::rate_max`] allow (a critically damped approach at
+//! [`HipParams::response`]). Once the ZMP is off the edge the tilt comes
+//! back to upright, critically damped at [`HipParams::recovery`], slow
+//! enough that its own reaction does not shove the robot the other way.
+//! The QP follows the tilt as its body-orientation reference (a cost for
+//! the imitation, an equality for the conventional controller, which
+//! otherwise holds the body upright), with the COM, the feet and every
+//! joint limit as always. Without a measured ZMP (no force sensors, or
+//! the balance feedback off) nothing triggers it.
+//!
+//! While the ZMP is on the edge the lean's force estimate also holds
+//! (`balance`'s module docs, "External forces"): the offset there is the
+//! edge the robot pivots on, not a steady force, and leaning on it after a
+//! shove threw TORO over the other foot on the way back.
+//!
+//! # Measured (MuJoCo, `mujoco_push`, 2026-12-24)
+//! The largest lateral shove (0.1 s on the pelvis; by bisection to 0.1 N s,
+//! the column "before" to 0.5 N s) TORO stands; the capture-point bound
+//! is 37.2 N s for the imitation (COM 1.02 m high) and 39.1 N s for the
+//! conventional controller (0.92 m):
+//!
+//! | controller | no feedback | feedback, before | lean held | + hip strategy |
+//! |---|---|---|---|---|
+//! | imitation | 35.8 | 28.4 | 35.3 | 36.9 |
+//! | conventional | 36.8 | 27.5 | 36.6 | 38.7 |
+//!
+//! The edge margin trades the shove against a steady push: the largest
+//! steady lateral force (rising over 2 s, held 4 s; to 2 N) is 110 / 119
+//! N with no margin, 108 / 119 N with 5 mm, 106 / 118 N with 1 cm
+//! (imitation / conventional; 86 / 88 N without the feedback), and the
+//! largest shove 30.0 / 31.9, 36.9 / 38.7 and 37.0 / 38.7 N s. Larger or
+//! faster swings took more on the conventional controller (0.4 rad at 40
+//! rad/s²: 39.5 N s) but made the imitation, which stands on nearly
+//! straight knees, fall after shoves of 15-35 N s it stood without them:
+//! its trunk overshot to 23° and it toppled over the other foot. With the
+//! defaults every shove from 5 N s to the largest above is stood by both
+//! controllers.
+
+/// Gains and limits of the [`HipStrategy`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HipParams {
+    /// Whether it acts (default true).
+    pub enabled: bool,
+    /// The measured ZMP is on the edge when it lies less than this inside
+    /// the support polygon (m, default 0.005).
+    pub edge_margin: f64,
+    /// Largest tilt of the body toward the fall (rad, default 0.3).
+    pub tilt_max: f64,
+    /// Largest angular acceleration of the tilt reference (rad/s², default
+    /// 20).
+    pub acceleration_max: f64,
+    /// Largest rate of the tilt reference (rad/s, default 2).
+    pub rate_max: f64,
+    /// Natural frequency of the approach to the full tilt while the ZMP is
+    /// on the edge (1/s, default 10).
+    pub response: f64,
+    /// Natural frequency of the return to upright (1/s, default 1).
+    pub recovery: f64,
+}
+
+impl Default for HipParams {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+impl HipParams {
+    /// The defaults (see the module docs).
+    pub const DEFAULT: Self = HipParams {
+        enabled: true,
+        edge_margin: 0.005,
+        tilt_max: 0.3,
+        acceleration_max: 20.0,
+        rate_max: 2.0,
+        response: 10.0,
+        recovery: 1.0,
+    };
+
+    /// `Ok` when every gain and limit is in range, else the first that is
+    /// not, with its value.
+    pub fn check(&self) -> Result<(), (&'static str, f64)> {
+        crate::param::positive(&[
+            ("hip.acceleration_max", self.acceleration_max),
+            ("hip.rate_max", self.rate_max),
+            ("hip.response", self.response),
+            ("hip.recovery", self.recovery),
+        ])?;
+        crate::param::nonnegative(&[
+            ("hip.edge_margin", self.edge_margin),
+            ("hip.tilt_max", self.tilt_max),
+        ])
+    }
+}
+
+/// The body-tilt reference of the hip strategy (rotation vector x, y in
+/// world axes, applied after the heading) and its rate.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HipStrategy {
+    tilt: [f64; 2],
+    rate: [f64; 2],
+}
+
+impl HipStrategy {
+    /// Upright, at rest.
+    pub const UPRIGHT: Self = HipStrategy {
+        tilt: [0.0; 2],
+        rate: [0.0; 2],
+    };
+
+    /// One tick of length `dt`. `fall` is the horizontal direction the
+    /// robot falls in (any length) while it stands with its measured ZMP
+    /// on the support polygon's edge, `None` otherwise (or not finite).
+    pub fn update(&mut self, params: &HipParams, dt: f64, fall: Option<[f64; 2]>) {
+        let toward = fall.filter(|_| params.enabled).and_then(|f| {
+            let n = libm::hypot(f[0], f[1]);
+            (n > 0.0 && n.is_finite()).then(|| [f[0] / n, f[1] / n])
+        });
+        // the top of the body turns toward the fall: about z × fall
+        let (target, k) = match toward {
+            Some(f) => (
+                [-f[1] * params.tilt_max, f[0] * params.tilt_max],
+                params.response,
+            ),
+            None => ([0.0; 2], params.recovery),
+        };
+        let a_max = params.acceleration_max;
+        for ((tilt, rate), goal) in self.tilt.iter_mut().zip(&mut self.rate).zip(target) {
+            let acc = (k * k * (goal - *tilt) - 2.0 * k * *rate).clamp(-a_max, a_max);
+            *rate = (*rate + acc * dt).clamp(-params.rate_max, params.rate_max);
+            *tilt += *rate * dt;
+        }
+    }
+
+    /// The tilt reference (rad).
+    pub fn tilt(&self) -> [f64; 2] {
+        self.tilt
+    }
+
+    /// Its rate (rad/s).
+    pub fn rate(&self) -> [f64; 2] {
+        self.rate
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DT: f64 = 0.001;
+
+    #[test]
+    fn it_turns_the_top_toward_the_fall_within_its_limits_and_comes_back() {
+        let p = HipParams::DEFAULT;
+        let mut h = HipStrategy::UPRIGHT;
+        // falling toward +y: a rotation about −x (the top moves to +y)
+        for _ in 0..1000 {
+            h.update(&p, DT, Some([0.0, 0.5]));
+            assert!(h.rate()[0].abs() <= p.rate_max + 1e-12);
+            assert!(h.tilt()[0] >= -p.tilt_max - 1e-3, "{:?}", h.tilt());
+            assert_eq!(h.tilt()[1], 0.0);
+        }
+        assert!((h.tilt()[0] + p.tilt_max).abs() < 1e-3, "{:?}", h.tilt());
+        // falling forward (+x): about +y
+        let mut f = HipStrategy::UPRIGHT;
+        for _ in 0..100 {
+            f.update(&p, DT, Some([1.0, 0.0]));
+        }
+        assert!(f.tilt()[1] > 0.0 && f.tilt()[0] == 0.0, "{:?}", f.tilt());
+        // off the edge: back to upright, without overshoot
+        for _ in 0..10_000 {
+            h.update(&p, DT, None);
+            assert!(h.tilt()[0] <= 1e-9, "{:?}", h.tilt());
+        }
+        assert!(h.tilt()[0].abs() < 1e-3, "{:?}", h.tilt());
+    }
+
+    #[test]
+    fn disabled_or_without_a_direction_it_stays_upright() {
+        let off = HipParams {
+            enabled: false,
+            ..HipParams::DEFAULT
+        };
+        let on = HipParams::DEFAULT;
+        for (p, fall) in [
+            (off, Some([0.0, 1.0])),
+            (on, Some([0.0, 0.0])),
+            (on, Some([f64::NAN, 1.0])),
+            (on, Some([f64::INFINITY, 1.0])),
+            (on, None),
+        ] {
+            let mut h = HipStrategy::UPRIGHT;
+            for _ in 0..100 {
+                h.update(&p, DT, fall);
+            }
+            assert_eq!(h, HipStrategy::UPRIGHT, "{fall:?}");
+        }
+    }
+
+    #[test]
+    fn a_parameter_out_of_range_is_named() {
+        let bad = HipParams {
+            rate_max: 0.0,
+            ..HipParams::DEFAULT
+        };
+        assert_eq!(bad.check(), Err(("hip.rate_max", 0.0)));
+        let nan = HipParams {
+            edge_margin: f64::NAN,
+            ..HipParams::DEFAULT
+        };
+        assert_eq!(nan.check().map_err(|e| e.0), Err("hip.edge_margin"));
+        assert_eq!(HipParams::DEFAULT.check(), Ok(()));
+    }
+}
