@@ -18,10 +18,10 @@
 //! 2026-12-24 to 2 N with the lean's estimate held while the ZMP is on
 //! the polygon's edge, see below):
 //!
-//! | controller | no feedback | feedback (12-22) | feedback (12-24) |
+//! | controller | no feedback (12-22 / 12-24) | feedback (12-22) | feedback (12-24) |
 //! |---|---|---|---|
-//! | imitation | 85 N | 110 N | 108 N |
-//! | conventional | 85 N | 120 N | 119 N |
+//! | imitation | 85 / 86 N | 110 N | 108 N |
+//! | conventional | 85 / 88 N | 120 N | 119 N |
 //!
 //! Before the lean and the standing stiffening (a 2 s push without ramps)
 //! the feedback made it far worse: 18.8 / 25.0 N with it, 81.2 / 81.2 N
@@ -94,7 +94,7 @@ const STEADY_RAMP: f64 = 2.0;
 #[test]
 fn a_steady_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
     // someone leaning on TORO (the module docs' first table): 100 N, where
-    // without the feedback it takes 85 N and with it 110 / 120 N
+    // without the feedback it takes 85 N and with it 108 / 119 N
     let rec = standing_recording(PUSH_START + STEADY_DURATION + 4.0).expect("standing recording");
     let push = Push {
         start: PUSH_START,

@@ -109,8 +109,8 @@
 //! the foot stabiliser stiffened while the robot stands (a push on the
 //! pelvis rising over 2 s, held 4 s, falling over 2 s; `mujoco_push`)
 //! TORO takes 110 N (imitation) and 120 N (conventional) with the
-//! feedback and 85 N without it (108 / 119 N since the estimate holds on
-//! the edge). `T_s = 1 s` took about as much
+//! feedback and 85 N without it (108 / 119 N and 86 / 88 N, to 2 N,
+//! since the estimate holds on the edge). `T_s = 1 s` took about as much
 //! (108.8 / 120 N for a 1-2-1 s push) but after a 15 N s shove the
 //! conventional controller rocked from foot to foot and fell 4.5 s later;
 //! with the lean but the stabiliser as soft as walking TORO fell at 30 /

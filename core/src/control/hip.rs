@@ -27,9 +27,16 @@
 //! (the direction from the reference ZMP to the measured one) to
 //! [`HipParams::tilt_max`], as fast as [`HipParams::acceleration_max`] and
 //! [`HipParams::rate_max`] allow (a critically damped approach at
-//! [`HipParams::response`]). Once the ZMP is off the edge the tilt comes
-//! back to upright, critically damped at [`HipParams::recovery`], slow
-//! enough that its own reaction does not shove the robot the other way.
+//! [`HipParams::response`]; the limits act per axis). Once the ZMP is off
+//! the edge the tilt comes back to upright, critically damped at
+//! [`HipParams::recovery`], slow enough that its own reaction does not
+//! shove the robot the other way: about 2.5 s to within a third of the
+//! full tilt, so a walk that starts within a few seconds of a shove
+//! starts with the trunk still coming back (the tilt also decays while
+//! walking; it only grows while the robot stands). A push that keeps the
+//! ZMP on the edge keeps the trunk at the full tilt and the lean held for
+//! as long as it lasts; such a push topples the robot in any case
+//! (pushes that leave the ZMP inside the polygon are met by the lean).
 //! The QP follows the tilt as its body-orientation reference (a cost for
 //! the imitation, an equality for the conventional controller, which
 //! otherwise holds the body upright), with the COM, the feet and every
@@ -54,7 +61,8 @@
 //!
 //! The edge margin trades the shove against a steady push: the largest
 //! steady lateral force (rising over 2 s, held 4 s; to 2 N) is 110 / 119
-//! N with no margin, 108 / 119 N with 5 mm, 106 / 118 N with 1 cm
+//! N with no margin (the estimate then holds, and the trunk swings, only
+//! once the ZMP is outside), 108 / 119 N with 5 mm, 106 / 118 N with 1 cm
 //! (imitation / conventional; 86 / 88 N without the feedback), and the
 //! largest shove 30.0 / 31.9, 36.9 / 38.7 and 37.0 / 38.7 N s. Larger or
 //! faster swings took more on the conventional controller (0.4 rad at 40
@@ -105,7 +113,9 @@ impl HipParams {
     };
 
     /// `Ok` when every gain and limit is in range, else the first that is
-    /// not, with its value.
+    /// not, with its value: the rates and gains positive, the edge margin
+    /// in `[0, 0.05)` m (a wider one would hold the lean whenever the
+    /// ZMP is off centre) and the tilt in `[0, π/4)`.
     pub fn check(&self) -> Result<(), (&'static str, f64)> {
         crate::param::positive(&[
             ("hip.acceleration_max", self.acceleration_max),
@@ -116,7 +126,14 @@ impl HipParams {
         crate::param::nonnegative(&[
             ("hip.edge_margin", self.edge_margin),
             ("hip.tilt_max", self.tilt_max),
-        ])
+        ])?;
+        if self.edge_margin >= 0.05 {
+            return Err(("hip.edge_margin", self.edge_margin));
+        }
+        if self.tilt_max >= core::f64::consts::FRAC_PI_4 {
+            return Err(("hip.tilt_max", self.tilt_max));
+        }
+        Ok(())
     }
 }
 
@@ -151,11 +168,17 @@ impl HipStrategy {
             ),
             None => ([0.0; 2], params.recovery),
         };
-        let a_max = params.acceleration_max;
+        // min/max, not clamp: total even for parameters `check` refuses
+        let (a_max, r_max) = (params.acceleration_max, params.rate_max);
         for ((tilt, rate), goal) in self.tilt.iter_mut().zip(&mut self.rate).zip(target) {
-            let acc = (k * k * (goal - *tilt) - 2.0 * k * *rate).clamp(-a_max, a_max);
-            *rate = (*rate + acc * dt).clamp(-params.rate_max, params.rate_max);
-            *tilt += *rate * dt;
+            let acc = (k * k * (goal - *tilt) - 2.0 * k * *rate)
+                .min(a_max)
+                .max(-a_max);
+            let r = (*rate + acc * dt).min(r_max).max(-r_max);
+            if r.is_finite() {
+                *rate = r;
+                *tilt += r * dt;
+            }
         }
     }
 
@@ -236,6 +259,30 @@ mod tests {
             ..HipParams::DEFAULT
         };
         assert_eq!(nan.check().map_err(|e| e.0), Err("hip.edge_margin"));
+        let wide = HipParams {
+            edge_margin: 0.05,
+            ..HipParams::DEFAULT
+        };
+        assert_eq!(wide.check(), Err(("hip.edge_margin", 0.05)));
+        let steep = HipParams {
+            tilt_max: 1.0,
+            ..HipParams::DEFAULT
+        };
+        assert_eq!(steep.check(), Err(("hip.tilt_max", 1.0)));
+        // unchecked parameters do not make `update` panic
+        let mut h = HipStrategy::UPRIGHT;
+        for p in [
+            bad,
+            nan,
+            HipParams {
+                rate_max: f64::NAN,
+                acceleration_max: -1.0,
+                ..HipParams::DEFAULT
+            },
+        ] {
+            h.update(&p, DT, Some([0.0, 1.0]));
+            assert!(h.tilt().iter().all(|t| t.is_finite()));
+        }
         assert_eq!(HipParams::DEFAULT.check(), Ok(()));
     }
 }

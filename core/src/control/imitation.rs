@@ -74,7 +74,9 @@
 //! - **Body tilt.** With the ZMP rows hard, the trunk's angular momentum
 //!   is the cheapest way to move the ZMP, and the trunk tipped up to 84°
 //!   on the recordings; [`QpParams::body_tilt_max`] (1.5°) bounds roll and
-//!   pitch as velocity bounds on the base.
+//!   pitch as velocity bounds on the base, around the tilt reference
+//!   (upright but when the hip strategy swings the trunk of a shoved
+//!   robot, `control::hip`).
 //!
 //! - **Joint accelerations.** [`QpParams::acceleration_max`] (default
 //!   100 rad/s², the limit `walkmimic run` shapes every command to) bounds
@@ -237,8 +239,10 @@ pub struct QpParams {
     pub zmp_margin: Option<f64>,
     /// Largest body roll/pitch error (rad; imitation only; default 1.5°;
     /// `None`: none): bounds on the base angular velocity,
-    /// `k_body (−θ_max − θ) ≤ ω ≤ k_body (θ_max − θ)` per horizontal axis
-    /// (`θ` the current error), so the ZMP rows cannot buy balance with an
+    /// `θ̇_ref + k_body (−θ_max − θ) ≤ ω ≤ θ̇_ref + k_body (θ_max − θ)` per
+    /// horizontal axis (`θ` the current error against the tilt reference,
+    /// upright but for the hip strategy's [`TaskReference::body_tilt`],
+    /// `θ̇_ref` its rate), so the ZMP rows cannot buy balance with an
     /// ever-growing trunk tilt.
     pub body_tilt_max: Option<f64>,
     /// Largest body yaw error against the feet's mean heading (rad;
