@@ -343,3 +343,91 @@ fn unknown_format_and_bad_options_name_the_value() {
         "{err}"
     );
 }
+
+#[test]
+fn standing_input_stands_and_a_push_names_what_it_needs() {
+    // the person standing still: both controllers stand on the kinematic
+    // plant, balanced throughout
+    let (ok, out, err) = walkmimic(&["sim", "--input", "standing", "--duration", "3", "--json"]);
+    assert!(ok, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    for mode in ["imitation", "conventional"] {
+        let m = &j[mode];
+        assert!(
+            m["zmp_margin_min_m"].as_f64().unwrap() > 0.01,
+            "{mode}: {m}"
+        );
+        assert_eq!(m["qp_failures"], 0, "{mode}: {m}");
+    }
+    for (args, needle) in [
+        (
+            vec!["--push", "4,0.1,0,365"],
+            "--push acts on MuJoCo physics",
+        ),
+        (
+            vec!["--no-balance-feedback"],
+            "--no-balance-feedback acts on MuJoCo",
+        ),
+        (
+            vec!["--physics", "mujoco", "--push", "4,0.1,365"],
+            "3 numbers, not 4",
+        ),
+        (
+            vec!["--physics", "mujoco", "--push", "-1,0.1,0,365"],
+            "must be finite and not negative",
+        ),
+        (
+            vec!["--physics", "mujoco", "--push", "4,x,0,365"],
+            "invalid float",
+        ),
+        (vec!["--duration", "0"], "duration = 0 s"),
+        (
+            vec!["--cadence", "90"],
+            "--cadence applies only to --input builtin",
+        ),
+    ] {
+        let mut a = vec!["sim", "--input", "standing"];
+        a.extend(args);
+        let (ok, _, err) = walkmimic(&a);
+        assert!(!ok, "{a:?} accepted");
+        assert!(err.contains(needle), "{a:?}: {err}");
+    }
+}
+
+/// The documented shove from the command line (`cargo test -p walkmimic
+/// --features mujoco --test cli_sim`): with the balance feedback the
+/// imitation stands it, without it TORO falls (`mujoco_push` holds both
+/// controllers to it).
+#[cfg(feature = "mujoco")]
+#[test]
+fn a_shove_from_the_command_line_is_stood_with_the_feedback_only() {
+    let shove = [
+        "sim",
+        "--input",
+        "standing",
+        "--duration",
+        "7",
+        "--physics",
+        "mujoco",
+        "--controller",
+        "imitation",
+        "--push",
+        "4,0.1,0,365",
+        "--json",
+    ];
+    let (ok, out, err) = walkmimic(&shove);
+    assert!(ok, "{err}");
+    let with: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    let p = &with["physics"]["imitation"];
+    assert_eq!(p["fell"], false, "{p}");
+    assert_eq!(p["balance_feedback"], true);
+    assert_eq!(p["push"]["impulse_ns"][1], 36.5, "{p}");
+    let mut open = shove.to_vec();
+    open.push("--no-balance-feedback");
+    let (ok, out, err) = walkmimic(&open);
+    assert!(ok, "{err}");
+    let without: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    let p = &without["physics"]["imitation"];
+    assert_eq!(p["fell"], true, "{p}");
+    assert_eq!(p["balance_feedback"], false);
+}

@@ -473,6 +473,29 @@ impl BuiltinHuman {
     }
 }
 
+/// A person standing still for `duration` seconds (in `[0.01, 3600]`): the
+/// built-in human's first (standing) sample, repeated at 100 Hz.
+pub fn standing(duration: f64) -> Result<Recording, GaitError> {
+    check("duration", "s", duration, 0.01, 3600.0)?;
+    let mut rec = generate(&GaitParams::default())?;
+    let Some(first) = rec.samples.first().copied() else {
+        return Ok(rec);
+    };
+    let rate = 100.0;
+    let n = (duration * rate).round().max(1.0) as usize;
+    let mut samples: Vec<HumanSample> = Vec::with_capacity(n);
+    for k in 0..n {
+        let mut s = first;
+        s.time = first.time + k as f64 / rate;
+        samples.push(s);
+    }
+    rec.samples = samples;
+    rec.rate_hz = rate;
+    rec.events.clear();
+    rec.reference_angles.clear();
+    Ok(rec)
+}
+
 /// The built-in walk of `params` as a recording.
 pub fn generate(params: &GaitParams) -> Result<Recording, GaitError> {
     BuiltinHuman::new(params)?.recording()

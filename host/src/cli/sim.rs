@@ -103,6 +103,37 @@ pub struct PlantArgs {
     /// default: kinematic for `sim`, MuJoCo when built in for `demo`).
     #[arg(long, value_enum)]
     pub physics: Option<Physics>,
+    /// MuJoCo only: a push on the pelvis at its centre of mass,
+    /// `START,DURATION,FX,FY` (s, s, N, N; world axes). `4,0.1,0,365` is a
+    /// lateral shove of 36.5 N s, 4 s in.
+    #[arg(long, value_name = "START,DURATION,FX,FY", value_parser = parse_push, allow_hyphen_values = true)]
+    pub push: Option<[f64; 4]>,
+    /// MuJoCo only: the controller gets no measured ZMP (no balance
+    /// feedback: no \[P\] eq. 15 ZMP term, no lean, no foot stabiliser, no
+    /// hip strategy).
+    #[arg(long)]
+    pub no_balance_feedback: bool,
+}
+
+/// `START,DURATION,FX,FY`: four finite numbers, the times not negative.
+fn parse_push(s: &str) -> Result<[f64; 4], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("{s:?}: {e} (give START,DURATION,FX,FY in s, s, N, N)"))?;
+    let [start, duration, fx, fy] = v[..] else {
+        return Err(format!(
+            "{s:?}: {} numbers, not 4 (give START,DURATION,FX,FY in s, s, N, N)",
+            v.len()
+        ));
+    };
+    if !v.iter().all(|x| x.is_finite()) || start < 0.0 || duration < 0.0 {
+        return Err(format!(
+            "{s:?}: the start and duration must be finite and not negative, the forces finite"
+        ));
+    }
+    Ok([start, duration, fx, fy])
 }
 
 /// Which robot the controller drives.
@@ -122,6 +153,8 @@ impl Default for PlantArgs {
             seed: 1,
             velocity_limit_scale: None,
             physics: None,
+            push: None,
+            no_balance_feedback: false,
         }
     }
 }
@@ -129,8 +162,10 @@ impl Default for PlantArgs {
 /// Arguments.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Recording (.mvnx, .bvh, .c3d) or `builtin` (the built-in human).
-    #[arg(long, value_name = "FILE|builtin")]
+    /// Recording (.mvnx, .bvh, .c3d), `builtin` (the built-in human) or
+    /// `standing` (the built-in human standing still for `--duration` s,
+    /// default 12).
+    #[arg(long, value_name = "FILE|builtin|standing")]
     pub input: String,
     /// Which controller(s) to run.
     #[arg(long, value_enum, default_value_t = ControllerChoice::Both)]
@@ -260,6 +295,8 @@ pub enum Input {
     File(PathBuf),
     /// The built-in human with these parameters.
     Builtin(GaitParams),
+    /// The built-in human standing still for this long (s).
+    Standing(f64),
 }
 
 /// What [`execute`] is asked to do.
@@ -323,6 +360,10 @@ fn load(job: &Job) -> Result<(Recording, String), Box<dyn std::error::Error>> {
             );
             Ok((rec, desc))
         }
+        Input::Standing(duration) => {
+            let rec = builtin::standing(*duration).map_err(|e| format!("--input standing: {e}"))?;
+            Ok((rec, format!("standing ({duration} s)")))
+        }
         Input::File(path) => {
             if !path.exists() {
                 return Err(format!(
@@ -352,6 +393,22 @@ pub fn execute(job: Job) -> super::CliResult {
         .iter()
         .map(|&m| options_for(m, &job.plant))
         .collect::<Result<_, _>>()?;
+    if job.plant.physics != Some(Physics::Mujoco) {
+        let flag = if job.plant.push.is_some() {
+            Some("--push")
+        } else if job.plant.no_balance_feedback {
+            Some("--no-balance-feedback")
+        } else {
+            None
+        };
+        if let Some(flag) = flag {
+            return Err(format!(
+                "{flag} acts on MuJoCo physics: add --physics mujoco (the kinematic plant \
+                 puts the joints where they are commanded; nothing pushes it)"
+            )
+            .into());
+        }
+    }
     if job.plant.physics == Some(Physics::Mujoco) {
         #[cfg(not(feature = "mujoco"))]
         return Err(
@@ -423,6 +480,18 @@ fn print_files(dir: &Path, files: &[PathBuf]) {
 pub fn run(a: Args) -> super::CliResult {
     let input = if a.input == "builtin" {
         Input::Builtin(a.gait.params())
+    } else if a.input == "standing" {
+        if let Some(flag) = [
+            (a.gait.step_length, "--step-length"),
+            (a.gait.cadence, "--cadence"),
+            (a.gait.turn_rate, "--turn-rate"),
+        ]
+        .into_iter()
+        .find_map(|(v, name)| v.map(|_| name))
+        {
+            return Err(format!("{flag} applies only to --input builtin").into());
+        }
+        Input::Standing(a.gait.duration.unwrap_or(12.0))
     } else {
         if let Some(flag) = a.gait.any() {
             return Err(format!("{flag} applies only to --input builtin").into());

@@ -2,6 +2,7 @@
 //! the controllers drive MuJoCo; the report holds the common files
 //! (metrics.json, timeseries.csv, plots — the "plant" ZMP there is the
 //! sensor ZMP) and the physics files of [`super::report`].
+use super::Push;
 use super::report::{self, PhysicsReport};
 use super::run::PhysicsOptions;
 use crate::cli::sim::Job;
@@ -25,6 +26,15 @@ pub fn execute(
                 .into(),
         );
     }
+    let physics = PhysicsOptions {
+        push: job
+            .plant
+            .push
+            .map(|[start, duration, fx, fy]| Push::shove(start, duration, [fx, fy, 0.0])),
+        zmp_feedback: !job.plant.no_balance_feedback,
+        ..PhysicsOptions::default()
+    };
+    physics.check()?;
     let dir = job.report.clone();
     let quiet = job.json;
     let results = run_in_thread(move || -> Result<Vec<(Run, PhysicsReport)>, SimError> {
@@ -32,13 +42,7 @@ pub fn execute(
             .iter()
             .map(|o| {
                 let start = std::time::Instant::now();
-                let r = report::run_one(
-                    &recording,
-                    o,
-                    &PhysicsOptions::default(),
-                    dir.as_deref(),
-                    |_| {},
-                )?;
+                let r = report::run_one(&recording, o, &physics, dir.as_deref(), |_| {})?;
                 if !quiet {
                     eprintln!(
                         "{}: {:.1} s simulated on MuJoCo in {:.1} s",

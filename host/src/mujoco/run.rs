@@ -47,7 +47,6 @@ use crate::sim::{SimError, SimOptions, SimResult, TickRecord, nearest_rank, simu
 use std::time::Instant;
 use walkmimic_core::control::balance::{GRAVITY, SupportPolygon};
 use walkmimic_core::control::controller::Controller;
-use walkmimic_core::human::HumanSample;
 use walkmimic_core::metrics::Metrics;
 use walkmimic_core::robot::{MODEL, NQ, ROBOT};
 
@@ -662,21 +661,5 @@ impl crate::joint::JointInterface for Timed<'_> {
 /// A human standing still for `duration` seconds: the built-in human's
 /// first (standing) sample, repeated at 100 Hz.
 pub fn standing_recording(duration: f64) -> Result<Recording, crate::builtin::GaitError> {
-    let mut rec = crate::builtin::generate(&crate::builtin::GaitParams::default())?;
-    let Some(first) = rec.samples.first().copied() else {
-        return Ok(rec);
-    };
-    let rate = 100.0;
-    let n = (duration * rate).round().max(1.0) as usize;
-    let mut samples: Vec<HumanSample> = Vec::with_capacity(n);
-    for k in 0..n {
-        let mut s = first;
-        s.time = first.time + k as f64 / rate;
-        samples.push(s);
-    }
-    rec.samples = samples;
-    rec.rate_hz = rate;
-    rec.events.clear();
-    rec.reference_angles.clear();
-    Ok(rec)
+    crate::builtin::standing(duration)
 }
