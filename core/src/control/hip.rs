@@ -71,6 +71,12 @@
 //! its trunk overshot to 23° and it toppled over the other foot. With the
 //! defaults every shove from 5 N s to the largest above is stood by both
 //! controllers.
+//!
+//! Forward and backward shoves (the same 0.1 s on the pelvis, along x)
+//! gain too: 21.9 / 22.1 N s (imitation) and 23.8 / 23.8 N s
+//! (conventional) with the hip strategy, 20.5 / 20.5 and 21.8 / 21.9 N s
+//! with the feedback but without it, 20.6 / 20.5 and 21.8 / 21.9 N s
+//! without the feedback (every shove of 5-20 N s stood).
 
 /// Gains and limits of the [`HipStrategy`].
 #[derive(Clone, Copy, Debug, PartialEq)]
