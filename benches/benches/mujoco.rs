@@ -10,8 +10,9 @@
 //! (after `bash host/mujoco-setup.sh`).
 use std::hint::black_box;
 use std::time::Instant;
+use walkmimic::builtin::standing;
 use walkmimic::joint::JointInterface;
-use walkmimic::mujoco::run::{PhysicsOptions, robot_for, standing_recording};
+use walkmimic::mujoco::run::{PhysicsOptions, robot_for};
 use walkmimic::recording::Recording;
 use walkmimic::sim::run_in_thread;
 use walkmimic_benches::Sampler;
@@ -77,7 +78,7 @@ fn main() {
     divan::main();
     run_in_thread(|| {
         let mut s = Sampler::default();
-        let stand = standing_recording(14.0).expect("standing recording");
+        let stand = standing(14.0).expect("standing recording");
         let [read, step, write] = closed_loop(&stand, Mode::Imitation, 2.0, 10_000);
         s.push("controller tick, standing (Controller::step)", step);
         s.push("MuJoCo write, standing (2 x mj_step + contacts)", write);

@@ -21,10 +21,11 @@
 //! driver (Debian: libegl1, libegl-mesa0, libgl1-mesa-dri).
 mod mujoco_common;
 use mujoco_common::mujoco;
+use walkmimic::builtin::standing;
 use walkmimic::builtin::{self, GaitParams};
 use walkmimic::mujoco::Push;
 use walkmimic::mujoco::report::{self, run_one};
-use walkmimic::mujoco::run::{PhysicsOptions, standing_recording, zmp_error_rms_until};
+use walkmimic::mujoco::run::{PhysicsOptions, zmp_error_rms_until};
 use walkmimic::sim::{SimOptions, run_in_thread};
 use walkmimic_core::control::imitation::Mode;
 
@@ -150,7 +151,7 @@ fn a_short_walk_on_mujoco_through_the_joint_interface() {
 
 #[test]
 fn a_hard_shove_is_a_fall() {
-    let rec = standing_recording(5.0).expect("standing recording");
+    let rec = standing(5.0).expect("standing recording");
     let push = Push::shove(3.0, 0.1, [0.0, 1500.0, 0.0]);
     let run = mujoco(
         &rec,
@@ -186,7 +187,7 @@ fn a_hard_shove_is_a_fall() {
 fn run_options_out_of_range_are_refused_by_name() {
     use walkmimic::mujoco::run::simulate_mujoco;
     use walkmimic::sim::SimError;
-    let rec = standing_recording(1.0).expect("standing recording");
+    let rec = standing(1.0).expect("standing recording");
     let push = Push::shove(0.5, 0.1, [0.0, f64::NAN, 0.0]);
     let cases = [
         (
@@ -241,7 +242,7 @@ fn slip_is_measured_at_the_contacts() {
     // the soles' travel. On the default floor the same push slides the
     // feet less than a fifth of that (MuJoCo's soft contacts creep a
     // little).
-    let rec = standing_recording(4.0).expect("standing recording");
+    let rec = standing(4.0).expect("standing recording");
     let push = Push::shove(2.0, 0.3, [0.0, 100.0, 0.0]);
     let run_on = |sliding: f64| {
         let mut physics = PhysicsOptions {

@@ -68,8 +68,9 @@
 //! after `bash host/mujoco-setup.sh`.
 mod mujoco_common;
 use mujoco_common::{MODES, mujoco, name, summary};
+use walkmimic::builtin::standing;
 use walkmimic::mujoco::Push;
-use walkmimic::mujoco::run::{PhysicsOptions, standing_recording};
+use walkmimic::mujoco::run::{PhysicsOptions, PhysicsRun};
 use walkmimic::recording::Recording;
 use walkmimic_core::control::balance::GRAVITY;
 use walkmimic_core::control::imitation::Mode;
@@ -95,55 +96,53 @@ const STEADY_RAMP: f64 = 2.0;
 fn a_steady_lateral_push_is_recovered_with_balance_feedback_and_not_without() {
     // someone leaning on TORO (the module docs' first table): 100 N, where
     // without the feedback it takes 85 N and with it 108 / 119 N
-    let rec = standing_recording(PUSH_START + STEADY_DURATION + 4.0).expect("standing recording");
+    let rec = standing(PUSH_START + STEADY_DURATION + 4.0).expect("standing recording");
     let push = Push {
         start: PUSH_START,
         duration: STEADY_DURATION,
         force: [0.0, STEADY_FORCE, 0.0],
         ramp: STEADY_RAMP,
     };
-    recovered_with_feedback_only(&rec, push, "steady push");
+    let mut failures = Vec::new();
+    for mode in MODES {
+        recovered_with_feedback_only(&rec, mode, push, "steady push", &mut failures);
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]
 fn a_lateral_shove_is_recovered_with_balance_feedback_and_not_without() {
-    let rec = standing_recording(7.0).expect("standing recording");
+    let rec = standing(7.0).expect("standing recording");
     let mut failures = Vec::new();
     for mode in MODES {
         let impulse = SHOVE_SHARE * capture_point_bound(&rec, mode);
-        let at = |impulse: f64, zmp_feedback: bool| PhysicsOptions {
-            push: Some(shove(impulse)),
-            zmp_feedback,
-            ..PhysicsOptions::default()
-        };
-        for small in SMALL_SHOVES.into_iter().chain([impulse]) {
-            let with = mujoco(&rec, mode, at(small, true));
+        for small in SMALL_SHOVES {
+            let with = mujoco(
+                &rec,
+                mode,
+                PhysicsOptions {
+                    push: Some(shove(small)),
+                    ..PhysicsOptions::default()
+                },
+            );
             eprintln!(
                 "{} shove {small:.1} N s, with feedback: {}",
                 name(mode),
                 summary(&with)
             );
-            if let Some(f) = &with.metrics.fall {
-                failures.push(format!(
-                    "{}: with the balance feedback a {small:.1} N s shove toppled TORO at {:.3} s ({})",
-                    name(mode),
-                    f.time,
-                    f.reason
-                ));
-            }
-        }
-        let without = mujoco(&rec, mode, at(impulse, false));
-        eprintln!(
-            "{} shove {impulse:.1} N s, without feedback: {}",
-            name(mode),
-            summary(&without)
-        );
-        if without.metrics.fall.is_none() {
-            failures.push(format!(
-                "{}: without the balance feedback TORO stood the {impulse:.1} N s shove too",
-                name(mode)
+            failures.extend(fall_with_feedback(
+                &with,
+                mode,
+                &format!("{small:.1} N s shove"),
             ));
         }
+        recovered_with_feedback_only(
+            &rec,
+            mode,
+            shove(impulse),
+            &format!("{impulse:.1} N s shove"),
+            &mut failures,
+        );
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
@@ -183,42 +182,55 @@ fn capture_point_bound(rec: &Recording, mode: Mode) -> f64 {
     bound
 }
 
-/// Runs `push` on both controllers with and without the balance feedback
-/// and fails unless each stands it with the feedback and falls without.
-fn recovered_with_feedback_only(rec: &Recording, push: Push, what: &str) {
-    let mut failures = Vec::new();
-    for mode in MODES {
-        let mut on = PhysicsOptions {
-            push: Some(push),
-            ..PhysicsOptions::default()
-        };
-        let with = mujoco(rec, mode, on);
-        on.zmp_feedback = false;
-        let without = mujoco(rec, mode, on);
-        for (feedback, run) in [("with", &with), ("without", &without)] {
-            eprintln!(
-                "{} {what} {:.0} N s, {feedback} feedback: {}",
-                name(mode),
-                push.impulse()[1],
-                summary(run)
-            );
-        }
-        if let Some(f) = &with.metrics.fall {
-            failures.push(format!(
-                "{}: with the balance feedback TORO fell at {:.3} s ({})",
-                name(mode),
-                f.time,
-                f.reason
-            ));
-        }
-        if without.metrics.fall.is_none() {
-            failures.push(format!(
-                "{}: without the balance feedback TORO stood the {what} too",
-                name(mode)
-            ));
-        }
+/// Adds to `failures` unless `mode` stands `push` with the balance
+/// feedback and falls without it.
+fn recovered_with_feedback_only(
+    rec: &Recording,
+    mode: Mode,
+    push: Push,
+    what: &str,
+    failures: &mut Vec<String>,
+) {
+    let on = PhysicsOptions {
+        push: Some(push),
+        ..PhysicsOptions::default()
+    };
+    let with = mujoco(rec, mode, on);
+    let without = mujoco(
+        rec,
+        mode,
+        PhysicsOptions {
+            zmp_feedback: false,
+            ..on
+        },
+    );
+    for (feedback, run) in [("with", &with), ("without", &without)] {
+        eprintln!(
+            "{} {what} {:.1} N s, {feedback} feedback: {}",
+            name(mode),
+            push.impulse()[1],
+            summary(run)
+        );
     }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    failures.extend(fall_with_feedback(&with, mode, what));
+    if without.metrics.fall.is_none() {
+        failures.push(format!(
+            "{}: without the balance feedback TORO stood the {what} too",
+            name(mode)
+        ));
+    }
+}
+
+/// The failure of a run with the balance feedback that fell under `what`.
+fn fall_with_feedback(run: &PhysicsRun, mode: Mode, what: &str) -> Option<String> {
+    run.metrics.fall.as_ref().map(|f| {
+        format!(
+            "{}: with the balance feedback the {what} toppled TORO at {:.3} s ({})",
+            name(mode),
+            f.time,
+            f.reason
+        )
+    })
 }
 
 #[test]
@@ -226,7 +238,7 @@ fn without_feedback_toro_takes_pushes_up_to_the_capture_point_bound() {
     // the stiff servos alone come within 10 % of what the feet can take
     // (the capture-point bound of the module docs), and not past it: the
     // room the shove test leaves the hip strategy
-    let rec = standing_recording(7.0).expect("standing recording");
+    let rec = standing(7.0).expect("standing recording");
     let mut failures = Vec::new();
     for mode in MODES {
         let bound = capture_point_bound(&rec, mode);
@@ -267,7 +279,7 @@ fn without_feedback_toro_takes_pushes_up_to_the_capture_point_bound() {
 fn balance_feedback_reduces_the_zmp_error_of_a_small_push() {
     // a push both runs survive: the feedback must bring the ZMP closer to
     // the reference
-    let rec = standing_recording(7.0).expect("standing recording");
+    let rec = standing(7.0).expect("standing recording");
     let push = shove(15.0);
     for mode in MODES {
         let mut o = PhysicsOptions {

@@ -8,12 +8,13 @@
 //! after `bash host/mujoco-setup.sh`.
 mod mujoco_common;
 use mujoco_common::{MODES, mujoco, name, summary};
-use walkmimic::mujoco::run::{PhysicsOptions, standing_recording};
+use walkmimic::builtin::standing;
+use walkmimic::mujoco::run::PhysicsOptions;
 
 #[test]
 fn stands_still_for_10_s_without_drifting() {
     // 10 s of a standing human (plus the runner's tail)
-    let rec = standing_recording(10.0).expect("standing recording");
+    let rec = standing(10.0).expect("standing recording");
     let mut failures = Vec::new();
     for mode in MODES {
         let run = mujoco(&rec, mode, PhysicsOptions::default());

@@ -145,7 +145,7 @@ impl HipParams {
 
 /// The body-tilt reference of the hip strategy (rotation vector x, y in
 /// world axes, applied after the heading) and its rate.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HipStrategy {
     tilt: [f64; 2],
     rate: [f64; 2],

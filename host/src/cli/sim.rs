@@ -53,15 +53,20 @@ pub struct GaitArgs {
 }
 
 impl GaitArgs {
-    fn any(&self) -> Option<&'static str> {
+    /// The first flag given that only a walk has (`--duration` is also
+    /// the standing person's).
+    fn walk_only(&self) -> Option<&'static str> {
         [
             (self.step_length, "--step-length"),
             (self.cadence, "--cadence"),
-            (self.duration, "--duration"),
             (self.turn_rate, "--turn-rate"),
         ]
         .into_iter()
         .find_map(|(v, name)| v.map(|_| name))
+    }
+
+    fn any(&self) -> Option<&'static str> {
+        self.walk_only().or(self.duration.map(|_| "--duration"))
     }
 
     /// The built-in defaults with the given overrides.
@@ -393,21 +398,19 @@ pub fn execute(job: Job) -> super::CliResult {
         .iter()
         .map(|&m| options_for(m, &job.plant))
         .collect::<Result<_, _>>()?;
-    if job.plant.physics != Some(Physics::Mujoco) {
-        let flag = if job.plant.push.is_some() {
-            Some("--push")
-        } else if job.plant.no_balance_feedback {
-            Some("--no-balance-feedback")
-        } else {
-            None
-        };
-        if let Some(flag) = flag {
-            return Err(format!(
-                "{flag} acts on MuJoCo physics: add --physics mujoco (the kinematic plant \
-                 puts the joints where they are commanded; nothing pushes it)"
-            )
-            .into());
-        }
+    let mujoco_only = [
+        (job.plant.push.is_some(), "--push"),
+        (job.plant.no_balance_feedback, "--no-balance-feedback"),
+    ];
+    if let Some((_, flag)) = mujoco_only
+        .into_iter()
+        .find(|&(given, _)| given && job.plant.physics != Some(Physics::Mujoco))
+    {
+        return Err(format!(
+            "{flag} acts on MuJoCo physics: add --physics mujoco (the kinematic plant \
+             puts the joints where they are commanded; nothing pushes it)"
+        )
+        .into());
     }
     if job.plant.physics == Some(Physics::Mujoco) {
         #[cfg(not(feature = "mujoco"))]
@@ -481,14 +484,7 @@ pub fn run(a: Args) -> super::CliResult {
     let input = if a.input == "builtin" {
         Input::Builtin(a.gait.params())
     } else if a.input == "standing" {
-        if let Some(flag) = [
-            (a.gait.step_length, "--step-length"),
-            (a.gait.cadence, "--cadence"),
-            (a.gait.turn_rate, "--turn-rate"),
-        ]
-        .into_iter()
-        .find_map(|(v, name)| v.map(|_| name))
-        {
+        if let Some(flag) = a.gait.walk_only() {
             return Err(format!("{flag} applies only to --input builtin").into());
         }
         Input::Standing(a.gait.duration.unwrap_or(12.0))

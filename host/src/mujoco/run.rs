@@ -657,9 +657,3 @@ impl crate::joint::JointInterface for Timed<'_> {
         self.robot.name()
     }
 }
-
-/// A human standing still for `duration` seconds: the built-in human's
-/// first (standing) sample, repeated at 100 Hz.
-pub fn standing_recording(duration: f64) -> Result<Recording, crate::builtin::GaitError> {
-    crate::builtin::standing(duration)
-}
