@@ -64,6 +64,17 @@
 //! did that to the imitation from 15 N s on, its trunk overshooting to
 //! 23°).
 //!
+//! # A diagonal shove: toward a corner
+//! The same shove at 45° between forward and left drives the COM toward
+//! the front outer corner of the left sole. The hip strategy swings the
+//! trunk out through the polygon's boundary where the ZMP is nearest it
+//! (the diagonal round the corner). Measured (2026-12-24, by bisection to
+//! 0.1 N s): with the feedback 30.7 N s (imitation) and 33.1 N s
+//! (conventional), without it 28.8 / 30.1 N s; with the direction taken
+//! from the reference ZMP to the measured one and the tilt's limits per
+//! axis, as the hip strategy was first built, 29.4 / 32.2 N s. The test
+//! shoves at [`DIAGONAL_SHOVE`], between the two.
+//!
 //! Run with `cargo test -p walkmimic-tests --features mujoco --test mujoco_push`
 //! after `bash host/mujoco-setup.sh`.
 mod mujoco_common;
@@ -80,6 +91,9 @@ use walkmimic_core::robot::ROBOT;
 const SHOVE_SHARE: f64 = 0.98;
 /// The smaller shoves the feedback must stand too (N s).
 const SMALL_SHOVES: [f64; 7] = [5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 33.0];
+/// The diagonal shove (N s; imitation, conventional), 45° between
+/// forward and left.
+const DIAGONAL_SHOVE: [f64; 2] = [29.8, 31.6];
 /// A shove's duration (s).
 const PUSH_DURATION: f64 = 0.1;
 /// When a push starts (s).
@@ -147,6 +161,23 @@ fn a_lateral_shove_is_recovered_with_balance_feedback_and_not_without() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+#[test]
+fn a_diagonal_shove_is_recovered_with_balance_feedback_and_not_without() {
+    let rec = standing(7.0).expect("standing recording");
+    let mut failures = Vec::new();
+    for (mode, impulse) in MODES.into_iter().zip(DIAGONAL_SHOVE) {
+        let f = impulse / PUSH_DURATION * core::f64::consts::FRAC_1_SQRT_2;
+        recovered_with_feedback_only(
+            &rec,
+            mode,
+            Push::shove(PUSH_START, PUSH_DURATION, [f, f, 0.0]),
+            &format!("{impulse:.1} N s diagonal shove"),
+            &mut failures,
+        );
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 /// A lateral shove of `impulse` (N s, to the left) at [`PUSH_START`].
 fn shove(impulse: f64) -> Push {
     Push::shove(
@@ -206,9 +237,8 @@ fn recovered_with_feedback_only(
     );
     for (feedback, run) in [("with", &with), ("without", &without)] {
         eprintln!(
-            "{} {what} {:.1} N s, {feedback} feedback: {}",
+            "{} {what}, {feedback} feedback: {}",
             name(mode),
-            push.impulse()[1],
             summary(run)
         );
     }

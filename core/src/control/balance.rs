@@ -636,6 +636,36 @@ impl SupportPolygon {
         })
     }
 
+    /// The unit direction out of the polygon at `p`'s nearest stretch of
+    /// boundary: from the nearest boundary point to `p` when `p` lies
+    /// outside (round a corner, the diagonal), else the outer normal of
+    /// the nearest edge. `None` below three vertices or for a `p` that is
+    /// not finite.
+    pub fn outward(&self, p: [f64; 2]) -> Option<[f64; 2]> {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return None;
+        }
+        // (distance inside, outer normal) of the nearest edge line, and
+        // (distance, p − nearest point) of the nearest segment outside
+        let mut inside: Option<(f64, [f64; 2])> = None;
+        let mut outside: Option<(f64, [f64; 2])> = None;
+        for Edge { a, e, len, normal } in self.edges() {
+            let d = normal[0] * (p[0] - a[0]) + normal[1] * (p[1] - a[1]);
+            if d < 0.0 {
+                let t =
+                    (((p[0] - a[0]) * e[0] + (p[1] - a[1]) * e[1]) / (len * len)).clamp(0.0, 1.0);
+                let off = [p[0] - a[0] - t * e[0], p[1] - a[1] - t * e[1]];
+                let dist = libm::hypot(off[0], off[1]);
+                if dist > 0.0 && outside.is_none_or(|(o, _)| dist < o) {
+                    outside = Some((dist, [off[0] / dist, off[1] / dist]));
+                }
+            } else if inside.is_none_or(|(i, _)| d < i) {
+                inside = Some((d, [-normal[0], -normal[1]]));
+            }
+        }
+        outside.or(inside).map(|(_, n)| n)
+    }
+
     /// Signed distance of `p` to the polygon's boundary: positive inside
     /// (the margin to the nearest edge), negative outside.
     pub fn margin(&self, p: [f64; 2]) -> f64 {
@@ -849,5 +879,43 @@ mod tests {
                 c[1]
             );
         }
+    }
+
+    #[test]
+    fn outward_points_out_through_the_nearest_boundary() {
+        use crate::model::SoleRect;
+        // one 0.2 × 0.1 m sole at the origin, and two side by side
+        let rect = SoleRect {
+            x_min: -0.1,
+            x_max: 0.1,
+            y_min: -0.05,
+            y_max: 0.05,
+        };
+        let one = SupportPolygon::from_soles(&[(rect, [0.0, 0.0], 0.0)]);
+        let near = |v: Option<[f64; 2]>, w: [f64; 2]| {
+            v.is_some_and(|v| (v[0] - w[0]).abs() < 1e-12 && (v[1] - w[1]).abs() < 1e-12)
+        };
+        // inside, near an edge: that edge's outer normal
+        assert!(near(one.outward([0.0, 0.048]), [0.0, 1.0]));
+        assert!(near(one.outward([-0.097, 0.01]), [-1.0, 0.0]));
+        // on the edge and outside it
+        assert!(near(one.outward([0.1, 0.0]), [1.0, 0.0]));
+        assert!(near(one.outward([0.0, -0.2]), [0.0, -1.0]));
+        // beyond a corner: the diagonal from the corner
+        let h = core::f64::consts::FRAC_1_SQRT_2;
+        assert!(near(one.outward([0.11, 0.06]), [h, h]));
+        // yawed by 90°: the long edges face ±x
+        let turned =
+            SupportPolygon::from_soles(&[(rect, [0.0, 0.0], core::f64::consts::FRAC_PI_2)]);
+        assert!(near(turned.outward([0.049, 0.0]), [1.0, 0.0]));
+        // two feet: between them the hull's edges, not a sole's
+        let two = SupportPolygon::from_soles(&[(rect, [0.0, 0.1], 0.0), (rect, [0.0, -0.1], 0.0)]);
+        assert!(near(two.outward([0.0, 0.148]), [0.0, 1.0]));
+        assert!(near(two.outward([0.099, 0.0]), [1.0, 0.0]));
+        // nothing to point out of, or nowhere to point from
+        assert_eq!(one.outward([f64::NAN, 0.0]), None);
+        assert_eq!(one.outward([f64::INFINITY, 0.0]), None);
+        let line = SupportPolygon::from_soles(&[]);
+        assert_eq!(line.outward([0.0, 0.0]), None);
     }
 }

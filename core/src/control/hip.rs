@@ -24,10 +24,14 @@
 //! While the robot stands (both feet down, the reference COM at rest)
 //! and its measured ZMP lies within [`HipParams::edge_margin`] of the
 //! support polygon's edge, the body-tilt reference turns toward the fall
-//! (the direction from the reference ZMP to the measured one) to
+//! (out through the polygon's boundary where the measured ZMP is nearest
+//! it: the outer normal of that edge, the diagonal round a corner;
+//! [`SupportPolygon::outward`](super::balance::SupportPolygon::outward)) to
 //! [`HipParams::tilt_max`], as fast as [`HipParams::acceleration_max`] and
 //! [`HipParams::rate_max`] allow (a critically damped approach at
-//! [`HipParams::response`]; the limits act per axis). Once the ZMP is off
+//! [`HipParams::response`]; the limits bound the lengths of the tilt's
+//! acceleration and rate, so a diagonal fall swings no faster or further
+//! than one along an axis). Once the ZMP is off
 //! the edge the tilt comes back to upright, critically damped at
 //! [`HipParams::recovery`], slow enough that its own reaction does not
 //! shove the robot the other way: about 2.5 s to within a third of the
@@ -77,6 +81,15 @@
 //! (conventional) with the hip strategy, 20.5 / 20.5 and 21.8 / 21.9 N s
 //! with the feedback but without it, 20.6 / 20.5 and 21.8 / 21.9 N s
 //! without the feedback (every shove of 5-20 N s stood).
+//!
+//! A diagonal shove (45° between forward and left) falls toward a corner
+//! of the left sole. With the direction taken from the reference ZMP to
+//! the measured one and the limits per axis, as first built, TORO stood
+//! 29.4 N s (imitation) and 32.2 N s (conventional); with the direction
+//! out through the nearest boundary and the limits as lengths 30.7 and
+//! 33.1 N s (without the hip strategy 28.4 / 30.2, without the feedback
+//! 28.8 / 30.1 N s). The lateral, forward and backward figures above
+//! are unchanged by it (to 0.1 N s).
 
 /// Gains and limits of the [`HipStrategy`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -174,15 +187,15 @@ impl HipStrategy {
             ),
             None => ([0.0; 2], params.recovery),
         };
-        // min/max, not clamp: total even for parameters `check` refuses
-        let (a_max, r_max) = (params.acceleration_max, params.rate_max);
-        for ((tilt, rate), goal) in self.tilt.iter_mut().zip(&mut self.rate).zip(target) {
-            let acc = (k * k * (goal - *tilt) - 2.0 * k * *rate)
-                .min(a_max)
-                .max(-a_max);
-            let r = (*rate + acc * dt).min(r_max).max(-r_max);
-            if r.is_finite() {
-                *rate = r;
+        // the limits bound the vectors' lengths, whatever the direction
+        let acc = limit_norm(
+            [0, 1].map(|i| k * k * (target[i] - self.tilt[i]) - 2.0 * k * self.rate[i]),
+            params.acceleration_max,
+        );
+        let rate = limit_norm([0, 1].map(|i| self.rate[i] + acc[i] * dt), params.rate_max);
+        if rate.iter().all(|r| r.is_finite()) {
+            self.rate = rate;
+            for (tilt, r) in self.tilt.iter_mut().zip(rate) {
                 *tilt += r * dt;
             }
         }
@@ -196,6 +209,22 @@ impl HipStrategy {
     /// Its rate (rad/s).
     pub fn rate(&self) -> [f64; 2] {
         self.rate
+    }
+}
+
+/// `v` shortened to length `max` if it is longer; for a `max` that is not
+/// positive (parameters `check` refuses) the zero vector, for a NaN one `v`
+/// made NaN (so the caller keeps its state).
+fn limit_norm(v: [f64; 2], max: f64) -> [f64; 2] {
+    let n = libm::hypot(v[0], v[1]);
+    if max.is_nan() {
+        [f64::NAN; 2]
+    } else if n <= max {
+        v
+    } else if max > 0.0 {
+        [v[0] * max / n, v[1] * max / n]
+    } else {
+        [0.0; 2]
     }
 }
 
@@ -229,6 +258,45 @@ mod tests {
             assert!(h.tilt()[0] <= 1e-9, "{:?}", h.tilt());
         }
         assert!(h.tilt()[0].abs() < 1e-3, "{:?}", h.tilt());
+    }
+
+    #[test]
+    fn a_diagonal_fall_keeps_the_limits_as_lengths() {
+        // (largest rate, largest tilt, final tilt) of a fall along `fall`
+        let run = |p: &HipParams, fall: [f64; 2]| {
+            let mut h = HipStrategy::UPRIGHT;
+            let (mut rate, mut tilt, mut prev) = (0.0f64, 0.0f64, [0.0; 2]);
+            for _ in 0..2000 {
+                h.update(p, DT, Some(fall));
+                let r = h.rate();
+                let acc = libm::hypot(r[0] - prev[0], r[1] - prev[1]) / DT;
+                assert!(acc <= p.acceleration_max + 1e-9, "{fall:?}: {acc} rad/s²");
+                prev = r;
+                rate = rate.max(libm::hypot(r[0], r[1]));
+                tilt = tilt.max(libm::hypot(h.tilt()[0], h.tilt()[1]));
+            }
+            (rate, tilt, h.tilt())
+        };
+        // tight limits, so that both bind
+        let p = HipParams {
+            acceleration_max: 5.0,
+            rate_max: 0.5,
+            ..HipParams::DEFAULT
+        };
+        let (axis_rate, axis_tilt, _) = run(&p, [0.0, 1.0]);
+        let (rate, tilt, t) = run(&p, [1.0, 1.0]);
+        // as fast and as far as a fall along an axis, not √2 times
+        assert!(
+            (rate - axis_rate).abs() < 1e-9 && rate <= p.rate_max + 1e-12,
+            "{rate}"
+        );
+        assert!(
+            (tilt - axis_tilt).abs() < 1e-9,
+            "{tilt} against {axis_tilt}"
+        );
+        assert!((tilt - p.tilt_max).abs() < 1e-3, "{tilt}");
+        // the top toward +x +y: a rotation about (−1, 1)
+        assert!(t[0] < 0.0 && (t[0] + t[1]).abs() < 1e-9, "{t:?}");
     }
 
     #[test]

@@ -1192,7 +1192,7 @@ impl Tracker {
         self.hip.update(
             &self.params.hip,
             dt,
-            on_edge.then(|| [p_r[0] - zmp_ref[0], p_r[1] - zmp_ref[1]]),
+            on_edge.then(|| support.outward(p_r)).flatten(),
         );
 
         let body_yaw = {
