@@ -3,7 +3,8 @@
 //! without it (the controller gets no measured ZMP: no \[P\] eq. 15 ZMP
 //! term, no lean, no foot stabiliser, no hip strategy). Every run also
 //! reports the ZMP error. Pushes act on the pelvis body (trunk and arms
-//! welded to it) at its centre of mass, to the left (+y).
+//! welded to it) at its centre of mass, to the left (+y), and one shove
+//! diagonally forward-left.
 //!
 //! # A steady push (someone leaning on the robot): recovered
 //! [`STEADY_FORCE`] N, rising over [`STEADY_RAMP`] s from 4 s into the
