@@ -551,6 +551,17 @@ pub struct Edge {
     pub normal: [f64; 2],
 }
 
+impl Edge {
+    /// Where on the edge `p` is nearest: the position `t` in `[0, 1]`
+    /// from `a` to the next vertex, and the vector from `p` to that point.
+    fn nearest(&self, p: [f64; 2]) -> (f64, [f64; 2]) {
+        let (a, e) = (self.a, self.e);
+        let t =
+            (((p[0] - a[0]) * e[0] + (p[1] - a[1]) * e[1]) / (self.len * self.len)).clamp(0.0, 1.0);
+        (t, [a[0] + t * e[0] - p[0], a[1] + t * e[1] - p[1]])
+    }
+}
+
 /// A convex support polygon in the ground plane (the convex hull of the
 /// loaded soles' corners), at most 8 vertices, counter-clockwise.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -646,21 +657,30 @@ impl SupportPolygon {
             return None;
         }
         // (distance inside, outer normal) of the nearest edge line, and
-        // (distance, p − nearest point) of the nearest segment outside
+        // (distance, direction) of the nearest segment outside
         let mut inside: Option<(f64, [f64; 2])> = None;
         let mut outside: Option<(f64, [f64; 2])> = None;
-        for Edge { a, e, len, normal } in self.edges() {
-            let d = normal[0] * (p[0] - a[0]) + normal[1] * (p[1] - a[1]);
+        for edge in self.edges() {
+            let (a, n) = (edge.a, edge.normal);
+            let d = n[0] * (p[0] - a[0]) + n[1] * (p[1] - a[1]);
+            let out = [-n[0], -n[1]];
             if d < 0.0 {
-                let t =
-                    (((p[0] - a[0]) * e[0] + (p[1] - a[1]) * e[1]) / (len * len)).clamp(0.0, 1.0);
-                let off = [p[0] - a[0] - t * e[0], p[1] - a[1] - t * e[1]];
-                let dist = libm::hypot(off[0], off[1]);
-                if dist > 0.0 && outside.is_none_or(|(o, _)| dist < o) {
-                    outside = Some((dist, [off[0] / dist, off[1] / dist]));
+                // beside the edge its normal (exact even a rounding error
+                // off the edge); round a corner from the corner
+                let (t, q) = edge.nearest(p);
+                let dist = libm::hypot(q[0], q[1]);
+                let (dist, dir) = if t > 0.0 && t < 1.0 {
+                    (-d, out)
+                } else if dist > 0.0 {
+                    (dist, [-q[0] / dist, -q[1] / dist])
+                } else {
+                    (0.0, out)
+                };
+                if outside.is_none_or(|(o, _)| dist < o) {
+                    outside = Some((dist, dir));
                 }
             } else if inside.is_none_or(|(i, _)| d < i) {
-                inside = Some((d, [-normal[0], -normal[1]]));
+                inside = Some((d, out));
             }
         }
         outside.or(inside).map(|(_, n)| n)
@@ -675,16 +695,15 @@ impl SupportPolygon {
         let mut inside = f64::INFINITY;
         let mut outside: f64 = 0.0;
         let mut is_inside = true;
-        for Edge { a, e, len: l, .. } in self.edges() {
-            let [ex, ey] = e;
+        for edge in self.edges() {
+            let (a, [ex, ey], l) = (edge.a, edge.e, edge.len);
             // distance to the edge's line, positive on the inner (left) side
             let d = (ex * (p[1] - a[1]) - ey * (p[0] - a[0])) / l;
             inside = inside.min(d);
             if d < 0.0 {
                 is_inside = false;
                 // distance to the segment
-                let t = (((p[0] - a[0]) * ex + (p[1] - a[1]) * ey) / (l * l)).clamp(0.0, 1.0);
-                let (qx, qy) = (a[0] + t * ex - p[0], a[1] + t * ey - p[1]);
+                let (_, [qx, qy]) = edge.nearest(p);
                 let dist = libm::sqrt(qx * qx + qy * qy);
                 outside = if outside == 0.0 {
                     dist
@@ -912,6 +931,24 @@ mod tests {
         let two = SupportPolygon::from_soles(&[(rect, [0.0, 0.1], 0.0), (rect, [0.0, -0.1], 0.0)]);
         assert!(near(two.outward([0.0, 0.148]), [0.0, 1.0]));
         assert!(near(two.outward([0.099, 0.0]), [1.0, 0.0]));
+        // a rounding error off an edge of a yawed sole: still its normal
+        let yawed = SupportPolygon::from_soles(&[(rect, [0.3, -0.2], 0.7)]);
+        for edge in yawed.edges() {
+            let mid = [edge.a[0] + 0.37 * edge.e[0], edge.a[1] + 0.37 * edge.e[1]];
+            for off in [-1e-15, 0.0, 1e-15, 1e-9] {
+                let p = [mid[0] - off * edge.normal[0], mid[1] - off * edge.normal[1]];
+                assert!(
+                    near(yawed.outward(p), [-edge.normal[0], -edge.normal[1]]),
+                    "{p:?} ({off} m out)"
+                );
+            }
+        }
+        // exactly on a corner: one of its edges' outer normals
+        let c = one.outward([0.1, 0.05]).expect("a direction");
+        assert!(
+            near(Some(c), [1.0, 0.0]) || near(Some(c), [0.0, 1.0]),
+            "{c:?}"
+        );
         // nothing to point out of, or nowhere to point from
         assert_eq!(one.outward([f64::NAN, 0.0]), None);
         assert_eq!(one.outward([f64::INFINITY, 0.0]), None);

@@ -102,9 +102,10 @@ pub struct HipParams {
     /// Largest tilt of the body toward the fall (rad, default 0.3).
     pub tilt_max: f64,
     /// Largest angular acceleration of the tilt reference (rad/s², default
-    /// 20).
+    /// 20; the length of the 2-axis vector).
     pub acceleration_max: f64,
-    /// Largest rate of the tilt reference (rad/s, default 2).
+    /// Largest rate of the tilt reference (rad/s, default 2; the length of
+    /// the 2-axis vector).
     pub rate_max: f64,
     /// Natural frequency of the approach to the full tilt while the ZMP is
     /// on the edge (1/s, default 10).
