@@ -415,19 +415,20 @@ fn a_shove_from_the_command_line_is_stood_with_the_feedback_only() {
         "4,0.1,0,365",
         "--json",
     ];
-    let (ok, out, err) = walkmimic(&shove);
-    assert!(ok, "{err}");
-    let with: serde_json::Value = serde_json::from_str(&out).expect("JSON");
-    let p = &with["physics"]["imitation"];
+    // the imitation's physics report of a run
+    let physics = |args: &[&str]| {
+        let (ok, out, err) = walkmimic(args);
+        assert!(ok, "{err}");
+        let j: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+        j["physics"]["imitation"].clone()
+    };
+    let p = physics(&shove);
     assert_eq!(p["fell"], false, "{p}");
     assert_eq!(p["balance_feedback"], true);
     assert_eq!(p["push"]["impulse_ns"][1], 36.5, "{p}");
     let mut open = shove.to_vec();
     open.push("--no-balance-feedback");
-    let (ok, out, err) = walkmimic(&open);
-    assert!(ok, "{err}");
-    let without: serde_json::Value = serde_json::from_str(&out).expect("JSON");
-    let p = &without["physics"]["imitation"];
+    let p = physics(&open);
     assert_eq!(p["fell"], true, "{p}");
     assert_eq!(p["balance_feedback"], false);
 }

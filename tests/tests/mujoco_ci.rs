@@ -21,8 +21,7 @@
 //! driver (Debian: libegl1, libegl-mesa0, libgl1-mesa-dri).
 mod mujoco_common;
 use mujoco_common::mujoco;
-use walkmimic::builtin::standing;
-use walkmimic::builtin::{self, GaitParams};
+use walkmimic::builtin::{self, GaitParams, standing};
 use walkmimic::mujoco::Push;
 use walkmimic::mujoco::report::{self, run_one};
 use walkmimic::mujoco::run::{PhysicsOptions, zmp_error_rms_until};

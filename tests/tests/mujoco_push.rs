@@ -95,6 +95,10 @@ const SMALL_SHOVES: [f64; 7] = [5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 33.0];
 /// The diagonal shove (N s; imitation, conventional), 45° between
 /// forward and left.
 const DIAGONAL_SHOVE: [f64; 2] = [29.8, 31.6];
+/// Directions of a shove (unit, world x, y).
+const LEFT: [f64; 2] = [0.0, 1.0];
+/// 45° between forward and left.
+const FORWARD_LEFT: [f64; 2] = [core::f64::consts::FRAC_1_SQRT_2; 2];
 /// A shove's duration (s).
 const PUSH_DURATION: f64 = 0.1;
 /// When a push starts (s).
@@ -136,7 +140,7 @@ fn a_lateral_shove_is_recovered_with_balance_feedback_and_not_without() {
                 &rec,
                 mode,
                 PhysicsOptions {
-                    push: Some(shove(small)),
+                    push: Some(shove(small, LEFT)),
                     ..PhysicsOptions::default()
                 },
             );
@@ -154,7 +158,7 @@ fn a_lateral_shove_is_recovered_with_balance_feedback_and_not_without() {
         recovered_with_feedback_only(
             &rec,
             mode,
-            shove(impulse),
+            shove(impulse, LEFT),
             &format!("{impulse:.1} N s shove"),
             &mut failures,
         );
@@ -167,11 +171,10 @@ fn a_diagonal_shove_is_recovered_with_balance_feedback_and_not_without() {
     let rec = standing(7.0).expect("standing recording");
     let mut failures = Vec::new();
     for (mode, impulse) in MODES.into_iter().zip(DIAGONAL_SHOVE) {
-        let f = impulse / PUSH_DURATION * core::f64::consts::FRAC_1_SQRT_2;
         recovered_with_feedback_only(
             &rec,
             mode,
-            Push::shove(PUSH_START, PUSH_DURATION, [f, f, 0.0]),
+            shove(impulse, FORWARD_LEFT),
             &format!("{impulse:.1} N s diagonal shove"),
             &mut failures,
         );
@@ -179,12 +182,14 @@ fn a_diagonal_shove_is_recovered_with_balance_feedback_and_not_without() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// A lateral shove of `impulse` (N s, to the left) at [`PUSH_START`].
-fn shove(impulse: f64) -> Push {
+/// A shove of `impulse` (N s) along the unit vector `toward` (world x, y)
+/// at [`PUSH_START`].
+fn shove(impulse: f64, toward: [f64; 2]) -> Push {
+    let f = impulse / PUSH_DURATION;
     Push::shove(
         PUSH_START,
         PUSH_DURATION,
-        [0.0, impulse / PUSH_DURATION, 0.0],
+        [f * toward[0], f * toward[1], 0.0],
     )
 }
 
@@ -274,7 +279,7 @@ fn without_feedback_toro_takes_pushes_up_to_the_capture_point_bound() {
     for mode in MODES {
         let bound = capture_point_bound(&rec, mode);
         let push = |impulse: f64| PhysicsOptions {
-            push: Some(shove(impulse)),
+            push: Some(shove(impulse, LEFT)),
             zmp_feedback: false,
             ..PhysicsOptions::default()
         };
@@ -311,7 +316,7 @@ fn balance_feedback_reduces_the_zmp_error_of_a_small_push() {
     // a push both runs survive: the feedback must bring the ZMP closer to
     // the reference
     let rec = standing(7.0).expect("standing recording");
-    let push = shove(15.0);
+    let push = shove(15.0, LEFT);
     for mode in MODES {
         let mut o = PhysicsOptions {
             push: Some(push),

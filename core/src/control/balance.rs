@@ -668,13 +668,13 @@ impl SupportPolygon {
                 // beside the edge its normal (exact even a rounding error
                 // off the edge); round a corner from the corner
                 let (t, q) = edge.nearest(p);
-                let dist = libm::hypot(q[0], q[1]);
                 let (dist, dir) = if t > 0.0 && t < 1.0 {
                     (-d, out)
-                } else if dist > 0.0 {
-                    (dist, [-q[0] / dist, -q[1] / dist])
                 } else {
-                    (0.0, out)
+                    match libm::hypot(q[0], q[1]) {
+                        dist if dist > 0.0 => (dist, [-q[0] / dist, -q[1] / dist]),
+                        _ => (0.0, out),
+                    }
                 };
                 if outside.is_none_or(|(o, _)| dist < o) {
                     outside = Some((dist, dir));

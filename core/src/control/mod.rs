@@ -1155,9 +1155,9 @@ impl Tracker {
         // the robot pivots on it (`hip`'s module docs); the lean's force
         // estimate holds and the hip strategy acts
         let support = self.contact_polygon();
-        let on_edge = standing
-            && measured_zmp.is_some_and(|p| support.margin(p) < self.params.hip.edge_margin);
-        let lean = if on_edge {
+        let edge_zmp =
+            measured_zmp.filter(|&p| standing && support.margin(p) < self.params.hip.edge_margin);
+        let lean = if edge_zmp.is_some() {
             self.balance.lean()
         } else {
             self.balance.observe(
@@ -1192,7 +1192,7 @@ impl Tracker {
         self.hip.update(
             &self.params.hip,
             dt,
-            on_edge.then(|| support.outward(p_r)).flatten(),
+            edge_zmp.and_then(|p| support.outward(p)),
         );
 
         let body_yaw = {
