@@ -68,7 +68,7 @@ const DOCUMENTED: [&str; 9] = [
     "tick_us_max",
 ];
 
-const EXTRA: [&str; 17] = [
+const EXTRA: [&str; 18] = [
     "knee_std",
     "knee_mu_right",
     "knee_mu_left",
@@ -81,6 +81,7 @@ const EXTRA: [&str; 17] = [
     "steps",
     "velocity_limit_scale",
     "step_limit_swing_speed_m_s",
+    "step_limit_max_length_m",
     "step_limit_max_width_m",
     "step_limit_max_turn_rad",
     "ticks",
@@ -123,6 +124,11 @@ fn sim_json_has_the_documented_keys() {
         assert!(
             (0.34..0.36).contains(&width),
             "{name}: widest step {width} m"
+        );
+        let length = m["step_limit_max_length_m"].as_f64().unwrap();
+        assert!(
+            (0.36..0.37).contains(&length),
+            "{name}: longest step {length} m"
         );
         let turn = m["step_limit_max_turn_rad"].as_f64().unwrap();
         assert!(

@@ -723,7 +723,7 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
                 continue;
             };
             let t_swing = ph.t_start - prev.t_start;
-            let reach = 0.5 * limit.swing_speed * t_swing;
+            let reach = (0.5 * limit.swing_speed * t_swing).min(limit.max_length);
             // the footprint from `from`, along and leftward across the
             // support foot
             let (c, s) = (sp.yaw.cos(), sp.yaw.sin());
@@ -1114,4 +1114,50 @@ fn a_walk_ended_mid_step_closes_on_both_feet_and_comes_to_rest() {
             ..
         })
     ));
+}
+
+#[test]
+fn with_the_velocity_limits_released_the_steps_are_held_to_the_robots_length() {
+    // Scaled joint velocity limits scale the swing speed, and the speed
+    // alone would let the recordings' 0.6-0.7 m human steps through; TORO
+    // steps at most StepLimit::LENGTH_FACTOR times its hip height (0.368 m)
+    use walkmimic_core::kinematics::Data;
+    use walkmimic_core::pattern::StepLimit;
+    let mut data = Data::<NQ, NV>::new(&MODEL);
+    let limit = StepLimit::for_robot(&MODEL, &ROBOT, &mut data, 3.0).expect("TORO has hips");
+    let at_urdf = StepLimit::for_robot(&MODEL, &ROBOT, &mut data, 1.0).expect("TORO has hips");
+    assert!((limit.max_length - 0.368).abs() < 0.002, "{limit:?}");
+    assert_eq!(limit.max_length, at_urdf.max_length);
+    assert!((limit.swing_speed - 3.0 * at_urdf.swing_speed).abs() < 1e-9);
+    let params = PatternParams {
+        step_limit: limit,
+        ..PatternParams::DEFAULT
+    };
+    let mut held = 0;
+    for name in BVH.iter().copied().chain([C3D]) {
+        let rec = load(name);
+        let limited = run(&rec, &params).expect("runs");
+        let mut longest = 0.0_f64;
+        for ph in &limited.phases {
+            let (Some(f), [Some(r), Some(l)]) = (ph.strike, ph.feet) else {
+                continue;
+            };
+            let (fp, sp) = if f == Side::Right { (r, l) } else { (l, r) };
+            let (c, s) = (sp.yaw.cos(), sp.yaw.sin());
+            let fwd = (fp.position[0] - sp.position[0]) * c + (fp.position[1] - sp.position[1]) * s;
+            assert!(
+                fwd.abs() <= limit.max_length + 1e-9,
+                "{name}: at {:.3} s a step {fwd:.3} m ahead of the support foot, longest {:.3} m",
+                ph.t_start,
+                limit.max_length
+            );
+            if fwd.abs() >= limit.max_length - 1e-9 {
+                held += 1;
+            }
+            longest = longest.max(fwd.abs());
+        }
+        println!("{name}: longest step {longest:.3} m ahead, limits x3");
+    }
+    // the length, not the speed, held the dataset walks' long steps
+    assert!(held > 10, "{held} steps held to the length");
 }

@@ -17,13 +17,14 @@
 //! (yaw unwrapped to stay continuous with the previous yaw of that foot),
 //! then limited to what the robot can step ([`StepLimit`]): with `a` the
 //! support foot's forward axis, the forward offset `s = a · (f_F − f_S)`
-//! is clamped to `|s| ≤ v_swing T_swing / 2` (`T_swing` the single support
-//! that ends at the strike): a foot that starts as far behind the support
-//! foot as it lands in front travels at most `v_swing T_swing`. (Clamping
+//! is clamped to `|s| ≤ r = min(v_swing T_swing / 2, `[`StepLimit::max_length`]`)`
+//! (`T_swing` the single support that ends at the strike): a foot that
+//! starts as far behind the support foot as it lands in front travels at
+//! most `2 r`. (Clamping
 //! the travel from the foot's previous footprint instead lets a short step
 //! make room for a long one, and the steps alternate long and short.)
 //! Besides, that travel itself is held to [`TRAVEL_HEADROOM`] (1.1) times
-//! `v_swing T_swing` by pulling `s` towards the previous footprint's own
+//! `2 r` by pulling `s` towards the previous footprint's own
 //! offset along the axis (the lateral offset below stays as it is; if the
 //! sideways move alone is longer, the foot does not move along the axis).
 //! A swing shorter than the one before, a sideways step, or a support foot
@@ -107,6 +108,10 @@ pub struct StepLimit {
     /// Largest mean forward speed `v_swing` of a swinging foot relative to
     /// the support foot (m/s; `f64::INFINITY`: unlimited).
     pub swing_speed: f64,
+    /// Longest step (m, centre to centre, along the support foot's axis)
+    /// a footprint may lie ahead of or behind its support foot, whatever
+    /// the swing speed allows (`f64::INFINITY`: none).
+    pub max_length: f64,
     /// Least distance (m, centre to centre, across the support foot's
     /// axis) of a footprint to the side of its support foot it belongs on
     /// (0: none): the robot's legs do not cross, nor its soles overlap.
@@ -137,6 +142,7 @@ impl StepLimit {
     /// No limit: the human's footprints, scaled to the robot.
     pub const NONE: StepLimit = StepLimit {
         swing_speed: f64::INFINITY,
+        max_length: f64::INFINITY,
         min_width: 0.0,
         max_width: f64::INFINITY,
         max_turn: f64::INFINITY,
@@ -165,6 +171,20 @@ impl StepLimit {
     /// 0.35 and 0.37 m none; 0.40 m 1.
     pub const WIDTH_FACTOR: f64 = 1.55;
 
+    /// [`StepLimit::for_robot`]'s `max_length` as a multiple of the
+    /// hip-flexion axis height above the sole at zero angles (TORO: 0.919 m,
+    /// so 0.368 m, the least round factor that keeps \[P\] V's simulated
+    /// 35 cm steps, for which it released the velocity limits). At the URDF
+    /// limits the swing speed binds first (at most 0.27 m). With the
+    /// velocity limits scaled (`walkmimic sim --velocity-limit-scale`) the
+    /// speed alone let the recordings' 0.6-0.7 m human steps through, which
+    /// TORO's legs reach only crouching: dataset-2 walk 1, limits ×3,
+    /// imitation on the kinematic plant (knee μ, COM height range, steady
+    /// ticks balanced) without it 0.584, 17.7 cm, 82.1 %; with it 0.319,
+    /// 10.9 cm, 98.7 % (factor 0.36: 0.282, 10.0 cm, 99.4 %; 0.42: 0.321,
+    /// 10.8 cm, 98.5 %).
+    pub const LENGTH_FACTOR: f64 = 0.4;
+
     /// Peak-to-mean ratio of a swing's forward speed assumed by
     /// [`StepLimit::for_robot`] (3; a minimum-jerk profile has 1.875, but
     /// the swing follows the human's knee, and the landing and the balance
@@ -180,7 +200,9 @@ impl StepLimit {
     /// hip-flexion axis height above the sole at zero angles. For TORO:
     /// 2.74 rad/s, L = 0.919 m, `v_swing` = 0.84 m/s, i.e. steps of at most
     /// 0.17 m at 0.4 s single supports and 0.27 m at 0.64 s (\[P\] V: "the
-    /// mapped step length can currently achieve 20 cm on the robot"). `None` when no leg joint
+    /// mapped step length can currently achieve 20 cm on the robot"); and
+    /// never longer than [`StepLimit::LENGTH_FACTOR`]` L` (0.368 m), however
+    /// fast the scaled limits let the foot swing. `None` when no leg joint
     /// is mapped to hip flexion or the geometry is degenerate.
     pub fn for_robot<const NQ: usize, const NV: usize>(
         model: &crate::model::Model<NQ>,
@@ -219,12 +241,16 @@ impl StepLimit {
         // the sole centres' lateral distance at zero angles
         let natural = libm::fabs((sole_y[1] + l.middle().1) - (sole_y[0] + r.middle().1));
         let max_width = Self::WIDTH_FACTOR * natural;
-        (v.is_finite() && v > 0.0 && max_width > min_width).then_some(StepLimit {
-            swing_speed: v,
-            min_width,
-            max_width,
-            max_turn: Self::MAX_TURN,
-        })
+        let max_length = Self::LENGTH_FACTOR * lever;
+        (v.is_finite() && v > 0.0 && max_length > 0.0 && max_width > min_width).then_some(
+            StepLimit {
+                swing_speed: v,
+                max_length,
+                min_width,
+                max_width,
+                max_turn: Self::MAX_TURN,
+            },
+        )
     }
 
     /// `yaw` turned back to within `max_turn` of `support_yaw` (by the
@@ -248,6 +274,9 @@ impl StepLimit {
         }
         if self.max_turn.is_nan() || self.max_turn <= 0.0 {
             return Err(("step_limit.max_turn", self.max_turn));
+        }
+        if self.max_length.is_nan() || self.max_length <= 0.0 {
+            return Err(("step_limit.max_length", self.max_length));
         }
         if self.swing_speed > 0.0 && !self.swing_speed.is_nan() {
             Ok(())
@@ -485,7 +514,7 @@ pub fn next_footprint(
     let (i, j) = (f.index(), support.side.index());
     let mut d = [m.sole[i][0] - m.sole[j][0], m.sole[i][1] - m.sole[j][1]];
     if let Some(ts) = swing_time {
-        let reach = 0.5 * limit.swing_speed * ts.max(0.0);
+        let reach = (0.5 * limit.swing_speed * ts.max(0.0)).min(limit.max_length);
         if reach.is_finite() || limit.min_width > 0.0 || limit.max_width.is_finite() {
             // the support foot's forward and leftward axes
             let a = [libm::cos(support.yaw), libm::sin(support.yaw)];

@@ -190,6 +190,7 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
         "zmp_delay_ms": num(info.zmp_delay_ms),
     });
     v["step_limit_max_turn_rad"] = num(r.step_limit.max_turn);
+    v["step_limit_max_length_m"] = num(r.step_limit.max_length);
     v
 }
 
@@ -649,6 +650,7 @@ mod tests {
                 velocity_limit_scale: 1.0,
                 step_limit: walkmimic_core::pattern::StepLimit {
                     swing_speed: 0.84,
+                    max_length: 0.368,
                     min_width: 0.15,
                     max_width: 0.35,
                     max_turn: 0.785,
