@@ -186,6 +186,9 @@ pub struct SimResult {
     ///
     /// [`StepLimit::NONE`]: walkmimic_core::pattern::StepLimit::NONE
     pub step_limit: walkmimic_core::pattern::StepLimit,
+    /// How far ahead of the pattern the tracker took the COM reference (s;
+    /// `TrackerParams::com_advance`).
+    pub com_advance: f64,
 }
 
 /// The nearest-rank `p`-quantile of `sorted` (ascending); `None` if empty.
@@ -502,6 +505,7 @@ pub fn simulate_on<J: JointInterface>(
         steps,
         velocity_limit_scale: options.controller.tracker.qp.velocity_limit_scale,
         step_limit: controller.params().pattern.step_limit,
+        com_advance: controller.params().tracker.com_advance,
     })
 }
 

@@ -68,7 +68,7 @@ const DOCUMENTED: [&str; 9] = [
     "tick_us_max",
 ];
 
-const EXTRA: [&str; 18] = [
+const EXTRA: [&str; 19] = [
     "knee_std",
     "knee_mu_right",
     "knee_mu_left",
@@ -84,6 +84,7 @@ const EXTRA: [&str; 18] = [
     "step_limit_max_length_m",
     "step_limit_max_width_m",
     "step_limit_max_turn_rad",
+    "com_advance_s",
     "ticks",
     "walking_ticks",
     "input",
@@ -130,6 +131,8 @@ fn sim_json_has_the_documented_keys() {
             (0.36..0.37).contains(&length),
             "{name}: longest step {length} m"
         );
+        // the kinematic plant moves as commanded: no COM advance
+        assert_eq!(m["com_advance_s"], 0.0);
         let turn = m["step_limit_max_turn_rad"].as_f64().unwrap();
         assert!(
             (turn - std::f64::consts::FRAC_PI_4).abs() < 1e-9,

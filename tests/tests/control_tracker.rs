@@ -45,11 +45,16 @@ fn standing_frame(t: &Tracker) -> PatternFrame {
 }
 
 fn tracker(mode: Mode, com_height: f64) -> Tracker {
-    let (base, q) = standing_pose(com_height).expect("standing pose");
-    let mut t = Tracker::new(mode, TrackerParams::new(com_height), base, q).expect("tracker");
+    tracker_with(mode, TrackerParams::new(com_height))
+}
+
+/// A tracker standing at `params.com_height` after one tick.
+fn tracker_with(mode: Mode, params: TrackerParams) -> Tracker {
+    let (base, q) = standing_pose(params.com_height).expect("standing pose");
+    let mut t = Tracker::new(mode, params, base, q).expect("tracker");
     // one tick to fill the kinematics
     let f = {
-        let mut probe = Tracker::new(mode, TrackerParams::new(com_height), base, q).unwrap();
+        let mut probe = Tracker::new(mode, params, base, q).unwrap();
         let m = Measurement {
             q,
             zmp: ZmpSource::None,
@@ -482,5 +487,63 @@ fn a_lifting_foot_waits_for_the_measured_zmp() {
             held.abs_diff(expected) <= 1,
             "{what}: the left foot stayed {held} ticks in contact, {expected} expected"
         );
+    }
+}
+
+#[test]
+fn the_com_advance_takes_the_pattern_com_ahead() {
+    // TrackerParams::com_advance τ: the balance command's COM error is
+    // taken against c_d + τ ċ_d (and its velocity ċ_d + τ c̈_d), so with the
+    // pattern's COM moving at a steady ċ_d the command grows by K_c τ ċ_d
+    use walkmimic_core::control::controller::ControllerParams;
+    use walkmimic_core::control::{ControlError, PHYSICAL_COM_ADVANCE};
+    let h = 0.95;
+    let tau = 0.02;
+    let velocity = [0.1, -0.05];
+    let u = |advance: f64| {
+        let mut p = TrackerParams::new(h);
+        p.com_advance = advance;
+        let mut t = tracker_with(Mode::Imitation, p);
+        let mut frame = standing_frame(&t);
+        frame.com[1] = velocity;
+        let m = Measurement {
+            q: *t.q(),
+            zmp: ZmpSource::None,
+        };
+        t.step(&frame, &m).expect("tick").1.u
+    };
+    let (u0, u1) = (u(0.0), u(tau));
+    let k_c = TrackerParams::new(h).balance.k_c;
+    for k in 0..2 {
+        let want = k_c * tau * velocity[k];
+        assert!(
+            ((u1[k] - u0[k]) - want).abs() < 1e-12,
+            "axis {k}: u {:.6} -> {:.6}, K_c tau v = {want:.6}",
+            u0[k],
+            u1[k]
+        );
+    }
+    // out of range, by name
+    let (base, q) = standing_pose(h).expect("standing pose");
+    for bad in [-0.01, f64::NAN, f64::INFINITY] {
+        let mut p = TrackerParams::new(h);
+        p.com_advance = bad;
+        match Tracker::new(Mode::Imitation, p, base, q) {
+            Err(ControlError::Parameter { name, .. }) => assert_eq!(name, "com_advance"),
+            other => panic!("com_advance {bad}: {:?}", other.err()),
+        }
+    }
+    // the kinematic plant's defaults take none; a physical robot's
+    // imitation takes PHYSICAL_COM_ADVANCE, its conventional baseline none
+    for (mode, want) in [
+        (Mode::Imitation, PHYSICAL_COM_ADVANCE),
+        (Mode::Conventional, 0.0),
+    ] {
+        let mut p = ControllerParams::new(mode);
+        assert_eq!(p.tracker.com_advance, 0.0);
+        assert!(!p.tracker.stabilizer.enabled);
+        p.on_physical_robot();
+        assert_eq!(p.tracker.com_advance, want, "{mode:?}");
+        assert!(p.tracker.stabilizer.enabled);
     }
 }

@@ -80,6 +80,18 @@ impl ControllerParams {
             },
         }
     }
+
+    /// What a robot with its own dynamics and foot sensors (MuJoCo,
+    /// EtherCAT) takes beyond the kinematic plant's defaults: the foot
+    /// stabiliser on, and for the imitation the COM advance
+    /// ([`crate::control::PHYSICAL_COM_ADVANCE`]).
+    pub fn on_physical_robot(&mut self) {
+        self.tracker.stabilizer.enabled = true;
+        self.tracker.com_advance = match self.mode {
+            Mode::Imitation => crate::control::PHYSICAL_COM_ADVANCE,
+            Mode::Conventional => 0.0,
+        };
+    }
 }
 
 /// The walk-in of the controller's pattern (s; see
@@ -333,6 +345,7 @@ impl Controller {
                 touchdown_from_encoders: false,
                 knee_lead_in: 0.0,
                 com_lead_in: 0.0,
+                com_advance: 0.0,
                 swing_clearance: 0.0,
                 imitation_swing: crate::control::SwingPath::Planned,
                 planned_swing_height: 0.0,

@@ -246,6 +246,14 @@ pub struct TrackerParams {
     /// make angular momentum against it, and the commanded ZMP went to the
     /// support polygon's corner with 0.37 rad/s knee jumps.
     pub com_lead_in: f64,
+    /// How far ahead of the pattern (s, default 0) the tracker takes the
+    /// COM reference: `c_d + τ ċ_d` and `ċ_d + τ c̈_d`, the pattern's COM
+    /// that much later, its ZMP reference as it is. The kinematic plant
+    /// moves as it is commanded, and there an advance only costs knee
+    /// tracking (0.02 s: knee μ 0.2139 → 0.2316 on dataset-2 walk 1). A
+    /// position-controlled robot follows later; the physical backends set
+    /// [`PHYSICAL_COM_ADVANCE`] ([`crate::control::controller::ControllerParams::on_physical_robot`]).
+    pub com_advance: f64,
     /// Least height (m, default 0.01) of an imitation swing foot over
     /// the ground at mid single support: the floor row keeps the sole
     /// above `c sin²(π s)` (`s` the share of the single support gone; in
@@ -312,6 +320,23 @@ pub struct TrackerParams {
 /// metrics are unchanged.
 pub const TRACKER_MAX_ITER: u32 = 50;
 
+/// [`TrackerParams::com_advance`] of the imitation on a physical robot
+/// (s). On MuJoCo the imitation's commanded COM ran about 18 ms behind
+/// the pattern's (the balance feedback holding it back against foot
+/// sensors and encoders that lag the command; 4-7 ms on the kinematic
+/// plant), the robot arrived on its stance foot with too little sideways
+/// speed, and that foot rolled onto its inner edge in single support.
+/// Measured on MuJoCo (the 14 walks; the imitation's ticks with the
+/// sensor ZMP, and with the true centre of pressure, outside the
+/// support polygon; falls): 0: 4 176, 4 179; 0.01 s: 2 796, 1 741;
+/// 0.02 s: 1 768, 814; 0.025 s: 1 068, 776, but the knee μ of dataset-2
+/// walk 1 28 % above the kinematic plant's; 0.03 s: 1 530, 904, the
+/// built-in walk's knee μ 49 % above; 0.04 s: 4 001, 1 930, one fall and
+/// the `K_c` runs fell; 0.05 s: 7 714, 3 936, two falls. Advancing the
+/// ZMP reference as well (`p_d + τ ṗ_d`) gave 3 584, 2 659. The
+/// conventional controller takes none: with 0.02 s dataset-2 walk 1 fell.
+pub const PHYSICAL_COM_ADVANCE: f64 = 0.02;
+
 /// The most QP solves one tick runs: the two QPs of a switch climb one
 /// fallback ladder between them (its seven rungs: the COM x/y rows as a
 /// cost, the COM-height row, a swinging foot's equalities as a cost, the
@@ -355,6 +380,7 @@ impl TrackerParams {
             touchdown_from_encoders: true,
             knee_lead_in: 0.4,
             com_lead_in: 0.4,
+            com_advance: 0.0,
             swing_clearance: 0.01,
             imitation_swing: SwingPath::Planned,
             planned_swing_height: 0.04,
@@ -629,6 +655,7 @@ impl Tracker {
         .map_err(bad)?;
         crate::param::nonnegative(&[
             ("swing_clearance", params.swing_clearance),
+            ("com_advance", params.com_advance),
             ("com_yield", params.com_yield),
             ("lift_off_wait", params.lift_off_wait),
             ("planned_swing_height", params.planned_swing_height),
@@ -1146,6 +1173,11 @@ impl Tracker {
         let p_r = measured_zmp.unwrap_or(frame.zmp);
         self.zmp_prev = Some(p_r);
         let (mut com_ref, zmp_ref) = self.com_lead_in(frame);
+        // the pattern's COM `com_advance` ahead (position and velocity)
+        let [c, v, a] = com_ref;
+        let advance = self.params.com_advance;
+        com_ref[0] = [c[0] + advance * v[0], c[1] + advance * v[1]];
+        com_ref[1] = [v[0] + advance * a[0], v[1] + advance * a[1]];
         // standing: both feet down, the reference COM at rest; there the
         // robot leans into a steady external force (balance's module docs)
         // and the stabiliser stiffens

@@ -292,8 +292,11 @@ pub fn execute(
     params.tracker.qp.dt = dt;
     // the QP plans within the limits the shaper holds
     params.tracker.qp.acceleration_max = Some(a.max_acceleration);
-    // the foot stabiliser acts on real (or simulated) foot sensors only
-    params.tracker.stabilizer.enabled = !matches!(backend, Backend::Kinematic);
+    // the foot stabiliser and the COM advance are for a robot with its own
+    // dynamics and foot sensors
+    if !matches!(backend, Backend::Kinematic) {
+        params.on_physical_robot();
+    }
     let input = match (udp, &file) {
         (Some(bind), _) => {
             let sender = match &a.sender {

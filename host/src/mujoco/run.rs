@@ -586,6 +586,7 @@ pub fn simulate_mujoco(
         ..*options
     };
     let mut params = options.controller;
+    params.on_physical_robot();
     params.tracker.stabilizer.enabled = physics.stabilizer;
     let mut controller = Box::new(Controller::EMPTY);
     controller.init(&params)?;

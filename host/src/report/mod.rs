@@ -191,6 +191,7 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
     });
     v["step_limit_max_turn_rad"] = num(r.step_limit.max_turn);
     v["step_limit_max_length_m"] = num(r.step_limit.max_length);
+    v["com_advance_s"] = num(r.com_advance);
     v
 }
 
@@ -655,6 +656,7 @@ mod tests {
                     max_width: 0.35,
                     max_turn: 0.785,
                 },
+                com_advance: 0.0,
             },
             zmp_plant: vec![[f64::NAN; 2]; n],
             com_plant: Vec::new(),
