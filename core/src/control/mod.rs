@@ -334,7 +334,10 @@ pub const TRACKER_MAX_ITER: u32 = 50;
 /// built-in walk's knee μ 49 % above; 0.04 s: 4 001, 1 930, one fall and
 /// the `K_c` runs fell; 0.05 s: 7 714, 3 936, two falls. Advancing the
 /// ZMP reference as well (`p_d + τ ṗ_d`) gave 3 584, 2 659. The
-/// conventional controller takes none: with 0.02 s dataset-2 walk 1 fell.
+/// conventional controller takes none: with 0.005 s two of its seven walks
+/// fell, with 0.01 s three, with 0.02 s dataset-2 walk 1. Along the feet's
+/// lateral axis alone (0.03 s) the imitation gave 2 721, 1 240, with 0.02 s
+/// forward 1 270, 717 but the built-in walk's knee μ 49 % above.
 pub const PHYSICAL_COM_ADVANCE: f64 = 0.02;
 
 /// The most QP solves one tick runs: the two QPs of a switch climb one
