@@ -24,6 +24,9 @@
 //! | imitation | 85 / 86 N | 110 N | 108 N |
 //! | conventional | 85 / 88 N | 120 N | 119 N |
 //!
+//! Since the conventional controller balances with the imitation's gains
+//! (`BalanceGains::CONVENTIONAL`, later on 2026-12-24) it stands 116 N.
+//!
 //! Before the lean and the standing stiffening (a 2 s push without ramps)
 //! the feedback made it far worse: 18.8 / 25.0 N with it, 81.2 / 81.2 N
 //! without, the stabiliser's ankle damping turning the feet with the
@@ -55,7 +58,8 @@
 //! | imitation | 35.8 N s | 28.4 N s | 35.3 N s | 36.9 N s |
 //! | conventional | 36.8 N s | 27.5 N s | 36.6 N s | 38.7 N s |
 //!
-//! (the column "before" to 0.5 N s.)
+//! (the column "before" to 0.5 N s; with the imitation's balance gains,
+//! later the same day, the conventional controller stands 38.5 N s.)
 //! Before, the lean read the edge the robot pivoted on as a steady force,
 //! leaned the COM reference 5 cm away from it, and on the way back TORO
 //! tipped over the other foot (a 30 N s shove: over the right foot 2.9 s
@@ -73,7 +77,9 @@
 //! 0.1 N s): with the feedback 30.7 N s (imitation) and 33.1 N s
 //! (conventional), without it 28.8 / 30.1 N s; with the direction taken
 //! from the reference ZMP to the measured one and the tilt's limits per
-//! axis, as the hip strategy was first built, 29.4 / 32.2 N s. The test
+//! axis, as the hip strategy was first built, 29.4 / 32.2 N s (the
+//! conventional controller with the imitation's balance gains: 33.0 N s).
+//! The test
 //! shoves at [`DIAGONAL_SHOVE`], between the two.
 //!
 //! Run with `cargo test -p walkmimic-tests --features mujoco --test mujoco_push`

@@ -102,24 +102,34 @@
 //! `c₂ = T_f + a + (1 + K_c T_f) T_s − b`, `c₁ = 1 + K_c T_f + K T_s`,
 //! `a = K_p / ω²`, `b = K_c / ω²` and `K = K_c − K_p`; stable (Routh)
 //! when every coefficient is positive and `c₂ c₁ > c₃ K`
-//! ([`BalanceGains::lean_stable`]): `T_s > 0.28 s` for the imitation
-//! gains at 1.0 m, `0.37 s` for the conventional ones at 0.92 m
-//! ([`BalanceGains::lean_time_minimum`]).
+//! ([`BalanceGains::lean_stable`]): `T_s > 0.28 s` for the gains at
+//! 1.0 m (the imitation's height), `0.26 s` at 0.92 m (the conventional
+//! baseline's) ([`BalanceGains::lean_time_minimum`]).
 //! The default `T_s = 2 s`, lean limit 8 cm. On MuJoCo, standing, with
 //! the foot stabiliser stiffened while the robot stands (a push on the
 //! pelvis rising over 2 s, held 4 s, falling over 2 s; `mujoco_push`)
 //! TORO takes 110 N (imitation) and 120 N (conventional) with the
 //! feedback and 85 N without it (108 / 119 N and 86 / 88 N, to 2 N,
-//! since the estimate holds on the edge). `T_s = 1 s` took about as much
+//! since the estimate holds on the edge; 108 / 116 N since the
+//! conventional controller balances with the imitation's gains, see
+//! "Defaults"). `T_s = 1 s` took about as much
 //! (108.8 / 120 N for a 1-2-1 s push) but after a 15 N s shove the
 //! conventional controller rocked from foot to foot and fell 4.5 s later;
 //! with the lean but the stabiliser as soft as walking TORO fell at 30 /
 //! 37.5 N, the feet yielding to the steady torque.
 //!
 //! # Defaults
-//! * Conventional ([`BalanceGains::CONVENTIONAL`], also `Default`):
-//!   `K_p = 0.3`, `K_c = 6`, `T_f = 0.05 s`; at `c_z = 0.92 m`
-//!   (`ω = 3.27/s`) the poles are `−8.3 ± 1.9 i`.
+//! * Conventional ([`BalanceGains::CONVENTIONAL`], also `Default`): the
+//!   imitation's gains, `K_p = 1.2`, `K_c = 6`, `T_f = 0.1 s`; at
+//!   `c_z = 0.92 m` (`ω = 3.27/s`) the poles are `−3.76 ± 2.9 i`. Its own
+//!   `K_p = 0.3`, `T_f = 0.05 s` (poles `−8.3 ± 1.9 i`) kept the kinematic
+//!   plant's walks 93.1-98.1 % of their steady ticks balanced (now
+//!   96.7-98.4 %), but on MuJoCo the stance sole rocked from edge to edge:
+//!   the sensor ZMP left the support polygon on 3 655 steady ticks of the
+//!   seven walks (the true centre of pressure 917). `K_p` 0.6: 3 134 and a
+//!   fall; 0.9: 1 838; 1.2: 322 (146); 1.5: 247; 1.2 with `T_f = 0.12 s`:
+//!   334. (The two-reading mean of the ZMP error keeps the delayed loop
+//!   quiet although `T_f < K_p / ω²` = 0.11 s here.)
 //! * Imitation ([`BalanceGains::IMITATION`]): `K_p = 1.2`, `K_c = 6`,
 //!   `T_f = 0.1 s`; at `c_z = 1.0 m` (`ω = 3.13/s`) the poles are
 //!   `−3.6 ± 2.9 i`. On the kinematic plant the balanced share is the
@@ -165,10 +175,10 @@ impl Default for BalanceGains {
 impl BalanceGains {
     /// The conventional controller's gains (see the module docs).
     pub const CONVENTIONAL: Self = BalanceGains {
-        k_p: 0.3,
+        k_p: 1.2,
         k_c: 6.0,
         error_limit: 0.05,
-        zmp_filter: 0.05,
+        zmp_filter: 0.1,
         lean_time: 2.0,
         lean_limit: 0.08,
     };
@@ -727,8 +737,8 @@ mod tests {
             (
                 BalanceGains::CONVENTIONAL,
                 CONVENTIONAL_COM_HEIGHT,
-                -8.3,
-                1.9,
+                -3.76,
+                2.9,
             ),
             (BalanceGains::IMITATION, IMITATION_COM_HEIGHT, -3.6, 2.9),
         ] {
@@ -841,7 +851,7 @@ mod tests {
         let minimum = g.lean_time_minimum(1.0);
         assert!((minimum - 0.28).abs() < 0.01, "{minimum}");
         let conventional = BalanceGains::CONVENTIONAL.lean_time_minimum(0.92);
-        assert!((conventional - 0.37).abs() < 0.01, "{conventional}");
+        assert!((conventional - 0.26).abs() < 0.01, "{conventional}");
         let slow = BalanceGains {
             lean_time: 0.9 * minimum,
             ..g

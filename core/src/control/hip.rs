@@ -90,6 +90,11 @@
 //! 33.1 N s (without the hip strategy 28.4 / 30.2, without the feedback
 //! 28.8 / 30.1 N s). The lateral, forward and backward figures above
 //! are unchanged by it (to 0.1 N s).
+//!
+//! With the imitation's balance gains for the conventional controller
+//! (`BalanceGains::CONVENTIONAL`) its figures are: lateral 38.5 N s,
+//! diagonal 33.0, forward 23.8, backward 23.7 N s, steady push 116 N (the
+//! imitation's unchanged).
 
 /// Gains and limits of the [`HipStrategy`].
 #[derive(Clone, Copy, Debug, PartialEq)]
