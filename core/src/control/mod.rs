@@ -250,9 +250,10 @@ pub struct TrackerParams {
     /// COM reference: `c_d + τ ċ_d` and `ċ_d + τ c̈_d`, the pattern's COM
     /// that much later, its ZMP reference as it is. The kinematic plant
     /// moves as it is commanded, and there an advance only costs knee
-    /// tracking (0.02 s: knee μ 0.2139 → 0.2316 on dataset-2 walk 1). A
-    /// position-controlled robot follows later; the physical backends set
-    /// [`PHYSICAL_COM_ADVANCE`] ([`crate::control::controller::ControllerParams::on_physical_robot`]).
+    /// tracking (0.02 s: knee μ 0.2139 → 0.2279 on dataset-2 walk 1,
+    /// 0.1649 → 0.1696 on the built-in walk). A position-controlled robot
+    /// follows later; the physical backends set [`PHYSICAL_COM_ADVANCE`]
+    /// ([`crate::control::controller::ControllerParams::on_physical_robot`]).
     pub com_advance: f64,
     /// Least height (m, default 0.01) of an imitation swing foot over
     /// the ground at mid single support: the floor row keeps the sole
