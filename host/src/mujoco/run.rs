@@ -573,7 +573,10 @@ impl Tracker {
 
 /// Runs `recording` through a fresh controller on MuJoCo. Needs a large
 /// stack: call on a [`crate::sim::run_in_thread`] thread. `observe` sees
-/// every tick (with the robot).
+/// every tick (with the robot). The controller takes `options.controller`
+/// with a physical robot's settings over it
+/// ([`ControllerParams::on_physical_robot`](walkmimic_core::control::controller::ControllerParams::on_physical_robot):
+/// the COM advance), the foot stabiliser as `physics.stabilizer` says.
 pub fn simulate_mujoco(
     recording: &Recording,
     options: &SimOptions,
