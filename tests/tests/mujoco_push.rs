@@ -79,8 +79,7 @@
 //! from the reference ZMP to the measured one and the tilt's limits per
 //! axis, as the hip strategy was first built, 29.4 / 32.2 N s (the
 //! conventional controller with the imitation's balance gains: 33.0 N s).
-//! The test
-//! shoves at [`DIAGONAL_SHOVE`], between the two.
+//! The test shoves at [`DIAGONAL_SHOVE`], between the two.
 //!
 //! Run with `cargo test -p walkmimic-tests --features mujoco --test mujoco_push`
 //! after `bash host/mujoco-setup.sh`.

@@ -723,7 +723,7 @@ fn the_robot_step_limit_bounds_every_step_and_the_swings_end_on_the_footprints()
                 continue;
             };
             let t_swing = ph.t_start - prev.t_start;
-            let reach = (0.5 * limit.swing_speed * t_swing).min(limit.max_length);
+            let reach = limit.reach(t_swing);
             // the footprint from `from`, along and leftward across the
             // support foot
             let (c, s) = (sp.yaw.cos(), sp.yaw.sin());

@@ -173,15 +173,9 @@ impl Default for BalanceGains {
 }
 
 impl BalanceGains {
-    /// The conventional controller's gains (see the module docs).
-    pub const CONVENTIONAL: Self = BalanceGains {
-        k_p: 1.2,
-        k_c: 6.0,
-        error_limit: 0.05,
-        zmp_filter: 0.1,
-        lean_time: 2.0,
-        lean_limit: 0.08,
-    };
+    /// The conventional controller's gains: the imitation's (see the
+    /// module docs, "Defaults").
+    pub const CONVENTIONAL: Self = Self::IMITATION;
     /// The imitation controller's gains (see the module docs).
     pub const IMITATION: Self = BalanceGains {
         k_p: 1.2,

@@ -253,6 +253,13 @@ impl StepLimit {
         )
     }
 
+    /// How far (m) ahead of or behind its support foot a footprint may lie
+    /// after a single support of `swing_time` s: half of what the swing
+    /// speed covers in it, at most [`StepLimit::max_length`].
+    pub fn reach(&self, swing_time: f64) -> f64 {
+        (0.5 * self.swing_speed * swing_time.max(0.0)).min(self.max_length)
+    }
+
     /// `yaw` turned back to within `max_turn` of `support_yaw` (by the
     /// shorter way round; unchanged when within, or when either is not
     /// finite).
@@ -514,7 +521,7 @@ pub fn next_footprint(
     let (i, j) = (f.index(), support.side.index());
     let mut d = [m.sole[i][0] - m.sole[j][0], m.sole[i][1] - m.sole[j][1]];
     if let Some(ts) = swing_time {
-        let reach = (0.5 * limit.swing_speed * ts.max(0.0)).min(limit.max_length);
+        let reach = limit.reach(ts);
         if reach.is_finite() || limit.min_width > 0.0 || limit.max_width.is_finite() {
             // the support foot's forward and leftward axes
             let a = [libm::cos(support.yaw), libm::sin(support.yaw)];
