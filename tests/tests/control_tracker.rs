@@ -496,7 +496,10 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
     // taken against c_d + τ ċ_d (and its velocity ċ_d + τ c̈_d), so with the
     // pattern's COM moving at a steady ċ_d the command grows by K_c τ ċ_d
     use walkmimic_core::control::controller::ControllerParams;
-    use walkmimic_core::control::{ControlError, PHYSICAL_COM_ADVANCE};
+    use walkmimic_core::control::stabilizer::StabilizerParams;
+    use walkmimic_core::control::{
+        ControlError, PHYSICAL_COM_ADVANCE, PHYSICAL_IMITATION_TORQUE_DAMPING,
+    };
     let h = 0.95;
     let tau = 0.02;
     let velocity = [0.1, -0.05];
@@ -534,16 +537,26 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
         }
     }
     // the kinematic plant's defaults take none; a physical robot's
-    // imitation takes PHYSICAL_COM_ADVANCE, its conventional baseline none
-    for (mode, want) in [
-        (Mode::Imitation, PHYSICAL_COM_ADVANCE),
-        (Mode::Conventional, 0.0),
+    // imitation takes PHYSICAL_COM_ADVANCE and the softer walking ankle,
+    // its conventional baseline neither; standing stiffness is left alone
+    let default = StabilizerParams::DEFAULT;
+    for (mode, want, ankle) in [
+        (
+            Mode::Imitation,
+            PHYSICAL_COM_ADVANCE,
+            PHYSICAL_IMITATION_TORQUE_DAMPING,
+        ),
+        (Mode::Conventional, 0.0, default.torque_damping),
     ] {
         let mut p = ControllerParams::new(mode);
         assert_eq!(p.tracker.com_advance, 0.0);
         assert!(!p.tracker.stabilizer.enabled);
         p.on_physical_robot();
+        let s = p.tracker.stabilizer;
         assert_eq!(p.tracker.com_advance, want, "{mode:?}");
-        assert!(p.tracker.stabilizer.enabled);
+        assert!(s.enabled);
+        assert_eq!(s.torque_damping, ankle, "{mode:?}");
+        assert_eq!(s.standing_torque_damping, default.standing_torque_damping);
+        assert_eq!(s.check(), Ok(()));
     }
 }

@@ -341,6 +341,21 @@ pub const TRACKER_MAX_ITER: u32 = 50;
 /// forward 1 270, 717 but the built-in walk's knee μ 49 % above.
 pub const PHYSICAL_COM_ADVANCE: f64 = 0.02;
 
+/// The imitation's walking ankle damping `D_θ` on a physical robot
+/// (N m s/rad; [`stabilizer::StabilizerParams::torque_damping`], whose
+/// default 300 the conventional baseline keeps). With the COM advance the
+/// imitation's remaining outside ticks are its stance foot rolling onto
+/// the inner edge in single support; a softer ankle lets that foot yield
+/// sooner. Measured on MuJoCo (the imitation's seven walks: steady ticks
+/// with the sensor ZMP, and with the true centre of pressure, outside the
+/// support polygon; the standing `D_θ` held at 3 000): 300: 1 768, 814;
+/// 250: 1 244, 551; 200: 1 006, 620; 175: 914, 584 but the built-in
+/// walk's knee μ 25.2 % above the kinematic plant's; 150: 943, 561, the
+/// built-in walk 35 % above; 100 and 70: two falls each. The conventional
+/// baseline gains nothing from it (its seven walks: 300: 322; 250: 320;
+/// 400: 343; nearly all on the built-in walk).
+pub const PHYSICAL_IMITATION_TORQUE_DAMPING: f64 = 200.0;
+
 /// The most QP solves one tick runs: the two QPs of a switch climb one
 /// fallback ladder between them (its seven rungs: the COM x/y rows as a
 /// cost, the COM-height row, a swinging foot's equalities as a cost, the

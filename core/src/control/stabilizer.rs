@@ -66,11 +66,15 @@ pub struct StabilizerParams {
     /// Time constant (s, default 0.02) of the low-pass filter on the
     /// measured COM's velocity.
     pub velocity_filter: f64,
-    /// While the robot stands (both feet in contact, the reference COM at
-    /// rest) `D_z` and `D_θ` are this many times larger (default 10): no
-    /// foot lands to be cushioned, and a steady push must not make the
-    /// feet yield (see `balance`'s module docs).
-    pub standing_stiffening: f64,
+    /// `D_z` while the robot stands (both feet in contact, the reference
+    /// COM at rest; N s/m, default 50 000, ten times the walking
+    /// default): no foot lands to be cushioned, and a steady push must not
+    /// make the feet yield (see `balance`'s module docs).
+    pub standing_force_damping: f64,
+    /// `D_θ` while the robot stands (N m s/rad, default 3 000), likewise.
+    /// Held apart from the walking `D_θ`, so that tuning the walk leaves
+    /// the standing robot's push recovery as it was measured.
+    pub standing_torque_damping: f64,
 }
 
 impl Default for StabilizerParams {
@@ -93,7 +97,8 @@ impl StabilizerParams {
         cop_margin: 0.02,
         dcm_gain: 1.0,
         velocity_filter: 0.02,
-        standing_stiffening: 10.0,
+        standing_force_damping: 50_000.0,
+        standing_torque_damping: 3_000.0,
     };
 
     /// The first parameter out of range, by name.
@@ -104,7 +109,14 @@ impl StabilizerParams {
             ("stabilizer.torque_damping", self.torque_damping),
             ("stabilizer.torque_leak", self.torque_leak),
             ("stabilizer.velocity_filter", self.velocity_filter),
-            ("stabilizer.standing_stiffening", self.standing_stiffening),
+            (
+                "stabilizer.standing_force_damping",
+                self.standing_force_damping,
+            ),
+            (
+                "stabilizer.standing_torque_damping",
+                self.standing_torque_damping,
+            ),
         ])?;
         crate::param::nonnegative(&[
             ("stabilizer.dz_max", self.dz_max),
@@ -153,7 +165,8 @@ impl Stabilizer {
     /// everything leaks), the reference ZMP and COM (position, velocity),
     /// the measured COM (x, y), the pendulum's `ω = √(g / z_c)` and
     /// whether the robot stands (then `D_z` and `D_θ` are
-    /// [`StabilizerParams::standing_stiffening`] times larger).
+    /// [`StabilizerParams::standing_force_damping`] and
+    /// [`StabilizerParams::standing_torque_damping`]).
     #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
@@ -168,8 +181,8 @@ impl Stabilizer {
         let stiffened;
         let p = if standing {
             stiffened = StabilizerParams {
-                force_damping: p.force_damping * p.standing_stiffening,
-                torque_damping: p.torque_damping * p.standing_stiffening,
+                force_damping: p.standing_force_damping,
+                torque_damping: p.standing_torque_damping,
                 ..*p
             };
             &stiffened
