@@ -498,7 +498,8 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
     use walkmimic_core::control::controller::ControllerParams;
     use walkmimic_core::control::stabilizer::StabilizerParams;
     use walkmimic_core::control::{
-        ControlError, PHYSICAL_COM_ADVANCE, PHYSICAL_IMITATION_TORQUE_DAMPING,
+        ControlError, PHYSICAL_COM_ADVANCE, PHYSICAL_CONVENTIONAL_STABILIZER,
+        PHYSICAL_IMITATION_STABILIZER,
     };
     let h = 0.95;
     let tau = 0.02;
@@ -537,26 +538,34 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
         }
     }
     // the kinematic plant's defaults take none; a physical robot's
-    // imitation takes PHYSICAL_COM_ADVANCE and the softer walking ankle,
-    // its conventional baseline neither; standing stiffness is left alone
+    // imitation takes PHYSICAL_COM_ADVANCE, its conventional baseline
+    // none; each its own stabiliser, on, with the standing stiffness and
+    // everything else the defaults'
     let default = StabilizerParams::DEFAULT;
-    for (mode, want, ankle) in [
+    for (mode, want, stab) in [
         (
             Mode::Imitation,
             PHYSICAL_COM_ADVANCE,
-            PHYSICAL_IMITATION_TORQUE_DAMPING,
+            PHYSICAL_IMITATION_STABILIZER,
         ),
-        (Mode::Conventional, 0.0, default.torque_damping),
+        (Mode::Conventional, 0.0, PHYSICAL_CONVENTIONAL_STABILIZER),
     ] {
         let mut p = ControllerParams::new(mode);
         assert_eq!(p.tracker.com_advance, 0.0);
+        assert_eq!(p.tracker.stabilizer, default);
         assert!(!p.tracker.stabilizer.enabled);
         p.on_physical_robot();
         let s = p.tracker.stabilizer;
         assert_eq!(p.tracker.com_advance, want, "{mode:?}");
+        assert_eq!(s, stab, "{mode:?}");
         assert!(s.enabled);
-        assert_eq!(s.torque_damping, ankle, "{mode:?}");
-        assert_eq!(s.standing_torque_damping, default.standing_torque_damping);
         assert_eq!(s.check(), Ok(()));
+        assert_eq!(
+            (s.standing_force_damping, s.standing_torque_damping),
+            (
+                default.standing_force_damping,
+                default.standing_torque_damping
+            )
+        );
     }
 }

@@ -59,7 +59,8 @@
 //! | conventional | 36.8 N s | 27.5 N s | 36.6 N s | 38.7 N s |
 //!
 //! (the column "before" to 0.5 N s; with the imitation's balance gains,
-//! later the same day, the conventional controller stands 38.5 N s.)
+//! later the same day, the conventional controller stands 38.5 N s, and
+//! 38.6 N s with its physical-robot stabiliser.)
 //! Before, the lean read the edge the robot pivoted on as a steady force,
 //! leaned the COM reference 5 cm away from it, and on the way back TORO
 //! tipped over the other foot (a 30 N s shove: over the right foot 2.9 s

@@ -83,18 +83,19 @@ impl ControllerParams {
 
     /// What a robot with its own dynamics and foot sensors (MuJoCo,
     /// EtherCAT) takes beyond the kinematic plant's defaults: the foot
-    /// stabiliser on, and for the imitation the COM advance
-    /// ([`crate::control::PHYSICAL_COM_ADVANCE`]) and a softer walking
-    /// ankle ([`crate::control::PHYSICAL_IMITATION_TORQUE_DAMPING`]).
+    /// stabiliser on with the settings measured for each controller
+    /// ([`crate::control::PHYSICAL_IMITATION_STABILIZER`],
+    /// [`crate::control::PHYSICAL_CONVENTIONAL_STABILIZER`]; they replace
+    /// `tracker.stabilizer` whole), and for the imitation the COM advance
+    /// ([`crate::control::PHYSICAL_COM_ADVANCE`]).
     pub fn on_physical_robot(&mut self) {
-        self.tracker.stabilizer.enabled = true;
-        if self.mode == Mode::Imitation {
-            self.tracker.com_advance = crate::control::PHYSICAL_COM_ADVANCE;
-            self.tracker.stabilizer.torque_damping =
-                crate::control::PHYSICAL_IMITATION_TORQUE_DAMPING;
-        } else {
-            self.tracker.com_advance = 0.0;
-        }
+        (self.tracker.stabilizer, self.tracker.com_advance) = match self.mode {
+            Mode::Imitation => (
+                crate::control::PHYSICAL_IMITATION_STABILIZER,
+                crate::control::PHYSICAL_COM_ADVANCE,
+            ),
+            Mode::Conventional => (crate::control::PHYSICAL_CONVENTIONAL_STABILIZER, 0.0),
+        };
     }
 }
 

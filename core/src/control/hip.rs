@@ -94,7 +94,10 @@
 //! With the imitation's balance gains for the conventional controller
 //! (`BalanceGains::CONVENTIONAL`) its figures are: lateral 38.5 N s,
 //! diagonal 33.0, forward 23.8, backward 23.7 N s, steady push 116 N (the
-//! imitation's unchanged).
+//! imitation's unchanged). With each controller's physical-robot
+//! stabiliser (`PHYSICAL_IMITATION_STABILIZER`,
+//! `PHYSICAL_CONVENTIONAL_STABILIZER`) the conventional's lateral figure
+//! is 38.6 N s; every other figure is unchanged (to 0.1 N s, 1 N).
 
 /// Gains and limits of the [`HipStrategy`].
 #[derive(Clone, Copy, Debug, PartialEq)]

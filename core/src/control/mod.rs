@@ -341,20 +341,52 @@ pub const TRACKER_MAX_ITER: u32 = 50;
 /// forward 1 270, 717 but the built-in walk's knee μ 49 % above.
 pub const PHYSICAL_COM_ADVANCE: f64 = 0.02;
 
-/// The imitation's walking ankle damping `D_θ` on a physical robot
-/// (N m s/rad; [`stabilizer::StabilizerParams::torque_damping`], whose
-/// default 300 the conventional baseline keeps). With the COM advance the
-/// imitation's remaining outside ticks are its stance foot rolling onto
-/// the inner edge in single support; a softer ankle lets that foot yield
-/// sooner. Measured on MuJoCo (the imitation's seven walks: steady ticks
-/// with the sensor ZMP, and with the true centre of pressure, outside the
-/// support polygon; the standing `D_θ` held at 3 000): 300: 1 768, 814;
-/// 250: 1 244, 551; 200: 1 006, 620; 175: 914, 584 but the built-in
-/// walk's knee μ 25.2 % above the kinematic plant's; 150: 943, 561, the
-/// built-in walk 35 % above; 100 and 70: two falls each. The conventional
-/// baseline gains nothing from it (its seven walks: 300: 322; 250: 320;
-/// 400: 343; nearly all on the built-in walk).
-pub const PHYSICAL_IMITATION_TORQUE_DAMPING: f64 = 200.0;
+/// The imitation's foot stabiliser on a physical robot
+/// ([`crate::control::controller::ControllerParams::on_physical_robot`]):
+/// the defaults but on, with a softer walking ankle (`D_θ` 200 N m s/rad
+/// instead of 300) and a slower filter on the measured COM velocity
+/// (0.03 s instead of 0.02 s). With the COM advance the imitation's
+/// remaining outside ticks are its stance foot rolling onto the inner edge
+/// in single support; the softer ankle lets that foot yield sooner.
+/// Measured on MuJoCo (the imitation's seven walks: steady ticks with the
+/// sensor ZMP, and with the true centre of pressure, outside the support
+/// polygon; the standing `D_θ` held at 3 000). `D_θ` with the 0.02 s
+/// filter: 300: 1 768, 814; 250: 1 244, 551; 200: 1 006, 620; 175: 914,
+/// 584 but the built-in walk's knee μ 25.2 % above the kinematic plant's;
+/// 150: 943, 561, the built-in walk 35 % above; 100 and 70: two falls
+/// each. At 200, the filter: 0.01 s: 1 894; 0.03 s: 854, 498; 0.04 s:
+/// 1 019; 0.05 s: 788 but two walks' knee μ more than 25 % above. Further
+/// at 0.03 s: `T_θ` 0.35 s 806, 0.4 s 879; `cop_margin` 0.01 m 802,
+/// 0.015 m 828: within what changing any setting moves the count, so the
+/// defaults stay. Left at their defaults after a sweep with the 0.02 s
+/// filter: `T_θ` (0.25 s: 1 172; 1 s: 2 193, a fall), `cop_margin`
+/// (0.03 m: 1 223), `dcm_gain` (0.5: 1 705), `D_z` (3 000: 1 649, a
+/// fall; 8 000: 1 196), `tilt_max` (0.08: unchanged, never reached).
+pub const PHYSICAL_IMITATION_STABILIZER: stabilizer::StabilizerParams =
+    stabilizer::StabilizerParams {
+        enabled: true,
+        torque_damping: 200.0,
+        velocity_filter: 0.03,
+        ..stabilizer::StabilizerParams::DEFAULT
+    };
+
+/// The conventional baseline's foot stabiliser on a physical robot: the
+/// defaults but on, with a quicker leak of the ankle tilt (`T_θ` 0.25 s
+/// instead of 0.5 s) and the COM velocity filter of the imitation
+/// (0.03 s). With `T_θ` 0.5 s the built-in walk's stance sole stayed on
+/// its edge for 297 steady ticks. Measured on MuJoCo (the conventional's
+/// seven walks, sensor ZMP outside; the filter 0.02 s unless said): `T_θ`
+/// 0.5 s: 322; 0.35 s: 321; 0.3 s: 30; 0.25 s: 28; 0.2 s: 29; 0.15 s: 34;
+/// 1 s: 930, 0.25 s with the filter at 0.03 s: 20, at 0.05 s: 18. Its
+/// `D_θ` stays at 300 (200: 559 with `T_θ` 0.5 s and the standing `D_θ`
+/// ten times it, 305 with 0.25 s).
+pub const PHYSICAL_CONVENTIONAL_STABILIZER: stabilizer::StabilizerParams =
+    stabilizer::StabilizerParams {
+        enabled: true,
+        torque_leak: 0.25,
+        velocity_filter: 0.03,
+        ..stabilizer::StabilizerParams::DEFAULT
+    };
 
 /// The most QP solves one tick runs: the two QPs of a switch climb one
 /// fallback ladder between them (its seven rungs: the COM x/y rows as a
