@@ -189,6 +189,14 @@ pub struct SimResult {
     /// How far ahead of the pattern the tracker took the COM reference (s;
     /// `TrackerParams::com_advance`).
     pub com_advance: f64,
+    /// The balance gains the tracker used (\[P\] eq. 15; a physical
+    /// robot's imitation has its own, `ControllerParams::on_physical_robot`).
+    pub balance: walkmimic_core::control::balance::BalanceGains,
+    /// How far behind the sole's middle the walking ZMP reference started
+    /// (m; `ZmpParams::back`).
+    pub zmp_back: f64,
+    /// The planned swing's speed-up share (`TrackerParams::planned_swing_ramp`).
+    pub planned_swing_ramp: f64,
 }
 
 /// The nearest-rank `p`-quantile of `sorted` (ascending); `None` if empty.
@@ -506,6 +514,9 @@ pub fn simulate_on<J: JointInterface>(
         velocity_limit_scale: options.controller.tracker.qp.velocity_limit_scale,
         step_limit: controller.params().pattern.step_limit,
         com_advance: controller.params().tracker.com_advance,
+        balance: controller.params().tracker.balance,
+        zmp_back: controller.params().pattern.zmp.back,
+        planned_swing_ramp: controller.params().tracker.planned_swing_ramp,
     })
 }
 

@@ -68,7 +68,7 @@ const DOCUMENTED: [&str; 9] = [
     "tick_us_max",
 ];
 
-const EXTRA: [&str; 19] = [
+const EXTRA: [&str; 24] = [
     "knee_std",
     "knee_mu_right",
     "knee_mu_left",
@@ -85,6 +85,11 @@ const EXTRA: [&str; 19] = [
     "step_limit_max_width_m",
     "step_limit_max_turn_rad",
     "com_advance_s",
+    "balance_k_p",
+    "balance_k_c",
+    "balance_zmp_filter_s",
+    "zmp_back_m",
+    "planned_swing_ramp",
     "ticks",
     "walking_ticks",
     "input",
@@ -131,8 +136,23 @@ fn sim_json_has_the_documented_keys() {
             (0.36..0.37).contains(&length),
             "{name}: longest step {length} m"
         );
-        // the kinematic plant moves as commanded: no COM advance
+        // the kinematic plant moves as commanded: no COM advance, the
+        // kinematic gains; only the conventional's ZMP starts back
         assert_eq!(m["com_advance_s"], 0.0);
+        assert_eq!(
+            (
+                m["balance_k_p"].as_f64(),
+                m["balance_zmp_filter_s"].as_f64()
+            ),
+            (Some(1.2), Some(0.1)),
+            "{name}"
+        );
+        let (back, ramp) = match name {
+            "imitation" => (0.0, 0.1),
+            _ => (0.04, 0.3),
+        };
+        assert_eq!(m["zmp_back_m"].as_f64(), Some(back), "{name}");
+        assert_eq!(m["planned_swing_ramp"].as_f64(), Some(ramp), "{name}");
         let turn = m["step_limit_max_turn_rad"].as_f64().unwrap();
         assert!(
             (turn - std::f64::consts::FRAC_PI_4).abs() < 1e-9,

@@ -495,7 +495,10 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
     // TrackerParams::com_advance τ: the balance command's COM error is
     // taken against c_d + τ ċ_d (and its velocity ċ_d + τ c̈_d), so with the
     // pattern's COM moving at a steady ċ_d the command grows by K_c τ ċ_d
-    use walkmimic_core::control::controller::ControllerParams;
+    use walkmimic_core::control::controller::{
+        CONVENTIONAL_SWING_RAMP, CONVENTIONAL_ZMP_BACK, ControllerParams,
+        PHYSICAL_CONVENTIONAL_SWING_RAMP, PHYSICAL_IMITATION_K_P, PHYSICAL_IMITATION_ZMP_FILTER,
+    };
     use walkmimic_core::control::stabilizer::StabilizerParams;
     use walkmimic_core::control::{
         ControlError, PHYSICAL_COM_ADVANCE, PHYSICAL_CONVENTIONAL_STABILIZER,
@@ -568,4 +571,33 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
             )
         );
     }
+    // the imitation's ZMP feedback on a physical robot, K_c and the lean
+    // untouched; the conventional's swing ramp, its ZMP offset kept
+    let mut p = ControllerParams::new(Mode::Imitation);
+    let kinematic = p.tracker.balance;
+    assert_eq!(p.pattern.zmp.back, 0.0);
+    p.tracker.balance.k_c *= 1.01;
+    p.on_physical_robot();
+    let b = p.tracker.balance;
+    assert_eq!(
+        (b.k_p, b.zmp_filter),
+        (PHYSICAL_IMITATION_K_P, PHYSICAL_IMITATION_ZMP_FILTER)
+    );
+    assert_eq!(
+        (b.k_c, b.lean_time),
+        (kinematic.k_c * 1.01, kinematic.lean_time)
+    );
+    assert!(b.validate(p.com_height).is_ok());
+    let mut p = ControllerParams::new(Mode::Conventional);
+    assert_eq!(
+        (p.pattern.zmp.back, p.tracker.planned_swing_ramp),
+        (CONVENTIONAL_ZMP_BACK, CONVENTIONAL_SWING_RAMP)
+    );
+    let balance = p.tracker.balance;
+    p.on_physical_robot();
+    assert_eq!(
+        (p.pattern.zmp.back, p.tracker.planned_swing_ramp),
+        (CONVENTIONAL_ZMP_BACK, PHYSICAL_CONVENTIONAL_SWING_RAMP)
+    );
+    assert_eq!(p.tracker.balance, balance);
 }

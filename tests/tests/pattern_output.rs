@@ -141,3 +141,52 @@ fn outputs_describe_the_delayed_walk() {
         );
     }
 }
+
+#[test]
+fn the_walking_zmp_reference_starts_back_by_its_offset() {
+    // `ZmpParams::back` moves the start of each single support's reference
+    // (and a double support's target) back along the sole; the reference
+    // then runs forward as before, up to the same front limit
+    let rec = recording::load(walkmimic_tests::mocap_dir().join("dataset-2_walk_normal_001.bvh"))
+        .expect("loads");
+    let plain = PatternParams::DEFAULT;
+    let mut params = plain;
+    params.zmp.back = 0.04;
+    let a = run(&rec, &plain).expect("runs");
+    let b = run(&rec, &params).expect("runs");
+    assert_eq!(a.outputs.len(), b.outputs.len());
+    let (mut back, mut front) = (0, 0);
+    for (o, p) in a.outputs.iter().zip(&b.outputs) {
+        assert_eq!((o.time, o.stance), (p.time, p.stance));
+        if o.stance.is_double() || o.time_in_phase <= plain.zmp.shift_time {
+            continue;
+        }
+        let fp = o.feet[o.stance.support().index()].expect("support footprint");
+        let sole = ROBOT.legs[fp.side.index()].sole;
+        let (s, c) = fp.yaw.sin_cos();
+        let local = |z: [f64; 2]| {
+            let d = [z[0] - fp.position[0], z[1] - fp.position[1]];
+            (c * d[0] + s * d[1], -s * d[0] + c * d[1])
+        };
+        let ((xa, ya), (xb, yb)) = (local(o.zmp_ref), local(p.zmp_ref));
+        assert!(
+            (ya - yb).abs() < 1e-9,
+            "{:.3} s: sideways {ya} vs {yb}",
+            o.time
+        );
+        let front_limit = sole.x_max - plain.zmp.front_margin;
+        if xa < front_limit - 1e-9 {
+            assert!(
+                (xa - xb - 0.04).abs() < 1e-9,
+                "{:.3} s: {xa} vs {xb}",
+                o.time
+            );
+            back += 1;
+        } else {
+            assert!(xb <= xa + 1e-9 && xb >= xa - 0.04 - 1e-9, "{:.3} s", o.time);
+            front += 1;
+        }
+    }
+    println!("single-support ticks 4 cm back: {back}, at the front limit: {front}");
+    assert!(back > 1000);
+}

@@ -19,7 +19,7 @@ use crate::kinematics::{Data, Pose};
 use crate::model::Side;
 use crate::pattern::{
     Abduction, FootYaw, Pattern, PatternError, PatternOutput, PatternParams, Stance, StepLimit,
-    Swing,
+    Swing, ZmpParams,
 };
 use crate::robot::{MODEL, NQ, NV, ROBOT};
 
@@ -62,10 +62,19 @@ impl ControllerParams {
             Mode::Imitation => (IMITATION_COM_HEIGHT, BalanceGains::IMITATION),
             Mode::Conventional => (CONVENTIONAL_COM_HEIGHT, BalanceGains::CONVENTIONAL),
         };
+        let tracker = TrackerParams::new(com_height);
+        let (zmp_back, swing_ramp) = match mode {
+            Mode::Imitation => (0.0, tracker.planned_swing_ramp),
+            Mode::Conventional => (CONVENTIONAL_ZMP_BACK, CONVENTIONAL_SWING_RAMP),
+        };
         ControllerParams {
             mode,
             com_height,
             pattern: PatternParams {
+                zmp: ZmpParams {
+                    back: zmp_back,
+                    ..ZmpParams::DEFAULT
+                },
                 walk_in: ROBOT_WALK_IN,
                 foot_yaw: FootYaw::Turning,
                 abduction: Abduction::LegLine,
@@ -76,7 +85,8 @@ impl ControllerParams {
             stand_as_robot: true,
             tracker: TrackerParams {
                 balance,
-                ..TrackerParams::new(com_height)
+                planned_swing_ramp: swing_ramp,
+                ..tracker
             },
         }
     }
@@ -86,8 +96,12 @@ impl ControllerParams {
     /// stabiliser on with the settings measured for each controller
     /// ([`crate::control::PHYSICAL_IMITATION_STABILIZER`],
     /// [`crate::control::PHYSICAL_CONVENTIONAL_STABILIZER`]; they replace
-    /// `tracker.stabilizer` whole), and for the imitation the COM advance
-    /// ([`crate::control::PHYSICAL_COM_ADVANCE`]).
+    /// `tracker.stabilizer` whole); for the imitation the COM advance
+    /// ([`crate::control::PHYSICAL_COM_ADVANCE`]) and a stronger, slower
+    /// ZMP feedback ([`PHYSICAL_IMITATION_K_P`],
+    /// [`PHYSICAL_IMITATION_ZMP_FILTER`]; `K_c` and the lean stay as they
+    /// are); for the conventional baseline the short swing ramp
+    /// ([`PHYSICAL_CONVENTIONAL_SWING_RAMP`]).
     pub fn on_physical_robot(&mut self) {
         (self.tracker.stabilizer, self.tracker.com_advance) = match self.mode {
             Mode::Imitation => (
@@ -96,8 +110,67 @@ impl ControllerParams {
             ),
             Mode::Conventional => (crate::control::PHYSICAL_CONVENTIONAL_STABILIZER, 0.0),
         };
+        match self.mode {
+            Mode::Imitation => {
+                self.tracker.balance.k_p = PHYSICAL_IMITATION_K_P;
+                self.tracker.balance.zmp_filter = PHYSICAL_IMITATION_ZMP_FILTER;
+            }
+            Mode::Conventional => {
+                self.tracker.planned_swing_ramp = PHYSICAL_CONVENTIONAL_SWING_RAMP;
+            }
+        }
     }
 }
+
+/// The imitation's ZMP error gain `K_p` on a physical robot (1/s; the
+/// kinematic plant's is [`BalanceGains::IMITATION`]'s 1.2). On MuJoCo the
+/// stance foot rolls onto its edge where the encoders do not see it, and
+/// the ZMP feedback is what brings the COM back. Measured there (the
+/// imitation's seven walks, steady ticks with the sensor ZMP outside the
+/// support polygon, with the physical stabiliser; `T_f` 0.1 s unless
+/// said): `K_p` 0.9: 1 012 (and dataset-2 walk 1's knee μ 35 % above the
+/// kinematic plant's); 1.2: 854; 1.35: 757; 1.5: 721; 1.8: 724; 1.5 with
+/// `T_f` 0.13 s: 652, with 0.16 s: 621 (true centre of pressure 401);
+/// 1.8 with 0.13 s: 627. On the kinematic plant `K_p` 1.5 made the
+/// commanded ZMP ring (ticks where it reverses by over 1 cm: 5 172 →
+/// 12 379 over the seven walks) and 65 ticks unbalanced instead of 55, so
+/// the kinematic default stays.
+pub const PHYSICAL_IMITATION_K_P: f64 = 1.5;
+
+/// The imitation's ZMP error filter `T_f` on a physical robot (s): with
+/// [`PHYSICAL_IMITATION_K_P`] just above the delayed loop's guide
+/// `K_p / ω²` = 0.153 s at 1.0 m (`balance`'s module docs).
+pub const PHYSICAL_IMITATION_ZMP_FILTER: f64 = 0.16;
+
+/// How far behind the sole's middle the conventional baseline's walking
+/// ZMP reference starts (m; [`ZmpParams::back`]). Its swing is an
+/// equality from rest to rest, and with all its tasks equalities the QP
+/// has no freedom left in single support: the swing foot's horizontal
+/// speed-up after lift-off is taken up by the rest of the body and
+/// pushes the ZMP forward, on the kinematic plant 9-19 cm ahead of the
+/// reference for 20-50 ms (the stance sole reaches 9.5 cm ahead of its
+/// middle). Starting the reference 4 cm back and the speed-up over 0.3
+/// of the single support ([`CONVENTIONAL_SWING_RAMP`]) puts it inside.
+/// Kinematic plant, share of the steady walking ticks balanced (built-in
+/// walk, dataset-2 walk 1): ramp 0.1, no offset: 98.37 %, 96.74 %;
+/// ramp 0.1, 2 cm: 98.68 %, 97.07 %; ramp 0.1, 4 cm: 98.81 %, 97.40 %;
+/// ramp 0.3, none: 97.00 %, 97.64 % (the ZMP 9 cm ahead, but longer);
+/// ramp 0.5, none: 96.71 %, 93.45 %; ramp 0.3, 4 cm: 99.99 %, 99.99 %;
+/// ramp 0.5, 4 cm: 99.98 %, 99.83 %. The conventional knee μ rises by
+/// about 3 % (1.0205 → 1.0519 on dataset-2 walk 1).
+pub const CONVENTIONAL_ZMP_BACK: f64 = 0.04;
+
+/// The conventional baseline's planned swing ramp on the kinematic plant
+/// ([`TrackerParams::planned_swing_ramp`]; see [`CONVENTIONAL_ZMP_BACK`]).
+pub const CONVENTIONAL_SWING_RAMP: f64 = 0.3;
+
+/// The conventional baseline's planned swing ramp on a physical robot:
+/// the tracker's default 0.1. On MuJoCo the servos' lag already smooths
+/// the swing's speed-up, and the longer ramp's higher peak speed costs
+/// more (the conventional's seven walks, steady ticks with the sensor ZMP
+/// outside the support polygon: ramp 0.1 and the 4 cm offset 30, ramp 0.3
+/// and 4 cm 244, ramp 0.3 alone 91, ramp 0.1 without the offset 20).
+pub const PHYSICAL_CONVENTIONAL_SWING_RAMP: f64 = 0.1;
 
 /// The walk-in of the controller's pattern (s; see
 /// [`PatternParams::walk_in`]). Started from the middle of a walk (a

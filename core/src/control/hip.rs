@@ -97,7 +97,9 @@
 //! imitation's unchanged). With each controller's physical-robot
 //! stabiliser (`PHYSICAL_IMITATION_STABILIZER`,
 //! `PHYSICAL_CONVENTIONAL_STABILIZER`) the conventional's lateral figure
-//! is 38.6 N s; every other figure is unchanged (to 0.1 N s, 1 N).
+//! is 38.6 N s; every other figure is unchanged (to 0.1 N s, 1 N), also
+//! with the imitation's physical ZMP feedback (`PHYSICAL_IMITATION_K_P`
+//! 1.5, `T_f` 0.16 s; backward 22.15 N s instead of 22.09).
 
 /// Gains and limits of the [`HipStrategy`].
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -302,7 +302,10 @@ pub struct TrackerParams {
     /// profile (peak speed 1.875 times the mean) still met the hip's
     /// velocity limit mid-swing; with a 0.1 ramp (peak 1.11 times the
     /// mean) the steady ticks are 92-98 % balanced and every walk reaches
-    /// its end in MuJoCo (ramps 0.2-0.4: 87-96 %, and falls).
+    /// its end in MuJoCo (ramps 0.2-0.4: 87-96 %, and falls). Since then
+    /// the conventional baseline on the kinematic plant takes 0.3 with its
+    /// ZMP reference 4 cm back (`controller::CONVENTIONAL_SWING_RAMP`,
+    /// `controller::CONVENTIONAL_ZMP_BACK`).
     pub planned_swing_ramp: f64,
     /// The foot stabiliser (acts only on measured foot wrenches).
     pub stabilizer: stabilizer::StabilizerParams,
@@ -362,6 +365,8 @@ pub const PHYSICAL_COM_ADVANCE: f64 = 0.02;
 /// filter: `T_θ` (0.25 s: 1 172; 1 s: 2 193, a fall), `cop_margin`
 /// (0.03 m: 1 223), `dcm_gain` (0.5: 1 705), `D_z` (3 000: 1 649, a
 /// fall; 8 000: 1 196), `tilt_max` (0.08: unchanged, never reached).
+/// All with the kinematic plant's ZMP feedback; with the physical one
+/// (`controller::PHYSICAL_IMITATION_K_P`) these settings give 621, 401.
 pub const PHYSICAL_IMITATION_STABILIZER: stabilizer::StabilizerParams =
     stabilizer::StabilizerParams {
         enabled: true,
@@ -378,6 +383,8 @@ pub const PHYSICAL_IMITATION_STABILIZER: stabilizer::StabilizerParams =
 /// seven walks, sensor ZMP outside; the filter 0.02 s unless said): `T_θ`
 /// 0.5 s: 322; 0.35 s: 321; 0.3 s: 30; 0.25 s: 28; 0.2 s: 29; 0.15 s: 34;
 /// 1 s: 930, 0.25 s with the filter at 0.03 s: 20, at 0.05 s: 18. Its
+/// With the ZMP reference 4 cm back (`controller::CONVENTIONAL_ZMP_BACK`)
+/// the final settings give 30 (true centre of pressure 16). Its
 /// `D_θ` stays at 300 (200: 559 with `T_θ` 0.5 s and the standing `D_θ`
 /// ten times it, 305 with 0.25 s).
 pub const PHYSICAL_CONVENTIONAL_STABILIZER: stabilizer::StabilizerParams =

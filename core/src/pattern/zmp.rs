@@ -7,12 +7,13 @@
 //! `p = f + R(yaw) (x, y)`, is
 //!
 //! ```text
-//!   single support on S, begun at t_s:   (x, y) = (min(x_m + v (t − t_s), x_f), y_m)  on S
-//!   double support:                      (x, y) = m  on its target foot
+//!   single support on S, begun at t_s:   (x, y) = (min(x_b + v (t − t_s), x_f), y_m)  on S
+//!   double support:                      (x, y) = (x_b, y_m)  on its target foot
 //! ```
 //!
 //! with the forward speed `v` = [`ZmpParams::speed`] along the foot's main
-//! axis and no sideways motion (\[P\]). The target foot of a double support
+//! axis and no sideways motion (\[P\]), starting from `x_b = x_m −`
+//! [`ZmpParams::back`] (default 0: \[P\]'s middle). The target foot of a double support
 //! is the support foot of the single support that follows it (known here,
 //! since the pattern runs behind the human; until then the foot that just
 //! struck).
@@ -48,6 +49,12 @@ pub struct ZmpParams {
     /// Shortest shift (s) when the phase is shorter than `shift_time`: the
     /// shift then runs on into the next phase (see the module docs).
     pub min_shift_time: f64,
+    /// How far behind the sole's middle (m, default 0) the walking
+    /// reference starts: a double support's target and the start of a
+    /// single support lie at `x_m − back` (the conventional baseline's
+    /// `CONVENTIONAL_ZMP_BACK`, in `control::controller`). Standing phases
+    /// keep the middle.
+    pub back: f64,
 }
 
 impl ZmpParams {
@@ -57,6 +64,7 @@ impl ZmpParams {
         front_margin: 0.02,
         shift_time: 0.1,
         min_shift_time: 0.05,
+        back: 0.0,
     };
 
     /// Checks the ranges.
@@ -66,6 +74,7 @@ impl ZmpParams {
             ("zmp front_margin", self.front_margin),
             ("zmp shift_time", self.shift_time),
             ("zmp min_shift_time", self.min_shift_time),
+            ("zmp back", self.back),
         ])
     }
 }
@@ -142,12 +151,13 @@ impl ZmpReference<'_> {
         {
             return Some([0.5 * (r[0] + l[0]), 0.5 * (r[1] + l[1])]);
         }
-        if ph.state.is_double() {
-            return self.middle_of(ph, side);
-        }
         let fp = self.foot(ph, side)?;
         let sole = self.sole(side);
         let (xm, ym) = sole.middle();
+        let xm = xm - self.params.back;
+        if ph.state.is_double() {
+            return Some(world(&fp, xm, ym));
+        }
         let xf = sole.x_max - self.params.front_margin;
         let x = (xm + self.params.speed * (t - ph.t_start).max(0.0)).min(xf.max(xm));
         Some(world(&fp, x, ym))
