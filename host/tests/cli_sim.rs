@@ -137,7 +137,8 @@ fn sim_json_has_the_documented_keys() {
             "{name}: longest step {length} m"
         );
         // the kinematic plant moves as commanded: no COM advance, the
-        // kinematic gains; only the conventional's ZMP starts back
+        // kinematic gains; the ZMP reference starts back, the conventional's
+        // further
         assert_eq!(m["com_advance_s"], 0.0);
         assert_eq!(
             (
@@ -148,7 +149,7 @@ fn sim_json_has_the_documented_keys() {
             "{name}"
         );
         let (back, ramp) = match name {
-            "imitation" => (0.0, 0.1),
+            "imitation" => (0.01, 0.1),
             _ => (0.04, 0.3),
         };
         assert_eq!(m["zmp_back_m"].as_f64(), Some(back), "{name}");

@@ -496,7 +496,7 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
     // taken against c_d + τ ċ_d (and its velocity ċ_d + τ c̈_d), so with the
     // pattern's COM moving at a steady ċ_d the command grows by K_c τ ċ_d
     use walkmimic_core::control::controller::{
-        CONVENTIONAL_SWING_RAMP, CONVENTIONAL_ZMP_BACK, ControllerParams,
+        CONVENTIONAL_SWING_RAMP, CONVENTIONAL_ZMP_BACK, ControllerParams, IMITATION_ZMP_BACK,
         PHYSICAL_CONVENTIONAL_SWING_RAMP, PHYSICAL_IMITATION_K_P, PHYSICAL_IMITATION_ZMP_FILTER,
     };
     use walkmimic_core::control::stabilizer::StabilizerParams;
@@ -575,7 +575,7 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
     // untouched; the conventional's swing ramp, its ZMP offset kept
     let mut p = ControllerParams::new(Mode::Imitation);
     let kinematic = p.tracker.balance;
-    assert_eq!(p.pattern.zmp.back, 0.0);
+    assert_eq!(p.pattern.zmp.back, IMITATION_ZMP_BACK);
     p.tracker.balance.k_c *= 1.01;
     p.on_physical_robot();
     let b = p.tracker.balance;

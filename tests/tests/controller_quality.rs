@@ -178,7 +178,7 @@ fn table_one_knee_error_on_the_builtin_walk() {
 }
 
 #[test]
-#[ignore = "not met yet: imitation knee mu dataset-1 0.254, dataset-2 walk 1 0.214, walk 2 0.223, C3D 0.269 rad (paper 0.2154); 0.26 / 0.21 / 0.22 / 0.20 of the conventional controller's (at most 0.2 asked)"]
+#[ignore = "not met yet: imitation knee mu dataset-1 0.245, C3D 0.258 rad (paper 0.2154; dataset-2 walks 1 and 2 hold at 0.200 and 0.211); 0.24 / 0.19 / 0.204 / 0.19 of the conventional controller's on dataset-1, dataset-2 walks 1 and 2, C3D (at most 0.2 asked)"]
 fn table_one_knee_error_on_the_straight_recordings() {
     // [P] Table I on the recorded straight walks, TORO's URDF velocity
     // limits (the paper's simulation released them; the robot steps at most
@@ -316,10 +316,14 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
     // the person's foot path, which already moves at toe-off, its swing
     // knee reached the velocity limit within 40 ms of lift-off and the
     // steady ticks were 77-82 % balanced on the recordings (96.6 % built
-    // in). Measured now: 98.1 (built-in), 96.2, 96.0, 96.6, 95.5 (turn
-    // left), 93.1 (turn right), 96.9 % (C3D); the rest are the first 50 ms
-    // of single support, where the swing leg speeds up and the pattern's
-    // pendulum does not know its inertia.
+    // in). With the speed-up over 0.1 of the single support they were
+    // 96.7-98.4 %, the rest the first 50 ms of single support, where the
+    // swing leg speeds up and the pattern's pendulum does not know its
+    // inertia. With 0.3 and the ZMP reference 4 cm back
+    // (CONVENTIONAL_SWING_RAMP, CONVENTIONAL_ZMP_BACK), measured now:
+    // 99.99 (built-in), 100 (dataset-1), 99.99, 100 (dataset-2 walks 1
+    // and 2), 97.2 (turn left: late in single support, with the
+    // equalities relaxed), 98.8 (turn right), 99.7 % (C3D).
     for (name, rec) in every_walk() {
         let r = sim(&rec, SimOptions::new(Mode::Conventional));
         let share = balanced_share(&r);
@@ -328,7 +332,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
             100.0 * share
         );
         assert!(
-            share >= 0.9,
+            share >= 0.965,
             "{name}: {:.1} % balanced (conventional)",
             100.0 * share
         );
@@ -337,7 +341,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): the built-in walk and the right turn hold; dataset-1 99.89 % (4.7 m out for a tick: the trailing foot lifted when the lift-off wait ran out with the ZMP between the feet), dataset-2 walk 1 99.98 %, walk 2 99.76 % (single ticks of metres after the QP lifted its ZMP rows mid-swing), turn left 99.52 % (down to 0.6 mm outside), C3D 99.97 % (7 mm inside at worst); conventional 93.1-98.1 %"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): the built-in walk and the right turn hold; dataset-1 99.90 % (7.1 m out for a tick: the trailing foot lifted when the lift-off wait ran out with the ZMP between the feet), dataset-2 walk 1 99.98 %, walk 2 99.82 % (single ticks of metres after the QP lifted its ZMP rows mid-swing), turn left 99.45 %, C3D 99.98 % (9 mm inside at worst); conventional 99.7-100 % on the straight walks, 97.2 / 98.8 % on the turns"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {
@@ -372,7 +376,7 @@ fn table_one_body_orientation_on_the_builtin_walk() {
 }
 
 #[test]
-#[ignore = "not met yet: COM height range 3.6 cm on the built-in walk (imitation); a range under 2 cm costs knee mu about 0.38 (QpParams::w_com_height)"]
+#[ignore = "not met yet: COM height range 3.4 cm on the built-in walk (imitation); a range under 2 cm costs knee mu about 0.38 (QpParams::w_com_height)"]
 fn table_one_com_height_range() {
     let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
     let range = r.metrics.com_height_range();

@@ -64,7 +64,7 @@ impl ControllerParams {
         };
         let tracker = TrackerParams::new(com_height);
         let (zmp_back, swing_ramp) = match mode {
-            Mode::Imitation => (0.0, tracker.planned_swing_ramp),
+            Mode::Imitation => (IMITATION_ZMP_BACK, tracker.planned_swing_ramp),
             Mode::Conventional => (CONVENTIONAL_ZMP_BACK, CONVENTIONAL_SWING_RAMP),
         };
         ControllerParams {
@@ -141,6 +141,23 @@ pub const PHYSICAL_IMITATION_K_P: f64 = 1.5;
 /// [`PHYSICAL_IMITATION_K_P`] just above the delayed loop's guide
 /// `K_p / ω²` = 0.153 s at 1.0 m (`balance`'s module docs).
 pub const PHYSICAL_IMITATION_ZMP_FILTER: f64 = 0.16;
+
+/// How far behind the sole's middle the imitation's walking ZMP
+/// reference starts (m; [`ZmpParams::back`]). The pattern's COM then runs
+/// that much further behind the stance foot, and the stance knee can
+/// follow the person's, straighter, without the feet or the COM task
+/// giving way. Kinematic plant (knee μ of the built-in walk and dataset-2
+/// walk 1; steady walking ticks over the seven walks with the ZMP under
+/// 1 cm inside): 0: 0.1649, 0.2139, 55; 0.01: 0.1545, 0.1998, 50; 0.015:
+/// 0.1494, 0.1933, 55; 0.02: 0.1441, 0.1883, 35; 0.025: 0.1384, 0.1826,
+/// 52; 0.03: 0.1333, 0.1775, 69. MuJoCo (the imitation's seven walks,
+/// steady ticks with the sensor ZMP, and the true centre of pressure,
+/// outside the support polygon): 0: 621, 401; 0.01: 577, 250; 0.02: 558,
+/// 311, but there the built-in walk's knee μ on MuJoCo (0.1925) is 34 %
+/// above the kinematic plant's (issue 7 allows 25 %): MuJoCo's knee μ
+/// gains less from the offset than the kinematic plant's; 0.03: 854. So
+/// 0.01, which holds every walk within 25 % (at most 14 %).
+pub const IMITATION_ZMP_BACK: f64 = 0.01;
 
 /// How far behind the sole's middle the conventional baseline's walking
 /// ZMP reference starts (m; [`ZmpParams::back`]). Its swing is an
