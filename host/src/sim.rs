@@ -186,17 +186,10 @@ pub struct SimResult {
     ///
     /// [`StepLimit::NONE`]: walkmimic_core::pattern::StepLimit::NONE
     pub step_limit: walkmimic_core::pattern::StepLimit,
-    /// How far ahead of the pattern the tracker took the COM reference (s;
-    /// `TrackerParams::com_advance`).
-    pub com_advance: f64,
-    /// The balance gains the tracker used (\[P\] eq. 15; a physical
-    /// robot's imitation has its own, `ControllerParams::on_physical_robot`).
-    pub balance: walkmimic_core::control::balance::BalanceGains,
-    /// How far behind the sole's middle the walking ZMP reference started
-    /// (m; `ZmpParams::back`).
-    pub zmp_back: f64,
-    /// The planned swing's speed-up share (`TrackerParams::planned_swing_ramp`).
-    pub planned_swing_ramp: f64,
+    /// The controller's parameters as it ran (a physical robot's carry
+    /// `ControllerParams::on_physical_robot`'s settings): the report states
+    /// the COM advance, balance gains, ZMP offset and swing ramp from them.
+    pub params: ControllerParams,
 }
 
 /// The nearest-rank `p`-quantile of `sorted` (ascending); `None` if empty.
@@ -513,10 +506,7 @@ pub fn simulate_on<J: JointInterface>(
         steps,
         velocity_limit_scale: options.controller.tracker.qp.velocity_limit_scale,
         step_limit: controller.params().pattern.step_limit,
-        com_advance: controller.params().tracker.com_advance,
-        balance: controller.params().tracker.balance,
-        zmp_back: controller.params().pattern.zmp.back,
-        planned_swing_ramp: controller.params().tracker.planned_swing_ramp,
+        params: *controller.params(),
     })
 }
 

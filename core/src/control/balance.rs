@@ -141,9 +141,8 @@
 //!   0.12 s: one, dataset-2 walk 1 at 9.3 s; `T_f = 0.15 s`: two).
 //!   Since the COM advance and the physical robot's own stabiliser
 //!   settings none of the combinations tried fell (`K_p` 0.9-1.8, `T_f`
-//!   0.07-0.16 s), and a
-//!   physical robot's imitation takes `K_p = 1.5`, `T_f = 0.16 s`
-//!   (`controller::PHYSICAL_IMITATION_K_P`).
+//!   0.07-0.16 s), and a physical robot's imitation takes `K_p = 1.5`,
+//!   `T_f = 0.16 s` (`controller::PHYSICAL_IMITATION_K_P`).
 use crate::model::SoleRect;
 use nalgebra::Matrix3;
 

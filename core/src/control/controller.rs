@@ -103,20 +103,18 @@ impl ControllerParams {
     /// are); for the conventional baseline the short swing ramp
     /// ([`PHYSICAL_CONVENTIONAL_SWING_RAMP`]).
     pub fn on_physical_robot(&mut self) {
-        (self.tracker.stabilizer, self.tracker.com_advance) = match self.mode {
-            Mode::Imitation => (
-                crate::control::PHYSICAL_IMITATION_STABILIZER,
-                crate::control::PHYSICAL_COM_ADVANCE,
-            ),
-            Mode::Conventional => (crate::control::PHYSICAL_CONVENTIONAL_STABILIZER, 0.0),
-        };
+        let t = &mut self.tracker;
         match self.mode {
             Mode::Imitation => {
-                self.tracker.balance.k_p = PHYSICAL_IMITATION_K_P;
-                self.tracker.balance.zmp_filter = PHYSICAL_IMITATION_ZMP_FILTER;
+                t.stabilizer = crate::control::PHYSICAL_IMITATION_STABILIZER;
+                t.com_advance = crate::control::PHYSICAL_COM_ADVANCE;
+                t.balance.k_p = PHYSICAL_IMITATION_K_P;
+                t.balance.zmp_filter = PHYSICAL_IMITATION_ZMP_FILTER;
             }
             Mode::Conventional => {
-                self.tracker.planned_swing_ramp = PHYSICAL_CONVENTIONAL_SWING_RAMP;
+                t.stabilizer = crate::control::PHYSICAL_CONVENTIONAL_STABILIZER;
+                t.com_advance = 0.0;
+                t.planned_swing_ramp = PHYSICAL_CONVENTIONAL_SWING_RAMP;
             }
         }
     }

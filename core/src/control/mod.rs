@@ -382,10 +382,10 @@ pub const PHYSICAL_IMITATION_STABILIZER: stabilizer::StabilizerParams =
 /// its edge for 297 steady ticks. Measured on MuJoCo (the conventional's
 /// seven walks, sensor ZMP outside; the filter 0.02 s unless said): `T_θ`
 /// 0.5 s: 322; 0.35 s: 321; 0.3 s: 30; 0.25 s: 28; 0.2 s: 29; 0.15 s: 34;
-/// 1 s: 930, 0.25 s with the filter at 0.03 s: 20, at 0.05 s: 18. Its
-/// With the ZMP reference 4 cm back (`controller::CONVENTIONAL_ZMP_BACK`)
-/// the final settings give 30 (true centre of pressure 16). Its
-/// `D_θ` stays at 300 (200: 559 with `T_θ` 0.5 s and the standing `D_θ`
+/// 1 s: 930, 0.25 s with the filter at 0.03 s: 20, at 0.05 s: 18. With
+/// the ZMP reference 4 cm back (`controller::CONVENTIONAL_ZMP_BACK`) the
+/// final settings give 30 (true centre of pressure 16). Its `D_θ` stays
+/// at 300 (200: 559 with `T_θ` 0.5 s and the standing `D_θ`
 /// ten times it, 305 with 0.25 s).
 pub const PHYSICAL_CONVENTIONAL_STABILIZER: stabilizer::StabilizerParams =
     stabilizer::StabilizerParams {

@@ -51,9 +51,9 @@ pub struct ZmpParams {
     pub min_shift_time: f64,
     /// How far behind the sole's middle (m, default 0) the walking
     /// reference starts: a double support's target and the start of a
-    /// single support lie at `x_m − back` (the conventional baseline's
-    /// `CONVENTIONAL_ZMP_BACK`, in `control::controller`). Standing phases
-    /// keep the middle.
+    /// single support lie at `x_m − back` (the controller's
+    /// `IMITATION_ZMP_BACK` and `CONVENTIONAL_ZMP_BACK`, in
+    /// `control::controller`). Standing phases keep the middle.
     pub back: f64,
 }
 

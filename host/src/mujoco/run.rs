@@ -576,7 +576,9 @@ impl Tracker {
 /// every tick (with the robot). The controller takes `options.controller`
 /// with a physical robot's settings over it
 /// ([`ControllerParams::on_physical_robot`](walkmimic_core::control::controller::ControllerParams::on_physical_robot):
-/// the COM advance), the foot stabiliser as `physics.stabilizer` says.
+/// the stabiliser settings, COM advance, balance gains and swing ramp
+/// measured there), the foot stabiliser on or off as `physics.stabilizer`
+/// says.
 pub fn simulate_mujoco(
     recording: &Recording,
     options: &SimOptions,

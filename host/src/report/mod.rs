@@ -191,12 +191,13 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
     });
     v["step_limit_max_turn_rad"] = num(r.step_limit.max_turn);
     v["step_limit_max_length_m"] = num(r.step_limit.max_length);
-    v["com_advance_s"] = num(r.com_advance);
-    v["balance_k_p"] = num(r.balance.k_p);
-    v["balance_k_c"] = num(r.balance.k_c);
-    v["balance_zmp_filter_s"] = num(r.balance.zmp_filter);
-    v["zmp_back_m"] = num(r.zmp_back);
-    v["planned_swing_ramp"] = num(r.planned_swing_ramp);
+    let (tracker, balance) = (&r.params.tracker, &r.params.tracker.balance);
+    v["com_advance_s"] = num(tracker.com_advance);
+    v["balance_k_p"] = num(balance.k_p);
+    v["balance_k_c"] = num(balance.k_c);
+    v["balance_zmp_filter_s"] = num(balance.zmp_filter);
+    v["zmp_back_m"] = num(r.params.pattern.zmp.back);
+    v["planned_swing_ramp"] = num(tracker.planned_swing_ramp);
     v
 }
 
@@ -661,10 +662,7 @@ mod tests {
                     max_width: 0.35,
                     max_turn: 0.785,
                 },
-                com_advance: 0.0,
-                balance: walkmimic_core::control::balance::BalanceGains::IMITATION,
-                zmp_back: 0.0,
-                planned_swing_ramp: 0.1,
+                params: walkmimic_core::control::controller::ControllerParams::new(mode),
             },
             zmp_plant: vec![[f64::NAN; 2]; n],
             com_plant: Vec::new(),
