@@ -153,7 +153,7 @@ pub struct TickRecord {
     pub zmp_widening: f64,
     /// Whether the COM x/y rows became a cost this tick.
     pub com_relaxed: bool,
-    /// Whether a swinging foot's equalities became a cost this tick.
+    /// Whether an airborne foot's equalities became a cost this tick.
     pub swing_foot_relaxed: bool,
     /// The factor the joint acceleration bounds were widened by this tick
     /// (1: they held; `∞`: dropped).

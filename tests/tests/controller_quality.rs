@@ -341,7 +341,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): the built-in walk and the right turn hold; dataset-1 99.90 % (7.1 m out for a tick: the trailing foot lifted when the lift-off wait ran out with the ZMP between the feet), dataset-2 walk 1 99.98 %, walk 2 99.82 % (single ticks of metres after the QP lifted its ZMP rows mid-swing), turn left 99.45 %, C3D 99.98 % (9 mm inside at worst); conventional 99.7-100 % on the straight walks, 97.2 / 98.8 % on the turns"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): the built-in walk and the right turn hold; dataset-1 99.96 % (9 mm inside at worst), dataset-2 walk 1 99.97 % (2 mm inside), walk 2 99.81 % (6.1 cm outside for a tick in mid double support), turn left 99.38 % (0.2 mm inside), C3D 99.98 % (9 mm inside); conventional 99.7-100 % on the straight walks, 97.2 / 98.8 % on the turns"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {

@@ -97,7 +97,8 @@
 //! change; with the accelerations bounded too, the balance command `u`
 //! often asks for more (it was infeasible on about half the ticks).
 //! Then the COM-height row is lifted
-//! ([`release_com_height`]), then a foot in its swing phase gives up its
+//! ([`release_com_height`]), then a foot off the ground (swinging or
+//! landing) gives up its
 //! equalities as a cost ([`relax_foot`];
 //! [`TrackerParams::swing_relaxation_weight`](super::TrackerParams::swing_relaxation_weight)),
 //! then the ZMP rows' margin is spent (their
@@ -257,7 +258,7 @@ pub struct QpParams {
     /// default [`DEFAULT_JOINT_ACCELERATION`]; `None`: none): bounds
     /// `q̇_prev ± a Δt` on every joint velocity, intersected with the
     /// limits above. A QP infeasible within them first lets the COM x/y
-    /// rows become a cost, then gives up the COM-height row, a swinging
+    /// rows become a cost, then gives up the COM-height row, an airborne
     /// foot's equalities and the ZMP rows, and only then widens the bounds
     /// four-fold and drops them (the tracker's fallback ladder). Without
     /// them the QP's command jumped by up to 6 rad/s within a tick (the

@@ -182,17 +182,29 @@ pub struct TrackerParams {
     /// 14 cm; 1e5: 95.0 %; 1e6: 87.9 %; 1e8: 82–95 %, dataset-1 down to
     /// 82 % (a COM that cannot yield lets the ladder climb to the ZMP rows).
     pub com_relaxation_weight: f64,
-    /// Weight (default 3e5) of a swinging foot's equalities (its y and
-    /// orientation, and its x/z while they switch off) when an infeasible
-    /// imitation QP gives them up (the fallback ladder's third rung: after
-    /// the COM x/y and COM-height rows, before the ZMP rows and the
-    /// acceleration bounds). In the 180° turn the swing leg's ankle roll
-    /// reaches its limit (0.34 rad) while the foot is to stay flat: the QP
-    /// lifted its ZMP rows, then dropped the acceleration bounds, and the joints
-    /// jumped 3 rad/s in one tick (the live run's shaper clamped them on
-    /// 229 ticks and its balance fell to 87 %). The landing foot keeps
-    /// its equalities. Weights 1e4 and 1e6 (instead of 3e5) let one or
-    /// two MuJoCo walks fall; 1e5 one at 10.3 s.
+    /// Weight (default 3e5) of the equalities of a foot off the ground
+    /// (swinging or landing: its y and orientation, and its x/z while
+    /// they are on) when an infeasible imitation QP gives them up (the
+    /// fallback ladder's third rung: after the COM x/y and COM-height
+    /// rows, before the ZMP rows and the acceleration bounds). In the 180°
+    /// turn the swing leg's ankle roll reaches its limit (0.34 rad) while
+    /// the foot is to stay flat: the QP lifted its ZMP rows, then dropped
+    /// the acceleration bounds, and the joints jumped 3 rad/s in one tick
+    /// (the live run's shaper clamped them on 229 ticks and its balance
+    /// fell to 87 %). Weights 1e4 and 1e6 (instead of 3e5) let one or two
+    /// MuJoCo walks fall; 1e5 one at 10.3 s. A landing foot gives them up
+    /// too: it ends a little under its trajectory after the activation
+    /// switch (up to 3 mm on the C3D walk, closed by the position feedback
+    /// only to about 0.1 mm), meets the ground a few ticks early still
+    /// descending at 3-5 cm/s, and the floor row stops it within the tick.
+    /// Kept hard, that QP was feasible only with the ZMP rows lifted, and
+    /// the kinematic plant's multibody ZMP went 1.3-7.1 m out of the sole
+    /// for a tick (7 steady ticks of the seven walks, the largest QP
+    /// iterations of a tick 46-76; now none beyond 6 cm, at most 93
+    /// iterations). Planning the landing again once the switch is over
+    /// removed most of those ticks too, but moved the physical robot's
+    /// touchdowns: MuJoCo's sensor ZMP left the sole on 594-641 steady
+    /// ticks instead of 523-588 (`K_c` ±0.2 %).
     pub swing_relaxation_weight: f64,
     /// How long after a strike the trailing foot stays on the ground (s,
     /// default 0.1). The human keeps the trailing foot on its toes through
@@ -397,7 +409,7 @@ pub const PHYSICAL_CONVENTIONAL_STABILIZER: stabilizer::StabilizerParams =
 
 /// The most QP solves one tick runs: the two QPs of a switch climb one
 /// fallback ladder between them (its seven rungs: the COM x/y rows as a
-/// cost, the COM-height row, a swinging foot's equalities as a cost, the
+/// cost, the COM-height row, an airborne foot's equalities as a cost, the
 /// ZMP margin, the ZMP rows, the acceleration bounds widened and dropped;
 /// and both first solves), then the
 /// relaxed equalities take at most three more (the conventional QP's
@@ -555,8 +567,9 @@ pub struct TickReport {
     /// Whether the COM x/y rows became a cost to make the QP feasible
     /// within the acceleration bounds.
     pub com_relaxed: bool,
-    /// Whether a swinging foot's equalities became a cost to make the QP
-    /// feasible (before the ZMP rows and the acceleration bounds).
+    /// Whether the equalities of a foot off the ground (swinging or
+    /// landing) became a cost to make the QP feasible (before the ZMP rows
+    /// and the acceleration bounds).
     pub swing_foot_relaxed: bool,
     /// The factor the joint acceleration bounds were widened by to make
     /// the QP feasible (1: they held; `∞`: dropped; see
@@ -1321,7 +1334,7 @@ impl Tracker {
             mode: self.mode,
             rows: &rows,
             may_yield: com_err < self.params.com_yield,
-            swinging: [0, 1].map(|i| self.feet[i].phase == FootPhase::Swing),
+            airborne: [0, 1].map(|i| self.feet[i].phase != FootPhase::Contact),
         };
         // What an infeasible QP gives up first (solve_lifting's ladder);
         // the other equalities only after it all.
@@ -1544,7 +1557,7 @@ struct Lifted {
     /// How far the ZMP rows' edges were moved outward (m).
     zmp_widening: f64,
     zmp: bool,
-    /// A swinging foot's equalities became a cost.
+    /// An airborne foot's equalities became a cost.
     swing_foot: bool,
 }
 
@@ -1553,7 +1566,7 @@ struct Lifted {
 /// [`LADDER`], solving after each rung that changed the QP: the COM x/y
 /// rows become a cost (imitation with acceleration bounds, and only when
 /// `may_yield`: the COM is near the pattern's), the COM-height row is
-/// lifted, a swinging foot's equalities become a cost
+/// lifted, an airborne (swinging or landing) foot's equalities become a cost
 /// ([`TrackerParams::swing_relaxation_weight`]; imitation with
 /// acceleration bounds), the ZMP rows' margin is spent (their edges moved
 /// out by [`QpParams::zmp_margin`](imitation::QpParams::zmp_margin): the
@@ -1579,7 +1592,7 @@ fn solve_lifting(
         mode,
         rows,
         may_yield,
-        swinging,
+        airborne,
     } = *tick;
     let dt = params.qp.dt;
     let zmp = assembled.zmp;
@@ -1626,7 +1639,7 @@ fn solve_lifting(
             Rung::SwingFoot => {
                 let mut r = false;
                 for side in Side::BOTH {
-                    if accel && swinging[side.index()] {
+                    if accel && airborne[side.index()] {
                         r |= imitation::relax_foot(
                             qp,
                             params.swing_relaxation_weight,
@@ -1665,8 +1678,9 @@ struct TickQp<'a> {
     rows: &'a Rows<'a>,
     /// The COM is near enough the pattern's to yield ([`Rung::SoftCom`]).
     may_yield: bool,
-    /// Which feet are in their swing phase ([`Rung::SwingFoot`]).
-    swinging: [bool; 2],
+    /// Which feet are off the ground, swinging or landing
+    /// ([`Rung::SwingFoot`]).
+    airborne: [bool; 2],
 }
 
 /// What an infeasible QP gives up, in order (see [`solve_lifting`]).
@@ -1682,8 +1696,8 @@ enum Rung {
     WidenZmp,
     /// The ZMP rows.
     LiftZmp,
-    /// The equalities of a foot in its swing phase become a cost
-    /// ([`TrackerParams::swing_relaxation_weight`]).
+    /// The equalities of a foot off the ground (swinging or landing)
+    /// become a cost ([`TrackerParams::swing_relaxation_weight`]).
     SwingFoot,
 }
 
