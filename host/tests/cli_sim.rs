@@ -68,7 +68,7 @@ const DOCUMENTED: [&str; 9] = [
     "tick_us_max",
 ];
 
-const EXTRA: [&str; 24] = [
+const EXTRA: [&str; 25] = [
     "knee_std",
     "knee_mu_right",
     "knee_mu_left",
@@ -90,6 +90,7 @@ const EXTRA: [&str; 24] = [
     "balance_zmp_filter_s",
     "zmp_back_m",
     "planned_swing_ramp",
+    "zmp_change_weight",
     "ticks",
     "walking_ticks",
     "input",
@@ -148,12 +149,13 @@ fn sim_json_has_the_documented_keys() {
             (Some(1.2), Some(0.1)),
             "{name}"
         );
-        let (back, ramp) = match name {
-            "imitation" => (0.01, 0.1),
-            _ => (0.04, 0.3),
+        let (back, ramp, zmp_change) = match name {
+            "imitation" => (0.01, 0.1, 1e4),
+            _ => (0.04, 0.3, 0.0),
         };
         assert_eq!(m["zmp_back_m"].as_f64(), Some(back), "{name}");
         assert_eq!(m["planned_swing_ramp"].as_f64(), Some(ramp), "{name}");
+        assert_eq!(m["zmp_change_weight"].as_f64(), Some(zmp_change), "{name}");
         let turn = m["step_limit_max_turn_rad"].as_f64().unwrap();
         assert!(
             (turn - std::f64::consts::FRAC_PI_4).abs() < 1e-9,

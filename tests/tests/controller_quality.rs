@@ -178,7 +178,7 @@ fn table_one_knee_error_on_the_builtin_walk() {
 }
 
 #[test]
-#[ignore = "not met yet: imitation knee mu dataset-1 0.245, C3D 0.258 rad (paper 0.2154; dataset-2 walks 1 and 2 hold at 0.200 and 0.211); 0.24 / 0.19 / 0.204 / 0.19 of the conventional controller's on dataset-1, dataset-2 walks 1 and 2, C3D (at most 0.2 asked)"]
+#[ignore = "not met yet: imitation knee mu dataset-1 0.244, C3D 0.260 rad (paper 0.2154; dataset-2 walks 1 and 2 hold at 0.204 and 0.212); 0.240 / 0.194 / 0.205 / 0.192 of the conventional controller's on dataset-1, dataset-2 walks 1 and 2, C3D (at most 0.2 asked). The robot stands through its walk-in (0.9 / 1.1 s) while the recorded person is already mid-stride, at a knee error of 0.43 / 0.44 rad: over the ticks after it dataset-1 is at 0.213, C3D at 0.208"]
 fn table_one_knee_error_on_the_straight_recordings() {
     // [P] Table I on the recorded straight walks, TORO's URDF velocity
     // limits (the paper's simulation released them; the robot steps at most
@@ -283,20 +283,21 @@ fn balance_holds_on_most_ticks_of_the_steady_walks() {
     // ZMP rows, the step limit and the acceleration-bounded QP reach now,
     // held as a floor: the measured ZMP of the kinematic plant is at least
     // 1 cm inside the support polygon on this share of the steady walking
-    // ticks (imitation; measured 99.9, 99.8, 99.8, 99.6, 99.7, 99.7 and
-    // 99.5 %, in the order below; the run's tail includes the closing step
+    // ticks (imitation; measured 100, 99.94, 100, 99.98, 100, 99.89 and
+    // 99.95 %, in the order below; 99.3-99.98 % before the ZMP-change cost,
+    // QpParams::w_zmp_change; the run's tail includes the closing step
     // and 1 s of standing after it).
     for (name, rec, floor) in [
-        ("built-in walk".to_string(), builtin_walk(), 0.995),
-        (RECORDINGS[0].to_string(), load(RECORDINGS[0]), 0.98),
-        (RECORDINGS[1].to_string(), load(RECORDINGS[1]), 0.98),
-        (RECORDINGS[2].to_string(), load(RECORDINGS[2]), 0.98),
-        (RECORDINGS[5].to_string(), load(RECORDINGS[5]), 0.98),
+        ("built-in walk".to_string(), builtin_walk(), 0.999),
+        (RECORDINGS[0].to_string(), load(RECORDINGS[0]), 0.998),
+        (RECORDINGS[1].to_string(), load(RECORDINGS[1]), 0.998),
+        (RECORDINGS[2].to_string(), load(RECORDINGS[2]), 0.998),
+        (RECORDINGS[5].to_string(), load(RECORDINGS[5]), 0.998),
         // the 180° turn: the foot sensors' wrenches come in sole axes, so
         // the plant's heading, which drifts from the controller's on a
         // turn, does not leak into the measured ZMP (38 % with world axes)
-        (RECORDINGS[3].to_string(), load(RECORDINGS[3]), 0.98),
-        (RECORDINGS[4].to_string(), load(RECORDINGS[4]), 0.97),
+        (RECORDINGS[3].to_string(), load(RECORDINGS[3]), 0.998),
+        (RECORDINGS[4].to_string(), load(RECORDINGS[4]), 0.998),
     ] {
         let r = sim(&rec, SimOptions::new(Mode::Imitation));
         let share = balanced_share(&r);
@@ -341,7 +342,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): the built-in walk and the right turn hold; dataset-1 99.96 % (9 mm inside at worst), dataset-2 walk 1 99.97 % (2 mm inside), walk 2 99.81 % (6.1 cm outside for a tick in mid double support), turn left 99.38 % (0.2 mm inside), C3D 99.98 % (9 mm inside); conventional 99.7-100 % on the straight walks, 97.2 / 98.8 % on the turns"]
+#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): the built-in walk, dataset-2 walk 1 and C3D hold; dataset-1 99.94 % (6 mm inside at worst), dataset-2 walk 2 99.98 % (5 mm inside), turn left 99.89 % (3.1 m out for a tick at the start of a swing, after the QP gave up the swinging foot's equalities), turn right 99.95 % (4 mm outside); conventional 99.7-100 % on the straight walks, 97.2 / 98.8 % on the turns"]
 fn the_robot_never_leaves_balance() {
     let walks = every_walk();
     for (name, rec) in &walks {
@@ -376,7 +377,7 @@ fn table_one_body_orientation_on_the_builtin_walk() {
 }
 
 #[test]
-#[ignore = "not met yet: COM height range 3.4 cm on the built-in walk (imitation); a range under 2 cm costs knee mu about 0.38 (QpParams::w_com_height)"]
+#[ignore = "not met yet: COM height range 3.6 cm on the built-in walk (imitation), 4.0-6.5 cm on the recordings; a range under 2 cm costs knee mu about 0.38 (QpParams::w_com_height), and a hard band of 1.8 cm about the walking height 0.22 (built-in) and 0.31-0.39 on the straight recordings"]
 fn table_one_com_height_range() {
     let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
     let range = r.metrics.com_height_range();
@@ -389,15 +390,23 @@ fn the_activation_buffer_removes_the_joint_velocity_jumps() {
     // (QpParams::acceleration_max) hold every tick's change to 0.1 rad/s
     // wherever they are feasible, with the buffer or without (with them
     // the built-in walk's largest jump is 0.100 rad/s either way), so both
-    // runs here go without them. Measured: 0.265 rad/s with the buffer,
-    // 1.833 without (0.14; 0.313 and 1.838 when the swing followed the
-    // person's foot path). It was 0.459 (0.25) with the conventional
-    // balance gains: one tick of the closing step (11.28 s) where the
-    // landing asked the knee to straighten at its velocity limit and the
-    // QP lifted its ZMP rows.
+    // runs here go without them, and without the ZMP-change cost
+    // (QpParams::w_zmp_change), which without the bounds led the closing
+    // step's landing into the knee's velocity limit: at 11.36 s that QP
+    // was infeasible even with its ZMP rows lifted, with its equalities
+    // relaxed the cost held the ZMP where it was and the knee's velocity
+    // dropped by 1.4 rad/s for a tick (1.395 with the buffer, 1.855
+    // without). Measured: 0.341 rad/s with the buffer, 1.871 without
+    // (0.18; 0.265 and 1.833 before a landing foot could give up its
+    // equalities; 0.313 and 1.838 when the swing followed the person's
+    // foot path). It was 0.459 (0.25) with the conventional balance gains:
+    // one tick of the closing step (11.28 s) where the landing asked the
+    // knee to straighten at its velocity limit and the QP lifted its ZMP
+    // rows.
     let rec = builtin_walk();
     let mut options = SimOptions::new(Mode::Imitation);
     options.controller.tracker.qp.acceleration_max = None;
+    options.controller.tracker.qp.w_zmp_change = 0.0;
     let with = sim(&rec, options);
     options.controller.tracker.switch_duration = 1e-9;
     let without = sim(&rec, options);

@@ -110,6 +110,7 @@ impl ControllerParams {
                 t.com_advance = crate::control::PHYSICAL_COM_ADVANCE;
                 t.balance.k_p = PHYSICAL_IMITATION_K_P;
                 t.balance.zmp_filter = PHYSICAL_IMITATION_ZMP_FILTER;
+                t.qp.w_zmp_change = PHYSICAL_IMITATION_W_ZMP_CHANGE;
             }
             Mode::Conventional => {
                 t.stabilizer = crate::control::PHYSICAL_CONVENTIONAL_STABILIZER;
@@ -119,6 +120,11 @@ impl ControllerParams {
         }
     }
 }
+
+/// The weight of the imitation's ZMP-change cost on a physical robot
+/// ([`crate::control::imitation::QpParams::w_zmp_change`], which has the
+/// measurements): none. The kinematic plant's 1e4 made MuJoCo walks fall.
+pub const PHYSICAL_IMITATION_W_ZMP_CHANGE: f64 = 0.0;
 
 /// The imitation's ZMP error gain `K_p` on a physical robot (1/s; the
 /// kinematic plant's is [`BalanceGains::IMITATION`]'s 1.2). On MuJoCo the
@@ -396,6 +402,7 @@ impl Controller {
                     w_foot: 0.0,
                     w_momentum: 0.0,
                     w_smooth: 0.0,
+                    w_zmp_change: 0.0,
                     w_com_height: 0.0,
                     regularisation: 0.0,
                     k_foot: 0.0,

@@ -220,6 +220,28 @@ pub struct QpParams {
     /// the active constraints (a relaxation, a lifted row) would make a
     /// jump.
     pub w_smooth: f64,
+    /// Weight of the change of the command's own ZMP from the previous
+    /// tick's, `w_p ‖Δp‖²` (imitation only; m⁻², default 1e4 on the
+    /// kinematic plant, 0 = off; [`crate::control::controller::PHYSICAL_IMITATION_W_ZMP_CHANGE`]
+    /// on a physical robot). The ZMP rows keep the command's multibody
+    /// ZMP inside the polygon, and wherever they bind the QP's optimum
+    /// sits at one of the polygon's corners; along an edge little else in
+    /// the cost tells the corners apart, and the command jumped between
+    /// two of them from one tick to the next (16 cm apart in the left
+    /// turn, 30 cm across a double support of dataset-2 walk 2). The
+    /// `Δp` here is that ZMP linearised about `f_z = M g`:
+    /// `p_x = c_x − (c_z ḣ_x + k̇_y) / (M g)` (`p_y` likewise with
+    /// `−k̇_x`), its rates over this tick and the previous one, so it is
+    /// linear in `v`. On the seven walks (steady ticks with the measured
+    /// ZMP under 1 cm inside / tick-to-tick reversals of the ZMP by more
+    /// than 1 cm): 0: 51 / 4 918; 1e3: 29 / 453; 3e3: 27 / 330; 1e4:
+    /// 12 / 272; 2e4: 34 / 298; 3e4: 136 / 1 638, knee μ 0-2.5 % higher
+    /// with 1e4 (the turns 2.6 %). On MuJoCo 1e4 made the robot fall (`K_c`
+    /// moved by 0.2 %) and 1e3 moved the sensor ZMP's outside ticks from
+    /// 558 to 512 but the true centre of pressure's from 250 to 343: a
+    /// robot with its own dynamics needs the command's ZMP free to answer
+    /// the measured one.
+    pub w_zmp_change: f64,
     /// Largest downward deceleration of a foot whose x/z target is off
     /// (m/s², default 5): its sole never goes below the ground, through
     /// the row `ż ≥ −√(2 a (z − z_ground))` (and `ż ≥ k_foot (z_ground − z)`
@@ -277,6 +299,7 @@ impl Default for QpParams {
             w_foot: 5.0,
             w_momentum: 100.0,
             w_smooth: 100.0,
+            w_zmp_change: 1e4,
             w_com_height: 0.0,
             regularisation: 1e-3,
             k_foot: 20.0,
@@ -364,6 +387,7 @@ impl QpParams {
         crate::param::nonnegative(&[
             ("w_momentum", self.w_momentum),
             ("w_smooth", self.w_smooth),
+            ("w_zmp_change", self.w_zmp_change),
             ("w_com_height", self.w_com_height),
         ])
         .map_err(not_positive)?;
@@ -464,6 +488,9 @@ pub struct Rows<'a> {
     /// The centroidal momentum `h = A_G v` of the previous tick's command
     /// (linear, then angular about the COM; world axes).
     pub momentum_prev: &'a [f64; 6],
+    /// Its rate over the previous tick, `(h_prev − h_prev,2) / Δt`
+    /// ([`QpParams::w_zmp_change`]).
+    pub momentum_rate_prev: &'a [f64; 6],
 }
 
 /// Placement and world-aligned frame Jacobian of each sole frame
@@ -863,6 +890,9 @@ pub fn assemble(
                 let ka = data.a_g.fixed_rows::<3>(3).into_owned();
                 add_cost_rows(p, params.w_momentum, &ka, &[0.0; 3]);
             }
+            if params.w_zmp_change > 0.0 {
+                zmp_change_cost(params, rows, reference.ground, p);
+            }
             // Knee tracking.
             for side in Side::BOTH {
                 let leg = &ROBOT.legs[side.index()];
@@ -1115,6 +1145,50 @@ fn zmp_rows(
     }
 }
 
+/// The cost [`QpParams::w_zmp_change`] on the change of the command's
+/// ZMP from the previous tick's, linearised about `f_z = M g`.
+///
+/// With `h = A_G v` and its rate over this tick `(A_G v − h_prev) / Δt`,
+/// the ZMP's x is `c_x − (c_z ḣ_x + k̇_y) / (M g)` and its y is
+/// `c_y − (c_z ḣ_y − k̇_x) / (M g)`; their change from the previous tick's
+/// (the COM's own move over a tick, micrometres, left out) is
+/// `−(c_z Δḣ_x + Δk̇_y) / (M g)` and `−(c_z Δḣ_y − Δk̇_x) / (M g)`, with
+/// `Δḣ = (A_G v − h_prev) / Δt − ḣ_prev`. Each is one cost row.
+fn zmp_change_cost(params: &QpParams, rows: &Rows<'_>, ground: f64, p: &mut Qp) {
+    if let Some((jac, target)) = zmp_change_rows(params, rows, ground) {
+        add_cost_rows(p, params.w_zmp_change, &jac, &target);
+    }
+}
+
+/// The rows of [`zmp_change_cost`]: `jac v − target` is minus the change
+/// of the linearised ZMP (x, y; m); `None` when not finite.
+fn zmp_change_rows(
+    params: &QpParams,
+    rows: &Rows<'_>,
+    ground: f64,
+) -> Option<(SMatrix<f64, 2, NV>, [f64; 2])> {
+    let data = rows.data;
+    let mg = data.mass * GRAVITY;
+    let cz = (data.com.z - ground).max(0.1);
+    let dt = params.dt;
+    let (hp, hd) = (rows.momentum_prev, rows.momentum_rate_prev);
+    let mut jac = SMatrix::<f64, 2, NV>::zeros();
+    for i in 0..NV {
+        let a = |k: usize| data.a_g[(k, i)];
+        jac[(0, i)] = (cz * a(0) + a(4)) / (mg * dt);
+        jac[(1, i)] = (cz * a(1) - a(3)) / (mg * dt);
+    }
+    let target = [
+        (cz * hp[0] + hp[4]) / (mg * dt) + (cz * hd[0] + hd[4]) / mg,
+        (cz * hp[1] - hp[3]) / (mg * dt) + (cz * hd[1] - hd[3]) / mg,
+    ];
+    target
+        .iter()
+        .chain(jac.iter())
+        .all(|x| x.is_finite())
+        .then_some((jac, target))
+}
+
 /// The general row of the COM-height acceleration constraint (\[P\] eq.
 /// 13) in an imitation QP: it is added first.
 pub const COM_HEIGHT_ROW: usize = 0;
@@ -1213,6 +1287,68 @@ mod tests {
         assert_eq!(p.b_eq[0], 6.0);
     }
 
+    #[test]
+    fn the_zmp_change_rows_are_the_change_of_the_multibody_zmp_linearised() {
+        use crate::control::balance::multibody_zmp;
+        let (base, q) = standing_pose(0.9).expect("standing pose");
+        let mut data = Data::new(&MODEL);
+        forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q)).expect("fk");
+        centroidal_map(&MODEL, &mut data);
+        let soles = SoleKinematics::new();
+        let params = QpParams::default();
+        // the previous command and its momentum, a small change of it now
+        let v_a: [f64; NV] = core::array::from_fn(|i| 0.05 * libm::sin(i as f64));
+        let v: [f64; NV] = core::array::from_fn(|i| v_a[i] + 2e-4 * libm::cos(3.0 * i as f64));
+        let momentum_prev: [f64; 6] = (data.a_g * SVector::from(v_a)).into();
+        let rate_prev = [4.0, -2.5, 6.0, 0.4, -0.3, 0.1];
+        let rows = Rows {
+            data: &data,
+            soles: &soles,
+            q: &q,
+            com_z_velocity_prev: 0.0,
+            v_prev: &v_a,
+            momentum_prev: &momentum_prev,
+            momentum_rate_prev: &rate_prev,
+        };
+        let (jac, target) = zmp_change_rows(&params, &rows, 0.0).expect("finite");
+        let h: [f64; 6] = (data.a_g * SVector::from(v)).into();
+        let rate: [f64; 6] = core::array::from_fn(|k| (h[k] - momentum_prev[k]) / params.dt);
+        let com = [data.com.x, data.com.y, data.com.z];
+        let (_, now) = multibody_zmp(data.mass, com, 0.0, &rate).expect("loaded");
+        let (_, before) = multibody_zmp(data.mass, com, 0.0, &rate_prev).expect("loaded");
+        let lin = jac * SVector::from(v);
+        // linearised about f_z = M g: each ZMP's offset from the COM is off
+        // by the factor M g / f_z − 1
+        let mg = data.mass * GRAVITY;
+        let off = |r: &[f64; 6], p: [f64; 2], k: usize| {
+            let f_z = r[2] + mg;
+            ((p[k] - com[k]) * f_z / mg * (mg / f_z - 1.0)).abs()
+        };
+        for k in 0..2 {
+            let change = now[k] - before[k];
+            let row = lin[k] - target[k];
+            let bound = off(&rate, now, k) + off(&rate_prev, before, k) + 1e-9;
+            assert!(change.abs() > 1e-3, "axis {k}: the ZMP moved {change} m");
+            assert!(bound < 0.05 * change.abs(), "axis {k}: bound {bound} m");
+            assert!(
+                (row + change).abs() <= bound,
+                "axis {k}: row {row} m, ZMP change {change} m (bound {bound})"
+            );
+        }
+    }
+
+    #[test]
+    fn a_negative_zmp_change_weight_is_refused_by_name() {
+        let params = QpParams {
+            w_zmp_change: -1.0,
+            ..QpParams::default()
+        };
+        match params.validate() {
+            Err(QpParamError::NotPositive { name, .. }) => assert_eq!(name, "w_zmp_change"),
+            other => panic!("{other:?}"),
+        }
+    }
+
     /// The ZMP rows of the standing robot over a 20 cm square around its
     /// COM, with a previous momentum that is not zero (so every term of
     /// the rows counts), at `margin`.
@@ -1231,6 +1367,7 @@ mod tests {
             com_z_velocity_prev: 0.0,
             v_prev: &v_prev,
             momentum_prev: &momentum_prev,
+            momentum_rate_prev: &[0.0; 6],
         };
         let (x, y) = (data.com.x + 0.03, data.com.y - 0.02);
         let mut support = SupportPolygon {

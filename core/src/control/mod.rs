@@ -415,7 +415,9 @@ pub const PHYSICAL_CONVENTIONAL_STABILIZER: stabilizer::StabilizerParams =
 /// relaxed equalities take at most three more (the conventional QP's
 /// swing foot, the feet in contact kept, everything). With
 /// [`TRACKER_MAX_ITER`] a tick's worst case is their product of
-/// iterations (550); the most measured on any walk here is 118.
+/// iterations (550); the most measured on any walk here is 156 (the right
+/// turn on the kinematic plant; 93 before
+/// [`QpParams::w_zmp_change`](imitation::QpParams::w_zmp_change)).
 pub const TRACKER_MAX_SOLVES: u32 = LADDER.len() as u32 + 2 + 3;
 
 /// The longest double support treated as a step's (s): longer ones are
@@ -614,6 +616,8 @@ pub struct Tracker {
     v_prev: [f64; NV],
     /// Centroidal momentum of the previous command (`A_G v_prev`).
     momentum_prev: [f64; 6],
+    /// Its rate over the previous tick (`QpParams::w_zmp_change`).
+    momentum_rate_prev: [f64; 6],
     /// The previous tick's measured ZMP (controller world).
     zmp_prev: Option<[f64; 2]>,
     /// The hip strategy's body-tilt reference.
@@ -763,6 +767,7 @@ impl Tracker {
             base,
             v_prev: [0.0; NV],
             momentum_prev: [0.0; 6],
+            momentum_rate_prev: [0.0; 6],
             zmp_prev: None,
             hip: hip::HipStrategy::UPRIGHT,
             stabilizer: stabilizer::Stabilizer::ZERO,
@@ -822,7 +827,15 @@ impl Tracker {
         if changed {
             let v = SVector::from(self.v_prev);
             self.com_z_velocity_prev = (self.data.j_com.fixed_rows::<1>(2) * v)[0];
-            self.momentum_prev = (self.data.a_g * v).into();
+            let h: [f64; 6] = (self.data.a_g * v).into();
+            for (r, (hn, ho)) in self
+                .momentum_rate_prev
+                .iter_mut()
+                .zip(h.iter().zip(&self.momentum_prev))
+            {
+                *r += (hn - ho) / dt;
+            }
+            self.momentum_prev = h;
         }
     }
 
@@ -1322,6 +1335,7 @@ impl Tracker {
             com_z_velocity_prev: self.com_z_velocity_prev,
             v_prev: &self.v_prev,
             momentum_prev: &self.momentum_prev,
+            momentum_rate_prev: &self.momentum_rate_prev,
         };
         let cascaded = needs_cascade(self.mode, &reference);
         let mut iterations = 0;
@@ -1501,6 +1515,7 @@ impl Tracker {
         let h: [f64; 6] = (self.data.a_g * SVector::from(v)).into();
         let hd = [0, 1, 2, 3, 4, 5].map(|k| (h[k] - self.momentum_prev[k]) / dt);
         self.momentum_prev = h;
+        self.momentum_rate_prev = hd;
         let zmp_command =
             balance::multibody_zmp(self.data.mass, self.data.com.into(), reference.ground, &hd)
                 .map_or([f64::NAN; 2], |(_, p)| p);

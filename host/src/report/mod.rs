@@ -198,6 +198,11 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
     v["balance_zmp_filter_s"] = num(balance.zmp_filter);
     v["zmp_back_m"] = num(r.params.pattern.zmp.back);
     v["planned_swing_ramp"] = num(tracker.planned_swing_ramp);
+    // an imitation cost; the conventional QP has none
+    v["zmp_change_weight"] = num(match r.params.mode {
+        Mode::Imitation => tracker.qp.w_zmp_change,
+        Mode::Conventional => 0.0,
+    });
     v
 }
 
