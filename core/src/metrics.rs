@@ -9,7 +9,9 @@
 //! ```
 //! Both are accumulated from `∫ s dt` and `∫ s² dt`
 //! (`σ = (1/T)∫ s² dt − μ²`); the standard deviation `sqrt(σ)` is reported
-//! too, and μ per knee. The other metrics are extremes over the run.
+//! too, and μ per knee, and μ over the ticks from the robot's first
+//! lift-off on ([`Metrics::knee_mu_after_walk_in`]). The other metrics are
+//! extremes over the run.
 
 /// How far inside the support polygon the ZMP must stay to count as
 /// balanced (m; the issue's 1 cm).
@@ -22,6 +24,9 @@ pub struct Metrics {
     s_int: f64,
     s2_int: f64,
     per_knee_int: [f64; 2],
+    stepping: bool,
+    stepping_time: f64,
+    stepping_s_int: f64,
     /// Smallest ZMP margin to the support polygon edge (m; negative:
     /// outside), over the whole run.
     pub zmp_margin_min: f64,
@@ -76,6 +81,9 @@ impl Metrics {
             s_int: 0.0,
             s2_int: 0.0,
             per_knee_int: [0.0; 2],
+            stepping: false,
+            stepping_time: 0.0,
+            stepping_s_int: 0.0,
             zmp_margin_min: f64::INFINITY,
             zmp_margin_min_steady: f64::INFINITY,
             zmp_steady_ticks: 0,
@@ -108,6 +116,31 @@ impl Metrics {
         self.s2_int += s * s * dt;
         for (acc, e) in self.per_knee_int.iter_mut().zip(errors) {
             *acc += libm::fabs(e) * dt;
+        }
+        if self.stepping {
+            self.stepping_time += dt;
+            self.stepping_s_int += s * dt;
+        }
+    }
+
+    /// Marks the robot's first lift-off: the knee errors recorded from
+    /// here on count toward [`Metrics::knee_mu_after_walk_in`] too.
+    pub fn start_stepping(&mut self) {
+        self.stepping = true;
+    }
+
+    /// \[P\] eq. 16 over the ticks from the robot's first lift-off on
+    /// (NaN before it). A person recorded from the middle of a walk is
+    /// already striding while the robot stands through its walk-in
+    /// ([`crate::pattern::PatternParams::walk_in`]) and shifts its weight
+    /// for its first step; eq. 16 over the whole run counts those ticks in
+    /// full (on dataset-1 and the C3D walk 0.9 and 1.1 s at a knee error
+    /// of 0.43 and 0.44 rad).
+    pub fn knee_mu_after_walk_in(&self) -> f64 {
+        if self.stepping_time > 0.0 {
+            self.stepping_s_int / self.stepping_time
+        } else {
+            f64::NAN
         }
     }
 
@@ -216,5 +249,29 @@ impl Metrics {
         }
         self.qp_iterations += u64::from(iterations);
         self.qp_iterations_max = self.qp_iterations_max.max(iterations);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_knee_error_after_the_walk_in_counts_from_the_first_lift_off() {
+        let mut m = Metrics::new();
+        // standing: 0.4 rad in all for 1 s
+        for _ in 0..1000 {
+            m.record_knee_errors([0.3, -0.1], 0.001);
+        }
+        assert!(m.knee_mu_after_walk_in().is_nan());
+        m.start_stepping();
+        // walking: 0.2 rad for 3 s, a tick without a reference skipped
+        for _ in 0..3000 {
+            m.record_knee_errors([-0.05, 0.15], 0.001);
+        }
+        m.record_knee_errors([f64::NAN, 0.0], 0.001);
+        assert!((m.knee_mu_after_walk_in() - 0.2).abs() < 1e-12);
+        assert!((m.knee_mu() - (0.4 + 3.0 * 0.2) / 4.0).abs() < 1e-12);
+        assert!((m.knee_time() - 4.0).abs() < 1e-9);
     }
 }

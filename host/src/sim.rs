@@ -426,6 +426,9 @@ pub fn simulate_on<J: JointInterface>(
                 if c && !cp {
                     steps[i] += 1;
                 }
+                if cp && !c {
+                    metrics.start_stepping();
+                }
             }
             contact_prev = rec.contact;
             // the measured ZMP as the controller sees it (from the foot

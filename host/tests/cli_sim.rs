@@ -68,10 +68,11 @@ const DOCUMENTED: [&str; 9] = [
     "tick_us_max",
 ];
 
-const EXTRA: [&str; 25] = [
+const EXTRA: [&str; 26] = [
     "knee_std",
     "knee_mu_right",
     "knee_mu_left",
+    "knee_mu_after_walk_in",
     "zmp_margin_min_steady_m",
     "tick_us_p99",
     "qp_status",

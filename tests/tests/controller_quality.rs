@@ -178,7 +178,7 @@ fn table_one_knee_error_on_the_builtin_walk() {
 }
 
 #[test]
-#[ignore = "not met yet: imitation knee mu dataset-1 0.244, C3D 0.260 rad (paper 0.2154; dataset-2 walks 1 and 2 hold at 0.204 and 0.212); 0.240 / 0.194 / 0.205 / 0.192 of the conventional controller's on dataset-1, dataset-2 walks 1 and 2, C3D (at most 0.2 asked). The robot stands through its walk-in (0.9 / 1.1 s) while the recorded person is already mid-stride, at a knee error of 0.43 / 0.44 rad: over the ticks after it dataset-1 is at 0.213, C3D at 0.208"]
+#[ignore = "not met yet: imitation knee mu dataset-1 0.244, C3D 0.260 rad (paper 0.2154; dataset-2 walks 1 and 2 hold at 0.204 and 0.212); 0.240 / 0.194 / 0.205 / 0.192 of the conventional controller's on dataset-1, dataset-2 walks 1 and 2, C3D (at most 0.2 asked). The robot stands through its walk-in (0.9 / 1.1 s) while the recorded person is already mid-stride, at a knee error of 0.43 / 0.44 rad: from the robot's first lift-off on (knee_mu_after_walk_in) dataset-1 is at 0.213 (0.21 of the conventional's), C3D at 0.208 (0.15), dataset-2 walks 1 and 2 at 0.204 (0.21) and 0.195 (0.19)"]
 fn table_one_knee_error_on_the_straight_recordings() {
     // [P] Table I on the recorded straight walks, TORO's URDF velocity
     // limits (the paper's simulation released them; the robot steps at most
@@ -186,13 +186,14 @@ fn table_one_knee_error_on_the_straight_recordings() {
     let mut failures = Vec::new();
     for name in RECORDINGS.iter().filter(|n| !n.contains("turn")) {
         let rec = load(name);
-        let mu_i = sim(&rec, SimOptions::new(Mode::Imitation))
-            .metrics
-            .knee_mu();
-        let mu_c = sim(&rec, SimOptions::new(Mode::Conventional))
-            .metrics
-            .knee_mu();
-        println!("{name}: knee mu imitation {mu_i:.4}, conventional {mu_c:.4}");
+        let im = sim(&rec, SimOptions::new(Mode::Imitation)).metrics;
+        let cv = sim(&rec, SimOptions::new(Mode::Conventional)).metrics;
+        let (mu_i, mu_c) = (im.knee_mu(), cv.knee_mu());
+        println!(
+            "{name}: knee mu imitation {mu_i:.4}, conventional {mu_c:.4} (after the walk-in {:.4}, {:.4})",
+            im.knee_mu_after_walk_in(),
+            cv.knee_mu_after_walk_in()
+        );
         if mu_i > PAPER_KNEE_MU || mu_i > 0.2 * mu_c {
             failures.push(format!("{name}: {mu_i:.4} (conventional {mu_c:.4})"));
         }

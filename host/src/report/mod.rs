@@ -124,7 +124,8 @@ fn num(x: f64) -> Value {
 /// (`knee_mu`, `knee_sigma` = \[P\] eq. 17 as printed, `zmp_margin_min_m`,
 /// `com_height_range_m`, `body_orientation_error_max_rad`,
 /// `stance_slip_max_m`, `qp_failures`, `tick_us_p50`, `tick_us_max`) come
-/// with the standard deviation `knee_std`, μ per knee, the steady ZMP margin,
+/// with the standard deviation `knee_std`, μ per knee and from the robot's
+/// first lift-off on (`knee_mu_after_walk_in`), the steady ZMP margin,
 /// joint margins, QP status counts and iteration statistics, steps per foot,
 /// the velocity limit scale and the run's settings. Values that are not
 /// finite (nothing measured) are `null`.
@@ -189,6 +190,7 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
         "zmp_noise_m": num(info.zmp_noise_m),
         "zmp_delay_ms": num(info.zmp_delay_ms),
     });
+    v["knee_mu_after_walk_in"] = num(m.knee_mu_after_walk_in());
     v["step_limit_max_turn_rad"] = num(r.step_limit.max_turn);
     v["step_limit_max_length_m"] = num(r.step_limit.max_length);
     let (tracker, balance) = (&r.params.tracker, &r.params.tracker.balance);
