@@ -1287,13 +1287,19 @@ mod tests {
         assert_eq!(p.b_eq[0], 6.0);
     }
 
-    #[test]
-    fn the_zmp_change_rows_are_the_change_of_the_multibody_zmp_linearised() {
-        use crate::control::balance::multibody_zmp;
+    /// The standing robot's kinematics and centroidal map, and its joints.
+    fn standing_data() -> (Data<NQ, NV>, [f64; NQ]) {
         let (base, q) = standing_pose(0.9).expect("standing pose");
         let mut data = Data::new(&MODEL);
         forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q)).expect("fk");
         centroidal_map(&MODEL, &mut data);
+        (data, q)
+    }
+
+    #[test]
+    fn the_zmp_change_rows_are_the_change_of_the_multibody_zmp_linearised() {
+        use crate::control::balance::multibody_zmp;
+        let (data, q) = standing_data();
         let soles = SoleKinematics::new();
         let params = QpParams::default();
         // the previous command and its momentum, a small change of it now
@@ -1353,10 +1359,7 @@ mod tests {
     /// COM, with a previous momentum that is not zero (so every term of
     /// the rows counts), at `margin`.
     fn rows_at(margin: f64) -> Qp {
-        let (base, q) = standing_pose(0.9).expect("standing pose");
-        let mut data = Data::new(&MODEL);
-        forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q)).expect("fk");
-        centroidal_map(&MODEL, &mut data);
+        let (data, q) = standing_data();
         let soles = SoleKinematics::new();
         let v_prev = [0.0; NV];
         let momentum_prev = [3.0, -1.5, 20.0, 0.8, -0.6, 0.3];
