@@ -39,7 +39,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicI32, Ordering};
 use std::time::Instant;
 use walkmimic_core::control::controller::Controller;
-use walkmimic_core::control::{Measurement, ZmpSource};
+use walkmimic_core::control::{FootPhase, Measurement, ZmpSource};
 use walkmimic_core::human::HumanSample;
 use walkmimic_core::metrics::Metrics;
 use walkmimic_core::robot::{NQ, ROBOT};
@@ -542,6 +542,9 @@ pub fn run<J: JointInterface + Send>(
                     if let (Some(r), Some(_)) = (&o.report, &o.frame) {
                         walking = true;
                         walking_ticks += 1;
+                        if r.phases.iter().any(|p| *p != FootPhase::Contact) {
+                            metrics.start_stepping();
+                        }
                         if let Some(k) = o.knee_reference() {
                             metrics.record_knee_errors(
                                 [out.q_cmd[knees[0]] - k[0], out.q_cmd[knees[1]] - k[1]],
@@ -765,6 +768,7 @@ pub fn report_json(r: &RunReport, robot: &str, input: &str) -> serde_json::Value
         "knee_mu": num(m.knee_mu()),
         "knee_mu_right": num(m.knee_mu_of(0)),
         "knee_mu_left": num(m.knee_mu_of(1)),
+        "knee_mu_after_walk_in": num(m.knee_mu_after_walk_in()),
         "zmp_ticks": r.zmp_ticks[0],
         "zmp_within_2cm_ticks": r.zmp_ticks[1],
         "zmp_margin_min_m": num(r.zmp_margin_min),

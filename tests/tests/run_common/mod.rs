@@ -344,6 +344,11 @@ pub fn walking_failures(
             100.0 * (mu - sim_knee_mu) / sim_knee_mu
         ));
     }
+    // the robot lifted a foot: eq. 16 from its first lift-off on is known
+    let after = j["knee_mu_after_walk_in"].as_f64().unwrap_or(f64::NAN);
+    if !after.is_finite() || steps == 0 {
+        failures.push(format!("knee mu after the walk-in {after}"));
+    }
     let within = zmp_within_2cm(j);
     let balanced = within >= 0.9;
     if !balanced {
