@@ -13,6 +13,8 @@
 //! lift-off on ([`Metrics::knee_mu_after_walk_in`]). The other metrics are
 //! extremes over the run.
 
+use crate::control::FootPhase;
+
 /// How far inside the support polygon the ZMP must stay to count as
 /// balanced (m; the 1 cm).
 pub const BALANCE_MARGIN: f64 = 0.01;
@@ -123,10 +125,11 @@ impl Metrics {
         }
     }
 
-    /// Marks the robot's first lift-off: the knee errors recorded from
-    /// here on count toward [`Metrics::knee_mu_after_walk_in`] too.
-    pub fn start_stepping(&mut self) {
-        self.stepping = true;
+    /// The feet's phases of a tick: from the first tick with a foot off
+    /// the ground (the robot's first lift-off) on, the knee errors count
+    /// toward [`Metrics::knee_mu_after_walk_in`] too.
+    pub fn record_foot_phases(&mut self, phases: &[FootPhase; 2]) {
+        self.stepping |= phases.iter().any(|p| *p != FootPhase::Contact);
     }
 
     /// \[P\] eq. 16 over the ticks from the robot's first lift-off on
@@ -263,8 +266,10 @@ mod tests {
         for _ in 0..1000 {
             m.record_knee_errors([0.3, -0.1], 0.001);
         }
+        m.record_foot_phases(&[FootPhase::Contact; 2]);
         assert!(m.knee_mu_after_walk_in().is_nan());
-        m.start_stepping();
+        m.record_foot_phases(&[FootPhase::Contact, FootPhase::Swing]);
+        m.record_foot_phases(&[FootPhase::Contact; 2]);
         // walking: 0.2 rad for 3 s, a tick without a reference skipped
         for _ in 0..3000 {
             m.record_knee_errors([-0.05, 0.15], 0.001);

@@ -405,6 +405,7 @@ pub fn simulate_on<J: JointInterface>(
             rec.support_polygon = r.support;
             rec.h = r.h;
             rec.contact = r.phases.map(|p| p == FootPhase::Contact);
+            metrics.record_foot_phases(&r.phases);
             rec.support = match frame.support {
                 Support::Double => 0,
                 Support::Single(walkmimic_core::model::Side::Right) => 1,
@@ -425,9 +426,6 @@ pub fn simulate_on<J: JointInterface>(
             for (i, (&c, &cp)) in rec.contact.iter().zip(&contact_prev).enumerate() {
                 if c && !cp {
                     steps[i] += 1;
-                }
-                if cp && !c {
-                    metrics.start_stepping();
                 }
             }
             contact_prev = rec.contact;

@@ -186,12 +186,12 @@ pub const CONVENTIONAL_ZMP_BACK: f64 = 0.04;
 pub const CONVENTIONAL_SWING_RAMP: f64 = 0.3;
 
 /// The conventional baseline's planned swing ramp on a physical robot:
-/// the tracker's default 0.1. On MuJoCo the servos' lag already smooths
-/// the swing's speed-up, and the longer ramp's higher peak speed costs
-/// more (the conventional's seven walks, steady ticks with the sensor ZMP
+/// the tracker's default ([`crate::control::PLANNED_SWING_RAMP`], 0.1).
+/// On MuJoCo the servos' lag already smooths the swing's speed-up, and
+/// the longer ramp's higher peak speed costs more (the conventional's seven walks, steady ticks with the sensor ZMP
 /// outside the support polygon: ramp 0.1 and the 4 cm offset 30, ramp 0.3
 /// and 4 cm 244, ramp 0.3 alone 91, ramp 0.1 without the offset 20).
-pub const PHYSICAL_CONVENTIONAL_SWING_RAMP: f64 = 0.1;
+pub const PHYSICAL_CONVENTIONAL_SWING_RAMP: f64 = crate::control::PLANNED_SWING_RAMP;
 
 /// The walk-in of the controller's pattern (s; see
 /// [`PatternParams::walk_in`]). Started from the middle of a walk (a

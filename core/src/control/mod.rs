@@ -356,6 +356,10 @@ pub const TRACKER_MAX_ITER: u32 = 50;
 /// forward 1 270, 717 but the built-in walk's knee μ 49 % above.
 pub const PHYSICAL_COM_ADVANCE: f64 = 0.02;
 
+/// The default of [`TrackerParams::planned_swing_ramp`]: the planned
+/// swing speeds up over a tenth of the single support.
+pub const PLANNED_SWING_RAMP: f64 = 0.1;
+
 /// The imitation's foot stabiliser on a physical robot
 /// ([`crate::control::controller::ControllerParams::on_physical_robot`]):
 /// the defaults but on, with a softer walking ankle (`D_θ` 200 N m s/rad
@@ -456,7 +460,7 @@ impl TrackerParams {
             swing_clearance: 0.01,
             imitation_swing: SwingPath::Planned,
             planned_swing_height: 0.04,
-            planned_swing_ramp: 0.1,
+            planned_swing_ramp: PLANNED_SWING_RAMP,
             stabilizer: stabilizer::StabilizerParams::DEFAULT,
             hip: hip::HipParams::DEFAULT,
         }

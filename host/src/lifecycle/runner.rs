@@ -39,7 +39,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicI32, Ordering};
 use std::time::Instant;
 use walkmimic_core::control::controller::Controller;
-use walkmimic_core::control::{FootPhase, Measurement, ZmpSource};
+use walkmimic_core::control::{Measurement, ZmpSource};
 use walkmimic_core::human::HumanSample;
 use walkmimic_core::metrics::Metrics;
 use walkmimic_core::robot::{NQ, ROBOT};
@@ -542,9 +542,7 @@ pub fn run<J: JointInterface + Send>(
                     if let (Some(r), Some(_)) = (&o.report, &o.frame) {
                         walking = true;
                         walking_ticks += 1;
-                        if r.phases.iter().any(|p| *p != FootPhase::Contact) {
-                            metrics.start_stepping();
-                        }
+                        metrics.record_foot_phases(&r.phases);
                         if let Some(k) = o.knee_reference() {
                             metrics.record_knee_errors(
                                 [out.q_cmd[knees[0]] - k[0], out.q_cmd[knees[1]] - k[1]],
