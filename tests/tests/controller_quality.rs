@@ -178,7 +178,7 @@ fn table_one_knee_error_on_the_builtin_walk() {
 }
 
 #[test]
-#[ignore = "not met yet: imitation knee mu dataset-1 0.244, C3D 0.260 rad (paper 0.2154; dataset-2 walks 1 and 2 hold at 0.204 and 0.212); 0.240 / 0.194 / 0.205 / 0.192 of the conventional controller's on dataset-1, dataset-2 walks 1 and 2, C3D (at most 0.2 asked). The robot stands through its walk-in (0.9 / 1.1 s) while the recorded person is already mid-stride, at a knee error of 0.43 / 0.44 rad: from the robot's first lift-off on (knee_mu_after_walk_in) dataset-1 is at 0.213 (0.21 of the conventional's), C3D at 0.208 (0.15), dataset-2 walks 1 and 2 at 0.204 (0.21) and 0.195 (0.19)"]
+#[ignore = "not met yet: imitation knee mu dataset-1 0.245, C3D 0.260 rad (paper 0.2154; dataset-2 walks 1 and 2 hold at 0.206 and 0.212); 0.241 / 0.196 / 0.205 / 0.192 of the conventional controller's on dataset-1, dataset-2 walks 1 and 2, C3D (at most 0.2 asked). The robot stands through its walk-in (0.9 / 1.1 s) while the recorded person is already mid-stride, at a knee error of 0.43 / 0.44 rad: from the robot's first lift-off on (knee_mu_after_walk_in) dataset-1 is at 0.213 (0.21 of the conventional's), C3D at 0.208 (0.15), dataset-2 walks 1 and 2 at 0.207 (0.21) and 0.195 (0.19)"]
 fn table_one_knee_error_on_the_straight_recordings() {
     // [P] Table I on the recorded straight walks, TORO's URDF velocity
     // limits (the paper's simulation released them; the robot steps at most
@@ -279,34 +279,30 @@ fn the_commanded_zmp_keeps_its_margin_whenever_the_zmp_rows_hold() {
 }
 
 #[test]
-fn balance_holds_on_most_ticks_of_the_steady_walks() {
-    // Not yet the whole requirement (the ignored test below), but what the
-    // ZMP rows, the step limit and the acceleration-bounded QP reach now,
-    // held as a floor: the measured ZMP of the kinematic plant is at least
-    // 1 cm inside the support polygon on this share of the steady walking
-    // ticks (imitation; measured 100, 99.94, 100, 99.98, 100, 99.89 and
-    // 99.95 %, in the order below; 99.3-99.98 % before the ZMP-change cost,
-    // QpParams::w_zmp_change; the run's tail includes the closing step
-    // and 1 s of standing after it).
-    for (name, rec, floor) in [
-        ("built-in walk".to_string(), builtin_walk(), 0.999),
-        (RECORDINGS[0].to_string(), load(RECORDINGS[0]), 0.998),
-        (RECORDINGS[1].to_string(), load(RECORDINGS[1]), 0.998),
-        (RECORDINGS[2].to_string(), load(RECORDINGS[2]), 0.998),
-        (RECORDINGS[5].to_string(), load(RECORDINGS[5]), 0.998),
-        // the 180° turn: the foot sensors' wrenches come in sole axes, so
-        // the plant's heading, which drifts from the controller's on a
-        // turn, does not leak into the measured ZMP (38 % with world axes)
-        (RECORDINGS[3].to_string(), load(RECORDINGS[3]), 0.998),
-        (RECORDINGS[4].to_string(), load(RECORDINGS[4]), 0.998),
-    ] {
+fn the_imitation_never_leaves_balance() {
+    // The measured ZMP of the kinematic plant is at least 1 cm inside the
+    // support polygon on every tick but those within 20 ms of a support
+    // change (imitation). Measured worst steady margins: 1.1 (built-in),
+    // 1.2 (dataset-1), 1.4, 1.5 (dataset-2 walks 1 and 2), 1.1 (C3D), 1.4
+    // and 1.4 cm (the turns). Before the contact feet were rowed over the
+    // tick (TrackerParams::contact_over_tick) 12 steady ticks were short of
+    // it, one of them 3.1 m out (99.89-100 % of the steady ticks balanced);
+    // before the ZMP-change cost (QpParams::w_zmp_change) 50 (99.3-99.98 %).
+    // The run's tail includes the closing step and 1 s of standing after it.
+    for (name, rec) in every_walk() {
         let r = sim(&rec, SimOptions::new(Mode::Imitation));
-        let share = balanced_share(&r);
+        let m = &r.metrics;
         println!(
-            "{name}: {:.1} % of the steady ticks balanced",
-            100.0 * share
+            "{name}: the ZMP at least {:.4} m inside on the steady ticks, {:.2} % balanced",
+            m.zmp_margin_min_steady,
+            100.0 * balanced_share(&r)
         );
-        assert!(share >= floor, "{name}: {:.1} % balanced", 100.0 * share);
+        assert!(
+            m.zmp_margin_min_steady >= BALANCE_MARGIN,
+            "{name}: ZMP {:.4} m from the support polygon edge, {:.2} % of the steady ticks balanced",
+            m.zmp_margin_min_steady,
+            100.0 * balanced_share(&r)
+        );
         assert_ends_standing(&name, &r);
     }
 }
@@ -343,19 +339,18 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet (imitation, share of steady ticks with the ZMP 1 cm inside): the built-in walk, dataset-2 walk 1 and C3D hold; dataset-1 99.94 % (6 mm inside at worst), dataset-2 walk 2 99.98 % (5 mm inside), turn left 99.89 % (3.1 m out for a tick at the start of a swing, after the QP gave up the swinging foot's equalities), turn right 99.95 % (4 mm outside); conventional 99.7-100 % on the straight walks, 97.2 / 98.8 % on the turns"]
-fn the_robot_never_leaves_balance() {
-    let walks = every_walk();
-    for (name, rec) in &walks {
-        for mode in [Mode::Imitation, Mode::Conventional] {
-            let r = sim(rec, SimOptions::new(mode));
-            assert!(
-                r.metrics.zmp_margin_min_steady >= BALANCE_MARGIN,
-                "{name} ({mode:?}): ZMP {:.3} m from the support polygon edge, {:.1} % of the steady ticks balanced",
-                r.metrics.zmp_margin_min_steady,
-                100.0 * balanced_share(&r)
-            );
-        }
+#[ignore = "not met yet by the conventional baseline (share of steady ticks with the ZMP 1 cm inside): 99.99 % (built-in), 100 (dataset-1), 99.99 and 100 (dataset-2 walks 1 and 2), 97.2 (turn left), 98.8 (turn right), 99.7 % (C3D); the imitation holds on every walk (the_imitation_never_leaves_balance)"]
+fn the_conventional_baseline_never_leaves_balance() {
+    // [P] V-A's baseline has all its tasks as equalities and no ZMP rows:
+    // nothing in its QP keeps the multibody ZMP off the edges
+    for (name, rec) in &every_walk() {
+        let r = sim(rec, SimOptions::new(Mode::Conventional));
+        assert!(
+            r.metrics.zmp_margin_min_steady >= BALANCE_MARGIN,
+            "{name} (conventional): ZMP {:.3} m from the support polygon edge, {:.1} % of the steady ticks balanced",
+            r.metrics.zmp_margin_min_steady,
+            100.0 * balanced_share(&r)
+        );
     }
 }
 

@@ -443,6 +443,7 @@ impl Controller {
                 release_zmp_margin: 0.0,
                 lift_off_wait: 0.0,
                 touchdown_from_encoders: false,
+                contact_over_tick: false,
                 knee_lead_in: 0.0,
                 com_lead_in: 0.0,
                 com_advance: 0.0,

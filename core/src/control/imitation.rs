@@ -130,7 +130,7 @@ use crate::kinematics::{Data, frame_jacobian};
 use crate::model::Side;
 use crate::qp::Problem;
 use crate::robot::{MODEL, NQ, NV, ROBOT};
-use nalgebra::{Matrix3, Rotation3, SMatrix, Vector3};
+use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
 
 /// Capacity of equality rows (the conventional QP needs `NV`).
 pub const ME: usize = NV;
@@ -479,6 +479,9 @@ pub struct Rows<'a> {
     /// Both soles at the reference state (world; index [`Side::index`]):
     /// computed once per tick, shared by every QP of the tick.
     pub soles: &'a SoleKinematics,
+    /// The Jacobians the foot rows use (those of `soles`, or a contact
+    /// foot's over the tick).
+    pub feet: &'a FootJacobians,
     /// Joint positions of the reference state.
     pub q: &'a [f64; NQ],
     /// The previous tick's commanded COM vertical velocity (eq. 12).
@@ -530,6 +533,56 @@ impl SoleKinematics {
 impl Default for SoleKinematics {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+/// The Jacobians the foot rows are written with, and what their velocity
+/// targets add (see [`super::TrackerParams::contact_over_tick`]).
+///
+/// A command `v` holds for the whole tick, so a sole moves over it by
+/// `∫ J(q(t)) v dt ≈ J(q + ½ v Δt) v Δt`, not by `J(q) v Δt`: the
+/// difference `½ Δt ∂J/∂q (v, v)` is second order, but its change from
+/// tick to tick follows every jump of `v`. For a foot in contact, whose
+/// sole must not move over the tick, the rows use the midpoint Jacobian
+/// linearised in `v` about the previous command `v⁻`: with `J⁺` the
+/// Jacobian at the configuration a tick ahead on `v⁻` (`q + v⁻ Δt`),
+/// ```text
+/// J(q + ½ v Δt) v ≈ J⁺ v − ½ (J⁺ − J) v⁻
+/// ```
+/// to first order in `v − v⁻`, exactly so for the sole's position (a
+/// function of `q`, whose second derivative is symmetric); the orientation
+/// rows gain less, the angular Jacobian's derivative not being symmetric
+/// (in the unit test, with `v` 0.1 rad/s off `v⁻` on every joint, the
+/// position rows miss the sole's motion over the tick by 1/170 of what
+/// rows at the tick's start miss, the orientation rows by 1/4). The rows
+/// are then `J⁺ v = ẋ_ref + d` with the drift `d = ½ (J⁺ − J) v⁻`.
+#[derive(Clone, Copy, Debug)]
+pub struct FootJacobians {
+    /// Each foot's Jacobian (6 × NV, world-aligned, index [`Side::index`]).
+    pub jacobian: [SMatrix<f64, 6, NV>; 2],
+    /// Each foot's drift `d` (linear, then angular; world axes).
+    pub drift: [[f64; 6]; 2],
+}
+
+impl FootJacobians {
+    /// Both feet rowed at the tick's start: the soles' Jacobians, no drift.
+    pub fn at_start(soles: &SoleKinematics) -> Self {
+        FootJacobians {
+            jacobian: soles.jacobian,
+            drift: [[0.0; 6]; 2],
+        }
+    }
+
+    /// Rows `side`'s foot over the tick from its Jacobian `ahead` at the
+    /// configuration a tick ahead on the previous command `v_prev` (its
+    /// Jacobian at the tick's start is the one held so far).
+    pub fn over_tick(&mut self, side: Side, ahead: &SMatrix<f64, 6, NV>, v_prev: &[f64; NV]) {
+        let i = side.index();
+        let d = (ahead - self.jacobian[i]) * SVector::<f64, NV>::from(*v_prev) * 0.5;
+        for (o, x) in self.drift[i].iter_mut().zip(d.iter()) {
+            *o = *x;
+        }
+        self.jacobian[i] = *ahead;
     }
 }
 
@@ -687,7 +740,8 @@ struct FootRows {
 }
 
 fn foot_rows(params: &QpParams, rows: &Rows<'_>, side: Side, t: &FootTarget) -> FootRows {
-    let j = &rows.soles.jacobian[side.index()];
+    let j = &rows.feet.jacobian[side.index()];
+    let d = &rows.feet.drift[side.index()];
     let pose = &rows.soles.pose[side.index()];
     let axes = rz(t.task_yaw);
     let mut jt = SMatrix::<f64, 6, NV>::zeros();
@@ -697,14 +751,15 @@ fn foot_rows(params: &QpParams, rows: &Rows<'_>, side: Side, t: &FootTarget) -> 
     let p = pose.translation.vector;
     let pd = Vector3::new(t.position[0], t.position[1], t.position[2]);
     let vd = Vector3::new(t.velocity[0], t.velocity[1], t.velocity[2]);
-    let v_ref = axes.transpose() * (vd + (pd - p) * params.k_foot);
+    let v_ref = axes.transpose() * (vd + (pd - p) * params.k_foot + Vector3::new(d[0], d[1], d[2]));
     let [sp, sv] = t.soft;
     let v_soft = axes.transpose()
         * (Vector3::new(sv[0], sv[1], sv[2])
             + (Vector3::new(sp[0], sp[1], sp[2]) - p) * params.k_foot);
     let tilt = Rotation3::from_euler_angles(t.tilt[0], t.tilt[1], 0.0);
     let r_err = rz(t.yaw) * tilt.matrix() * pose.rotation.matrix().transpose();
-    let w_ref = Vector3::new(0.0, 0.0, t.yaw_rate) + rotation_vector(&r_err) * params.k_foot;
+    let w_ref =
+        Vector3::new(d[3], d[4], d[5] + t.yaw_rate) + rotation_vector(&r_err) * params.k_foot;
     FootRows {
         jac: jt,
         vel: [v_ref[0], v_ref[1], v_ref[2], w_ref[0], w_ref[1], w_ref[2]],
@@ -1246,8 +1301,8 @@ pub fn needs_cascade(mode: Mode, reference: &TaskReference) -> bool {
 mod tests {
     use super::*;
     use crate::control::pose::standing_pose;
-    use crate::kinematics::{centroidal_map, forward_kinematics};
-    use nalgebra::SVector;
+    use crate::kinematics::{Pose, centroidal_map, forward_kinematics, frame_placement};
+    use nalgebra::Translation3;
 
     #[test]
     fn relaxing_a_foot_keeps_the_other_ranges_on_their_rows() {
@@ -1307,9 +1362,11 @@ mod tests {
         let v: [f64; NV] = core::array::from_fn(|i| v_a[i] + 2e-4 * libm::cos(3.0 * i as f64));
         let momentum_prev: [f64; 6] = (data.a_g * SVector::from(v_a)).into();
         let rate_prev = [4.0, -2.5, 6.0, 0.4, -0.3, 0.1];
+        let feet = FootJacobians::at_start(&soles);
         let rows = Rows {
             data: &data,
             soles: &soles,
+            feet: &feet,
             q: &q,
             com_z_velocity_prev: 0.0,
             v_prev: &v_a,
@@ -1344,6 +1401,75 @@ mod tests {
     }
 
     #[test]
+    fn a_contact_foot_rowed_over_the_tick_moves_as_its_sole_does() {
+        let (base, q) = standing_pose(0.9).expect("standing pose");
+        let dt = 1e-3;
+        let frame = ROBOT.legs[Side::Right.index()].sole_frame;
+        // the previous command a brisk stride, this tick's a jump from it
+        // as large as the acceleration bounds allow (0.1 rad/s)
+        let v_prev: [f64; NV] = core::array::from_fn(|i| match i {
+            0..3 => 0.3 * libm::sin(1.7 * i as f64 + 0.3),
+            3..6 => 0.5 * libm::sin(1.7 * i as f64 + 0.3),
+            _ => 2.0 * libm::sin(1.7 * i as f64 + 0.3),
+        });
+        let v: [f64; NV] = core::array::from_fn(|i| v_prev[i] + 0.1 * libm::cos(2.3 * i as f64));
+        let after = |v: &[f64; NV]| {
+            let rot = Rotation3::new(Vector3::new(v[3], v[4], v[5]) * dt) * base.rotation;
+            let t = base.translation.vector + Vector3::new(v[0], v[1], v[2]) * dt;
+            let q1: [f64; NQ] = core::array::from_fn(|j| q[j] + v[6 + j] * dt);
+            (Pose::from_parts(Translation3::from(t), rot), q1)
+        };
+        let mut data = Data::new(&MODEL);
+        let mut kin = |b: &Pose, q: &[f64; NQ]| {
+            forward_kinematics(&MODEL, &mut data, b, &SVector::from(*q)).expect("fk");
+            let mut jac = SMatrix::<f64, 6, NV>::zeros();
+            frame_jacobian(&MODEL, &data, frame, &mut jac).expect("jacobian");
+            (frame_placement(&MODEL, &data, frame).expect("sole"), jac)
+        };
+        let (p0, j0) = kin(&base, &q);
+        let (b1, q1) = after(&v);
+        let (p1, _) = kin(&b1, &q1);
+        let (ba, qa) = after(&v_prev);
+        let (_, j_ahead) = kin(&ba, &qa);
+        // the sole's motion over the tick, as a velocity
+        let lin = (p1.translation.vector - p0.translation.vector) / dt;
+        let ang = rotation_vector(&(p1.rotation * p0.rotation.inverse()).into_inner()) / dt;
+        let moved = [lin.x, lin.y, lin.z, ang.x, ang.y, ang.z];
+        let mut feet = FootJacobians {
+            jacobian: [j0; 2],
+            drift: [[0.0; 6]; 2],
+        };
+        feet.over_tick(Side::Right, &j_ahead, &v_prev);
+        let vs = SVector::<f64, NV>::from(v);
+        let at_start = j0 * vs;
+        let over = feet.jacobian[Side::Right.index()] * vs;
+        let d = feet.drift[Side::Right.index()];
+        // largest miss over the rows `r` (m/s or rad/s)
+        let miss = |r: core::ops::Range<usize>, rows: &dyn Fn(usize) -> f64| {
+            r.map(|k| libm::fabs(rows(k) - moved[k]))
+                .fold(0.0, f64::max)
+        };
+        let start = |k: usize| at_start[k];
+        let tick = |k: usize| over[k] - d[k];
+        let (lin_start, lin_over) = (miss(0..3, &start), miss(0..3, &tick));
+        let (ang_start, ang_over) = (miss(3..6, &start), miss(3..6, &tick));
+        assert!(
+            lin_start > 1e-3,
+            "at the tick's start the rows miss by {lin_start} only"
+        );
+        assert!(
+            lin_over < lin_start / 100.0,
+            "position rows: over the tick {lin_over} m/s, at its start {lin_start}"
+        );
+        assert!(
+            ang_over < ang_start / 3.0,
+            "orientation rows: over the tick {ang_over} rad/s, at its start {ang_start}"
+        );
+        // the other foot is untouched
+        assert_eq!(feet.drift[Side::Left.index()], [0.0; 6]);
+    }
+
+    #[test]
     fn a_negative_zmp_change_weight_is_refused_by_name() {
         let params = QpParams {
             w_zmp_change: -1.0,
@@ -1363,9 +1489,11 @@ mod tests {
         let soles = SoleKinematics::new();
         let v_prev = [0.0; NV];
         let momentum_prev = [3.0, -1.5, 20.0, 0.8, -0.6, 0.3];
+        let feet = FootJacobians::at_start(&soles);
         let rows = Rows {
             data: &data,
             soles: &soles,
+            feet: &feet,
             q: &q,
             com_z_velocity_prev: 0.0,
             v_prev: &v_prev,

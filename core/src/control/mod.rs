@@ -27,7 +27,8 @@ pub mod pose;
 pub mod stabilizer;
 
 use crate::kinematics::{
-    Data, KinematicsError, Pose, centroidal_map, com_jacobian, forward_kinematics, frame_placement,
+    Data, KinematicsError, Pose, centroidal_map, com_jacobian, forward_kinematics, frame_jacobian,
+    frame_placement,
 };
 use crate::model::Side;
 use crate::qp::{Settings, Status, Workspace};
@@ -35,10 +36,10 @@ use crate::robot::{MODEL, NQ, NV, ROBOT};
 use balance::{Balance, BalanceGains, FootWrench, SupportPolygon, zmp_from_wrenches};
 use foot::{Activation, MonotoneCubic, cosine_blend, ramped_blend, swing_bump};
 use imitation::{
-    Dynamic, FootTarget, ME, MI, Mode, Qp, QpParams, Rows, SoleKinematics, TaskReference, assemble,
-    needs_cascade, rotation_vector,
+    Dynamic, FootJacobians, FootTarget, ME, MI, Mode, Qp, QpParams, Rows, SoleKinematics,
+    TaskReference, assemble, needs_cascade, rotation_vector,
 };
-use nalgebra::{Matrix3, Rotation3, SVector, Translation3, Vector3};
+use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Translation3, Vector3};
 
 /// Support state of the walking pattern, per \[P\] Fig. 4.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -242,6 +243,26 @@ pub struct TrackerParams {
     /// holding the reference placement would make the legs fight the
     /// floor through the closed chain.
     pub touchdown_from_encoders: bool,
+    /// Whether the rows of a foot in contact hold its sole still over the
+    /// whole tick (default true), with the Jacobian and drift of
+    /// [`imitation::FootJacobians`], rather than at the tick's start only.
+    /// The kinematic plant hangs the robot from the support sole fixed over
+    /// the tick, and its ZMP follows the second difference of that motion.
+    /// Rows at the tick's start miss the sole's displacement by
+    /// `½ Δt ∂J/∂q (v, v)`, which changes with every jump of the command:
+    /// where the command's ZMP jumped 3 cm onto the ZMP rows (the COM x/y
+    /// rows hard again after yielding, the joints 0.1 rad/s off the
+    /// previous tick's), the base velocity the plant found differed from
+    /// the command's by 4·10⁻⁵ m/s more than the tick before, and its ZMP
+    /// went 8.5 mm beyond the command's, then 5.7 mm back. Over the seven
+    /// walks the steady ticks with the ZMP under 1 cm inside went from 12
+    /// to none (the left turn's 3.1 m tick among them), the largest stance
+    /// slip from 0.15 mm to under 0.01 mm; on MuJoCo the steady ticks with
+    /// the sensor ZMP outside the support polygon from 588 to 572 (the
+    /// true centre of pressure's from 266 to 255). Only feet in contact:
+    /// rowing a swinging foot over the tick as well left 10 such ticks,
+    /// one 6.5 m out (the right turn).
+    pub contact_over_tick: bool,
     /// How long the knee-tracking reference takes to blend from the
     /// robot's knees at the start of walking to the human's (s, default
     /// 0.4; a cosine blend of angle and velocity). The robot stands with
@@ -454,6 +475,7 @@ impl TrackerParams {
             release_zmp_margin: 0.01,
             lift_off_wait: 0.05,
             touchdown_from_encoders: true,
+            contact_over_tick: true,
             knee_lead_in: 0.4,
             com_lead_in: 0.4,
             com_advance: 0.0,
@@ -640,6 +662,11 @@ pub struct Tracker {
     data: Data<NQ, NV>,
     /// Both soles of `data`, once per tick.
     soles: SoleKinematics,
+    /// The Jacobians the foot rows use this tick.
+    foot_jacobians: FootJacobians,
+    /// Kinematics a tick ahead on the previous command
+    /// ([`TrackerParams::contact_over_tick`]).
+    ahead: Data<NQ, NV>,
     measured: Data<NQ, NV>,
     feet: [FootState; 2],
     qp: Qp,
@@ -764,6 +791,8 @@ impl Tracker {
             f.hold = [p.x, p.y, p.z, yaw_of(pose.rotation.matrix())];
             f.contact_start = [p.x, p.y, p.z];
         }
+        let mut soles = SoleKinematics::new();
+        soles.update(&data)?;
         Ok(Tracker {
             mode,
             params,
@@ -781,11 +810,9 @@ impl Tracker {
             com_offset: None,
             elapsed: 0.0,
             measured: data.clone(),
-            soles: {
-                let mut s = SoleKinematics::new();
-                s.update(&data)?;
-                s
-            },
+            ahead: data.clone(),
+            soles,
+            foot_jacobians: FootJacobians::at_start(&soles),
             data,
             feet,
             qp: Qp::new(),
@@ -841,6 +868,44 @@ impl Tracker {
             }
             self.momentum_prev = h;
         }
+    }
+
+    /// Rows each foot in contact over the tick
+    /// ([`TrackerParams::contact_over_tick`]): its Jacobian at the
+    /// configuration a tick ahead on the previous command.
+    fn row_contact_over_tick(&mut self) -> Result<(), ControlError> {
+        let contact = Side::BOTH.map(|s| self.feet[s.index()].phase == FootPhase::Contact);
+        // the rows linearise about the previous command: one the QP could
+        // not have chosen (a change after it, beyond a joint's velocity
+        // limit; the QP's own reaches it to rounding) is no guide to this
+        // tick's
+        let scale = self.params.qp.velocity_limit_scale;
+        let reachable = MODEL
+            .joints
+            .iter()
+            .zip(&self.v_prev[6..])
+            .all(|(j, v)| v.abs() <= j.limits.velocity * scale * (1.0 + 1e-6));
+        if !contact.contains(&true) || !reachable {
+            return Ok(());
+        }
+        let dt = self.params.qp.dt;
+        let base = integrate_base(&self.base, &self.v_prev, dt);
+        let mut q = self.q;
+        for (qj, vj) in q.iter_mut().zip(&self.v_prev[6..]) {
+            *qj += vj * dt;
+        }
+        forward_kinematics(&MODEL, &mut self.ahead, &base, &SVector::from(q))?;
+        let mut jac = SMatrix::<f64, 6, NV>::zeros();
+        for side in Side::BOTH.into_iter().filter(|s| contact[s.index()]) {
+            frame_jacobian(
+                &MODEL,
+                &self.ahead,
+                ROBOT.legs[side.index()].sole_frame,
+                &mut jac,
+            )?;
+            self.foot_jacobians.over_tick(side, &jac, &self.v_prev);
+        }
+        Ok(())
     }
 
     /// The reference base placement.
@@ -1332,10 +1397,15 @@ impl Tracker {
             support,
             ground,
         };
+        self.foot_jacobians = FootJacobians::at_start(&self.soles);
+        if self.params.contact_over_tick {
+            self.row_contact_over_tick()?;
+        }
         let rows = Rows {
             data: &self.data,
             q: &self.q,
             soles: &self.soles,
+            feet: &self.foot_jacobians,
             com_z_velocity_prev: self.com_z_velocity_prev,
             v_prev: &self.v_prev,
             momentum_prev: &self.momentum_prev,
@@ -1500,15 +1570,7 @@ impl Tracker {
             v[6 + j] = (q_new - self.q[j]) / dt;
             self.q[j] = q_new;
         }
-        let lin = Vector3::new(v[0], v[1], v[2]);
-        let ang = Vector3::new(v[3], v[4], v[5]);
-        let rot = Rotation3::new(ang * dt) * self.base.rotation;
-        // re-orthonormalise against drift
-        let rot = Rotation3::from_matrix_eps(rot.matrix(), 1e-12, 4, rot);
-        self.base = Pose::from_parts(
-            Translation3::from(self.base.translation.vector + lin * dt),
-            rot,
-        );
+        self.base = integrate_base(&self.base, &v, dt);
         let mut com_z_rate = 0.0;
         for (i, vi) in v.iter().enumerate() {
             com_z_rate += self.data.j_com[(2, i)] * vi;
@@ -1687,6 +1749,17 @@ fn solve_lifting(
         }
     }
     s
+}
+
+/// The base placement `base` moves to in `dt` at the velocities `v`
+/// (linear and angular in world axes, the first six).
+fn integrate_base(base: &Pose, v: &[f64; NV], dt: f64) -> Pose {
+    let lin = Vector3::new(v[0], v[1], v[2]);
+    let ang = Vector3::new(v[3], v[4], v[5]);
+    let rot = Rotation3::new(ang * dt) * base.rotation;
+    // re-orthonormalise against drift
+    let rot = Rotation3::from_matrix_eps(rot.matrix(), 1e-12, 4, rot);
+    Pose::from_parts(Translation3::from(base.translation.vector + lin * dt), rot)
 }
 
 /// What every QP of a tick is built from (see [`solve_lifting`]).
