@@ -100,7 +100,10 @@ impl ControllerParams {
     /// ([`crate::control::PHYSICAL_COM_ADVANCE`]) and a stronger, slower
     /// ZMP feedback ([`PHYSICAL_IMITATION_K_P`],
     /// [`PHYSICAL_IMITATION_ZMP_FILTER`]; `K_c` and the lean stay as they
-    /// are); for the conventional baseline the short swing ramp
+    /// are), no ZMP-change cost ([`PHYSICAL_IMITATION_W_ZMP_CHANGE`]) and a
+    /// larger least ground reaction
+    /// ([`PHYSICAL_IMITATION_MIN_NORMAL_FORCE_SHARE`]); for the
+    /// conventional baseline the short swing ramp
     /// ([`PHYSICAL_CONVENTIONAL_SWING_RAMP`]).
     pub fn on_physical_robot(&mut self) {
         let t = &mut self.tracker;
@@ -111,6 +114,7 @@ impl ControllerParams {
                 t.balance.k_p = PHYSICAL_IMITATION_K_P;
                 t.balance.zmp_filter = PHYSICAL_IMITATION_ZMP_FILTER;
                 t.qp.w_zmp_change = PHYSICAL_IMITATION_W_ZMP_CHANGE;
+                t.qp.min_normal_force_share = PHYSICAL_IMITATION_MIN_NORMAL_FORCE_SHARE;
             }
             Mode::Conventional => {
                 t.stabilizer = crate::control::PHYSICAL_CONVENTIONAL_STABILIZER;
@@ -125,6 +129,22 @@ impl ControllerParams {
 /// ([`crate::control::imitation::QpParams::w_zmp_change`], which has the
 /// measurements): none. The kinematic plant's 1e4 made MuJoCo walks fall.
 pub const PHYSICAL_IMITATION_W_ZMP_CHANGE: f64 = 0.0;
+
+/// The smallest ground reaction the imitation's ZMP rows allow on a
+/// physical robot, as a share of the weight
+/// ([`crate::control::imitation::QpParams::min_normal_force_share`]; the
+/// kinematic plant's is 0.2). On MuJoCo 72 % of the steady ticks with the
+/// sensor ZMP outside the support polygon had the stance foot loaded with
+/// less than 70 % of the weight: after the stance knee's extension early in
+/// single support (the COM 6 cm up in 0.2 s on the right turn) the COM
+/// decelerated downward at up to 7 m/s², and the unloaded foot rolled onto
+/// its heel or inner edge. Measured there (the 14 walks, steady ticks with
+/// the sensor ZMP outside / the contacts' centre of pressure outside): 0.2
+/// 572 / 255, 0.5 550 / 330, 0.6 457 / 263, 0.7 445 / 283, 0.75 442 / 248,
+/// 0.85 1 307 / 787 and a walk fell with `K_c` 0.2 % off. On the kinematic
+/// plant 0.6 left 4 steady ticks with the ZMP under 1 cm inside (none at
+/// 0.2) and dataset-1's knee μ 1 % higher.
+pub const PHYSICAL_IMITATION_MIN_NORMAL_FORCE_SHARE: f64 = 0.6;
 
 /// The imitation's ZMP error gain `K_p` on a physical robot (1/s; the
 /// kinematic plant's is [`BalanceGains::IMITATION`]'s 1.2). On MuJoCo the
@@ -422,6 +442,7 @@ impl Controller {
                     body_tilt_max: None,
                     body_yaw_max: None,
                     acceleration_max: None,
+                    min_normal_force_share: 0.0,
                 },
                 balance: super::balance::BalanceGains {
                     k_p: 0.0,

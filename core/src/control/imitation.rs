@@ -138,10 +138,11 @@ pub const ME: usize = NV;
 /// normal-force row and one row per edge of the support polygon, at most 8).
 pub const MI: usize = 12;
 
-/// The smallest ground reaction the ZMP rows allow, as a share of the
-/// weight (`f_z ≥ 0.2 M g`, i.e. the COM falls at most at 0.8 g): the
-/// rows are the ZMP condition multiplied by `f_z`, which holds only while
-/// `f_z > 0` (and feet cannot pull on the ground).
+/// The smallest ground reaction the ZMP rows allow by default, as a share
+/// of the weight (`f_z ≥ 0.2 M g`, i.e. the COM falls at most at 0.8 g):
+/// the rows are the ZMP condition multiplied by `f_z`, which holds only
+/// while `f_z > 0` (and feet cannot pull on the ground). See
+/// [`QpParams::min_normal_force_share`].
 pub const MIN_NORMAL_FORCE_SHARE: f64 = 0.2;
 /// Default joint acceleration limit (rad/s²) of every joint: URDFs carry
 /// none. 100 rad/s² is within what a humanoid leg drive delivers unloaded
@@ -288,6 +289,14 @@ pub struct QpParams {
     /// floor and limit rows switching), which no drive follows and which
     /// `walkmimic run` had to clamp.
     pub acceleration_max: Option<f64>,
+    /// The smallest ground reaction the imitation's ZMP rows allow, as a
+    /// share of the weight (at least 0, below 1; default
+    /// [`MIN_NORMAL_FORCE_SHARE`]): the row `f_z ≥ share · M g` bounds how
+    /// fast the commanded COM may fall (`z̈ ≥ −(1 − share) g`), which
+    /// \[P\] eq. 11 leaves free while the COM hardly accelerates
+    /// horizontally. A physical robot holds more
+    /// ([`crate::control::controller::PHYSICAL_IMITATION_MIN_NORMAL_FORCE_SHARE`]).
+    pub min_normal_force_share: f64,
 }
 
 impl Default for QpParams {
@@ -319,6 +328,7 @@ impl Default for QpParams {
             body_tilt_max: Some(1.5_f64.to_radians()),
             body_yaw_max: Some(1.5_f64.to_radians()),
             acceleration_max: Some(DEFAULT_JOINT_ACCELERATION),
+            min_normal_force_share: MIN_NORMAL_FORCE_SHARE,
         }
     }
 }
@@ -330,6 +340,11 @@ pub enum QpParamError {
     NotPositive {
         /// The parameter.
         name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// [`QpParams::min_normal_force_share`] must be at least 0 and below 1.
+    NormalForceShare {
         /// Its value.
         value: f64,
     },
@@ -351,6 +366,10 @@ impl core::fmt::Display for QpParamError {
                     "QP parameter {name} = {value} must be positive and finite"
                 )
             }
+            QpParamError::NormalForceShare { value } => write!(
+                f,
+                "QP parameter min_normal_force_share = {value} must be at least 0 and below 1"
+            ),
             QpParamError::FootWeightNotBelowKnee { w_foot, w_knee } => {
                 write!(
                     f,
@@ -393,6 +412,10 @@ impl QpParams {
         .map_err(not_positive)?;
         if let Some(a) = self.acceleration_max {
             crate::param::positive(&[("acceleration_max", a)]).map_err(not_positive)?;
+        }
+        let share = self.min_normal_force_share;
+        if !(0.0..1.0).contains(&share) {
+            return Err(QpParamError::NormalForceShare { value: share });
         }
         if self.w_foot >= self.w_knee {
             return Err(QpParamError::FootWeightNotBelowKnee {
@@ -1109,7 +1132,7 @@ pub fn release_zmp(p: &mut Qp, zmp: (usize, usize)) -> bool {
 /// adds `δ f_z` to it (in the rows' scale `Δt / (M g)`: `δ (r_z v + Δt −
 /// l_z,prev / (M g))`, `r_z` the normal-force row, the first ZMP row).
 /// Returns whether there was an edge row to widen.
-pub fn widen_zmp(p: &mut Qp, zmp: (usize, usize), delta: f64, dt: f64) -> bool {
+pub fn widen_zmp(p: &mut Qp, zmp: (usize, usize), delta: f64, params: &QpParams) -> bool {
     let (s, e) = (zmp.0.min(MI), zmp.1.min(MI));
     if e <= s + 1 || !delta.is_finite() {
         return false;
@@ -1117,7 +1140,7 @@ pub fn widen_zmp(p: &mut Qp, zmp: (usize, usize), delta: f64, dt: f64) -> bool {
     // the normal-force row is r_z v ≥ (share − 1) Δt + l_z,prev / (M g),
     // so Δt − l_z,prev / (M g) = share Δt − its bound
     let fz = p.a[s];
-    let fz_const = MIN_NORMAL_FORCE_SHARE * dt - p.l[s];
+    let fz_const = params.min_normal_force_share * params.dt - p.l[s];
     for r in s + 1..e {
         for (a, z) in p.a[r].iter_mut().zip(fz.iter()) {
             *a += delta * z;
@@ -1129,7 +1152,7 @@ pub fn widen_zmp(p: &mut Qp, zmp: (usize, usize), delta: f64, dt: f64) -> bool {
 
 /// The ZMP rows of an imitation QP: the multibody ZMP of the commanded
 /// motion stays `margin` inside every edge of `support`, and the ground
-/// reaction stays positive ([`MIN_NORMAL_FORCE_SHARE`]).
+/// reaction at least [`QpParams::min_normal_force_share`] of the weight.
 ///
 /// With `h = A_G v` (linear `l`, angular `k` about the COM `c`), its rate
 /// over the tick `ḣ = (A_G v − h_prev)/Δt` and the ground reaction
@@ -1169,7 +1192,7 @@ fn zmp_rows(
         *r = data.a_g[(2, i)] / mg;
     }
     p.a[p.mi] = row;
-    p.l[p.mi] = (MIN_NORMAL_FORCE_SHARE - 1.0) * dt + hp[2] / mg;
+    p.l[p.mi] = (params.min_normal_force_share - 1.0) * dt + hp[2] / mg;
     p.u[p.mi] = f64::INFINITY;
     p.mi += 1;
     // edges of a micrometre and less give no usable normal
@@ -1484,7 +1507,7 @@ mod tests {
     /// The ZMP rows of the standing robot over a 20 cm square around its
     /// COM, with a previous momentum that is not zero (so every term of
     /// the rows counts), at `margin`.
-    fn rows_at(margin: f64) -> Qp {
+    fn rows_at(params: &QpParams, margin: f64) -> Qp {
         let (data, q) = standing_data();
         let soles = SoleKinematics::new();
         let v_prev = [0.0; NV];
@@ -1512,18 +1535,26 @@ mod tests {
             [x - 0.1, y + 0.1],
         ]);
         let mut p = Qp::new();
-        zmp_rows(&QpParams::default(), &rows, &support, margin, 0.0, &mut p);
+        zmp_rows(params, &rows, &support, margin, 0.0, &mut p);
         assert_eq!(p.mi, 5, "a normal-force row and four edges");
         p
     }
 
     #[test]
     fn widening_the_zmp_rows_is_assembling_them_with_less_margin() {
-        let dt = QpParams::default().dt;
-        for (margin, delta) in [(0.015, 0.015), (0.015, 0.04), (0.0, 0.01)] {
-            let mut widened = rows_at(margin);
-            assert!(widen_zmp(&mut widened, (0, 5), delta, dt));
-            let direct = rows_at(margin - delta);
+        let physical = QpParams {
+            min_normal_force_share: 0.6,
+            ..QpParams::default()
+        };
+        for (params, margin, delta) in [
+            (QpParams::default(), 0.015, 0.015),
+            (QpParams::default(), 0.015, 0.04),
+            (QpParams::default(), 0.0, 0.01),
+            (physical, 0.015, 0.015),
+        ] {
+            let mut widened = rows_at(&params, margin);
+            assert!(widen_zmp(&mut widened, (0, 5), delta, &params));
+            let direct = rows_at(&params, margin - delta);
             for r in 0..5 {
                 assert!(
                     (widened.l[r] - direct.l[r]).abs() <= 1e-12,
@@ -1542,7 +1573,39 @@ mod tests {
             }
         }
         // nothing to widen without edge rows
-        let mut p = rows_at(0.015);
-        assert!(!widen_zmp(&mut p, (0, 1), 0.01, dt));
+        let mut p = rows_at(&QpParams::default(), 0.015);
+        assert!(!widen_zmp(&mut p, (0, 1), 0.01, &QpParams::default()));
+    }
+
+    #[test]
+    fn a_normal_force_share_outside_0_to_1_is_refused() {
+        for share in [-0.1, 1.0, f64::NAN] {
+            let params = QpParams {
+                min_normal_force_share: share,
+                ..QpParams::default()
+            };
+            match params.validate() {
+                Err(QpParamError::NormalForceShare { value }) => {
+                    assert!(value == share || value.is_nan() && share.is_nan())
+                }
+                other => panic!("{share}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn the_normal_force_row_holds_the_share_of_the_weight() {
+        // the first ZMP row is f_z >= share M g: with the previous momentum's
+        // rate of the rows' helper, its bound moves with the share as
+        // (share - 1) dt
+        let lo = |share: f64| {
+            let params = QpParams {
+                min_normal_force_share: share,
+                ..QpParams::default()
+            };
+            rows_at(&params, 0.015).l[0]
+        };
+        let dt = QpParams::default().dt;
+        assert!((lo(0.6) - lo(0.2) - 0.4 * dt).abs() < 1e-15);
     }
 }

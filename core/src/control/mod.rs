@@ -1675,7 +1675,6 @@ fn solve_lifting(
         may_yield,
         airborne,
     } = *tick;
-    let dt = params.qp.dt;
     let zmp = assembled.zmp;
     let accel = assembled.acceleration_bounded;
     // one rung of the ladder: whether it changed the QP
@@ -1706,7 +1705,7 @@ fn solve_lifting(
                 true
             }
             Rung::WidenZmp => match params.qp.zmp_margin.filter(|m| *m > 0.0) {
-                Some(margin) if imitation::widen_zmp(qp, zmp, margin, dt) => {
+                Some(margin) if imitation::widen_zmp(qp, zmp, margin, &params.qp) => {
                     lifted.zmp_widening = margin;
                     true
                 }

@@ -205,6 +205,11 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
         Mode::Imitation => tracker.qp.w_zmp_change,
         Mode::Conventional => 0.0,
     });
+    // the ZMP rows' normal-force row: imitation only
+    v["min_normal_force_share"] = match r.params.mode {
+        Mode::Imitation => num(tracker.qp.min_normal_force_share),
+        Mode::Conventional => Value::Null,
+    };
     v
 }
 
