@@ -355,21 +355,26 @@ fn the_conventional_baseline_never_leaves_balance() {
 }
 
 #[test]
-fn table_one_body_orientation_on_the_builtin_walk() {
+fn table_one_body_orientation_on_every_walk() {
     // [P] V-C: body orientation error under 2 degrees. Roll, pitch
     // (QpParams::body_tilt_max) and yaw (body_yaw_max) are each bounded at
-    // 1.5 deg; the error is their combined rotation. On the recordings the
-    // largest error is 1.55 (dataset 1), 1.53 (dataset 2 walk 1), 1.51
-    // (walk 2), 1.96 / 2.18 (turns) and 1.52 deg (C3D); without the yaw
+    // 1.5 deg; the error is their combined rotation. Measured: 1.44
+    // (built-in), 1.34 (dataset-1), 1.49 and 1.44 (dataset-2 walks 1 and
+    // 2), 1.61 and 1.49 (the turns), 1.38 deg (C3D); without the yaw
     // bound 4-14 deg.
-    let r = sim(&builtin_walk(), SimOptions::new(Mode::Imitation));
-    let e = r.metrics.body_orientation_error_max;
-    println!("body orientation error at most {:.2} deg", e.to_degrees());
-    assert!(
-        e < 2f64.to_radians(),
-        "body orientation error {:.2} deg",
-        e.to_degrees()
-    );
+    for (name, rec) in every_walk() {
+        let r = sim(&rec, SimOptions::new(Mode::Imitation));
+        let e = r.metrics.body_orientation_error_max;
+        println!(
+            "{name}: body orientation error at most {:.2} deg",
+            e.to_degrees()
+        );
+        assert!(
+            e < 2f64.to_radians(),
+            "{name}: body orientation error {:.2} deg",
+            e.to_degrees()
+        );
+    }
 }
 
 #[test]

@@ -275,7 +275,8 @@ pub struct QpParams {
     /// With the yaw a cost only, the pelvis turned up to 10° away from the
     /// feet on the recordings (whole-leg hip-yaw rotations at the velocity
     /// limit when a knee-led swing saturated). With the bound the body
-    /// error stays under 2.3° on every walk (1.5° on the built-in one).
+    /// error stays under 1.7° on every walk (1.44° on the built-in one;
+    /// `table_one_body_orientation_on_every_walk`).
     pub body_yaw_max: Option<f64>,
     /// Largest joint acceleration of the command (rad/s², imitation only;
     /// default [`DEFAULT_JOINT_ACCELERATION`]; `None`: none): bounds
