@@ -11,8 +11,12 @@
 //! clock, so the split is measured from outside: the pattern alone (a
 //! second [`Pattern`] fed the same 1 kHz samples) and the tracker's
 //! kinematics alone (forward kinematics, the centroidal map and the two
-//! sole Jacobians at the commanded configurations) are timed on their
-//! own; "QPs and the rest" is the median tick less those two medians.
+//! sole Jacobians at the commanded configurations, and the forward
+//! kinematics and sole Jacobians a tick ahead that row the feet in
+//! contact over the tick, `TrackerParams::contact_over_tick`) are timed on
+//! their own; "QPs and the rest" is the median tick less those medians.
+//! The imitation runs a second time with the contact rows at the tick's
+//! start (`contact_over_tick` off), the peer of its first row.
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -98,6 +102,19 @@ fn main() {
         ));
         s.push(&format!("Controller::step, {label}"), all);
         if mode == Mode::Imitation {
+            let r = rec.clone();
+            let mut o = SimOptions::new(mode);
+            o.controller.tracker.contact_over_tick = false;
+            let at_start = run_in_thread(move || simulate(&r, &o).expect("simulate"));
+            s.push(
+                "  imitation, contact rows at the tick's start",
+                at_start
+                    .ticks
+                    .iter()
+                    .filter(|t| t.walking)
+                    .map(|t| t.tick_ns as f64)
+                    .collect(),
+            );
             s.push("  imitation, ticks with two QPs (switch)", two);
             s.push("  imitation, ticks with one QP", one);
             walking_q = walking.iter().map(|t| t.q).collect();
@@ -135,6 +152,19 @@ fn main() {
         black_box(&jac);
     }
     s.push("kinematics: FK, A_G, 2 sole Jacobians", kin_ns);
+    // a tick ahead (contact_over_tick): FK and the contact soles' Jacobians
+    let mut ahead_ns = Vec::with_capacity(walking_q.len());
+    for q in &walking_q {
+        let q = nalgebra::SVector::<f64, NQ>::from_column_slice(q);
+        let t = Instant::now();
+        forward_kinematics(&MODEL, &mut data, &Pose::identity(), black_box(&q)).expect("fk");
+        for leg in &ROBOT.legs {
+            frame_jacobian(&MODEL, &data, leg.sole_frame, &mut jac).expect("jacobian");
+        }
+        ahead_ns.push(t.elapsed().as_nanos() as f64);
+        black_box(&jac);
+    }
+    s.push("kinematics a tick ahead: FK, 2 sole Jacobians", ahead_ns);
 
     let med = |n: &str| {
         s.rows()
@@ -144,7 +174,8 @@ fn main() {
     };
     let step = med("Controller::step, imitation");
     let pattern = med("pattern tick, same samples");
-    let kin = med("kinematics: FK, A_G, 2 sole Jacobians");
+    let kin = med("kinematics: FK, A_G, 2 sole Jacobians")
+        + med("kinematics a tick ahead: FK, 2 sole Jacobians");
     s.print(
         &format!(
             "Controller::step on {name} through the kinematic plant (walking ticks; {} kB controller)",
