@@ -261,7 +261,12 @@ pub struct TrackerParams {
     /// the sensor ZMP outside the support polygon from 588 to 572 (the
     /// true centre of pressure's from 266 to 255). Only feet in contact:
     /// rowing a swinging foot over the tick as well left 10 such ticks,
-    /// one 6.5 m out (the right turn).
+    /// one 6.5 m out (the right turn). After a previous command beyond a
+    /// joint's velocity limit (changed after the QP, [`Tracker::commanded`])
+    /// the rows stay at the tick's start: linearised about it, they would
+    /// be far off. The median tick costs the same (16.9 µs against 17.2 µs
+    /// with the rows at the start, `benches/benches/controller.rs`: the
+    /// 0.8 µs of kinematics a tick ahead are made up in the QPs).
     pub contact_over_tick: bool,
     /// How long the knee-tracking reference takes to blend from the
     /// robot's knees at the start of walking to the human's (s, default
