@@ -447,6 +447,19 @@ pub fn write_report(dir: &Path, runs: &[Run], info: &RunInfo) -> Result<Vec<Path
     Ok(files)
 }
 
+/// A share as a percentage with two decimals, rounded down: 100.00 only
+/// when nothing is missing (99.996 % rounded would print as the 100 % of a
+/// run whose steady ZMP left the feet on one tick of 25 000); `-` when not
+/// finite.
+fn percent_down(share: f64) -> String {
+    if share.is_finite() {
+        // the 1e-9 keeps 0.29 (2 899.999… in binary) at 29.00
+        format!("{:.2}", (share * 1e4 + 1e-9).floor() / 1e2)
+    } else {
+        "-".to_string()
+    }
+}
+
 /// A plain-text table of the main metrics, one column per controller,
 /// with the joint velocity limits used.
 pub fn summary_table(runs: &[Run]) -> String {
@@ -499,7 +512,7 @@ pub fn summary_table(runs: &[Run]) -> String {
         ),
         (
             "steady ticks with ZMP 1 cm inside (%)",
-            Box::new(move |r| f(100.0 * r.result.metrics.zmp_balanced_fraction(), 1)),
+            Box::new(move |r| percent_down(r.result.metrics.zmp_balanced_fraction())),
         ),
         (
             "COM height range (m)",
@@ -721,6 +734,16 @@ mod tests {
         assert_eq!(j["acceleration_limit_rad_s2"], DEFAULT_ACCELERATION);
         let table = summary_table(&[r]);
         assert!(table.contains("300 / 50"), "{table}");
+    }
+
+    #[test]
+    fn a_share_short_of_whole_never_prints_as_100_percent() {
+        assert_eq!(percent_down(1.0), "100.00");
+        assert_eq!(percent_down(0.99996), "99.99");
+        assert_eq!(percent_down(0.99992), "99.99");
+        assert_eq!(percent_down(0.5), "50.00");
+        assert_eq!(percent_down(0.29), "29.00");
+        assert_eq!(percent_down(f64::NAN), "-");
     }
 
     #[test]
