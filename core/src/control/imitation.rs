@@ -1326,7 +1326,6 @@ mod tests {
     use super::*;
     use crate::control::pose::standing_pose;
     use crate::kinematics::{Pose, centroidal_map, forward_kinematics, frame_placement};
-    use nalgebra::Translation3;
 
     #[test]
     fn relaxing_a_foot_keeps_the_other_ranges_on_their_rows() {
@@ -1366,37 +1365,64 @@ mod tests {
         assert_eq!(p.b_eq[0], 6.0);
     }
 
-    /// The standing robot's kinematics and centroidal map, and its joints.
-    fn standing_data() -> (Data<NQ, NV>, [f64; NQ]) {
-        let (base, q) = standing_pose(0.9).expect("standing pose");
-        let mut data = Data::new(&MODEL);
-        forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q)).expect("fk");
-        centroidal_map(&MODEL, &mut data);
-        (data, q)
+    /// The standing robot's kinematics and centroidal map, its joints,
+    /// and soles and foot rows at rest: what [`Rows`] borrows.
+    struct Standing {
+        data: Data<NQ, NV>,
+        q: [f64; NQ],
+        soles: SoleKinematics,
+        feet: FootJacobians,
+    }
+
+    impl Standing {
+        fn new() -> Self {
+            let (base, q) = standing_pose(0.9).expect("standing pose");
+            let mut data = Data::new(&MODEL);
+            forward_kinematics(&MODEL, &mut data, &base, &SVector::from(q)).expect("fk");
+            centroidal_map(&MODEL, &mut data);
+            let soles = SoleKinematics::new();
+            let feet = FootJacobians::at_start(&soles);
+            Standing {
+                data,
+                q,
+                soles,
+                feet,
+            }
+        }
+
+        /// The rows after a previous command `v_prev` with momentum
+        /// `momentum_prev` and its rate `rate_prev`.
+        fn rows<'a>(
+            &'a self,
+            v_prev: &'a [f64; NV],
+            momentum_prev: &'a [f64; 6],
+            rate_prev: &'a [f64; 6],
+        ) -> Rows<'a> {
+            Rows {
+                data: &self.data,
+                soles: &self.soles,
+                feet: &self.feet,
+                q: &self.q,
+                com_z_velocity_prev: 0.0,
+                v_prev,
+                momentum_prev,
+                momentum_rate_prev: rate_prev,
+            }
+        }
     }
 
     #[test]
     fn the_zmp_change_rows_are_the_change_of_the_multibody_zmp_linearised() {
         use crate::control::balance::multibody_zmp;
-        let (data, q) = standing_data();
-        let soles = SoleKinematics::new();
+        let standing = Standing::new();
+        let data = &standing.data;
         let params = QpParams::default();
         // the previous command and its momentum, a small change of it now
         let v_a: [f64; NV] = core::array::from_fn(|i| 0.05 * libm::sin(i as f64));
         let v: [f64; NV] = core::array::from_fn(|i| v_a[i] + 2e-4 * libm::cos(3.0 * i as f64));
         let momentum_prev: [f64; 6] = (data.a_g * SVector::from(v_a)).into();
         let rate_prev = [4.0, -2.5, 6.0, 0.4, -0.3, 0.1];
-        let feet = FootJacobians::at_start(&soles);
-        let rows = Rows {
-            data: &data,
-            soles: &soles,
-            feet: &feet,
-            q: &q,
-            com_z_velocity_prev: 0.0,
-            v_prev: &v_a,
-            momentum_prev: &momentum_prev,
-            momentum_rate_prev: &rate_prev,
-        };
+        let rows = standing.rows(&v_a, &momentum_prev, &rate_prev);
         let (jac, target) = zmp_change_rows(&params, &rows, 0.0).expect("finite");
         let h: [f64; 6] = (data.a_g * SVector::from(v)).into();
         let rate: [f64; 6] = core::array::from_fn(|k| (h[k] - momentum_prev[k]) / params.dt);
@@ -1437,11 +1463,10 @@ mod tests {
             _ => 2.0 * libm::sin(1.7 * i as f64 + 0.3),
         });
         let v: [f64; NV] = core::array::from_fn(|i| v_prev[i] + 0.1 * libm::cos(2.3 * i as f64));
+        // where the tracker's integration takes the robot on `v`
         let after = |v: &[f64; NV]| {
-            let rot = Rotation3::new(Vector3::new(v[3], v[4], v[5]) * dt) * base.rotation;
-            let t = base.translation.vector + Vector3::new(v[0], v[1], v[2]) * dt;
             let q1: [f64; NQ] = core::array::from_fn(|j| q[j] + v[6 + j] * dt);
-            (Pose::from_parts(Translation3::from(t), rot), q1)
+            (super::super::integrate_base(&base, v, dt), q1)
         };
         let mut data = Data::new(&MODEL);
         let mut kin = |b: &Pose, q: &[f64; NQ]| {
@@ -1509,21 +1534,10 @@ mod tests {
     /// COM, with a previous momentum that is not zero (so every term of
     /// the rows counts), at `margin`.
     fn rows_at(params: &QpParams, margin: f64) -> Qp {
-        let (data, q) = standing_data();
-        let soles = SoleKinematics::new();
-        let v_prev = [0.0; NV];
+        let standing = Standing::new();
+        let data = &standing.data;
         let momentum_prev = [3.0, -1.5, 20.0, 0.8, -0.6, 0.3];
-        let feet = FootJacobians::at_start(&soles);
-        let rows = Rows {
-            data: &data,
-            soles: &soles,
-            feet: &feet,
-            q: &q,
-            com_z_velocity_prev: 0.0,
-            v_prev: &v_prev,
-            momentum_prev: &momentum_prev,
-            momentum_rate_prev: &[0.0; 6],
-        };
+        let rows = standing.rows(&[0.0; NV], &momentum_prev, &[0.0; 6]);
         let (x, y) = (data.com.x + 0.03, data.com.y - 0.02);
         let mut support = SupportPolygon {
             vertices: [[0.0; 2]; 8],

@@ -880,6 +880,9 @@ impl Tracker {
     /// configuration a tick ahead on the previous command.
     fn row_contact_over_tick(&mut self) -> Result<(), ControlError> {
         let contact = Side::BOTH.map(|s| self.feet[s.index()].phase == FootPhase::Contact);
+        if !contact.contains(&true) {
+            return Ok(());
+        }
         // the rows linearise about the previous command: one the QP could
         // not have chosen (a change after it, beyond a joint's velocity
         // limit; the QP's own reaches it to rounding) is no guide to this
@@ -890,7 +893,7 @@ impl Tracker {
             .iter()
             .zip(&self.v_prev[6..])
             .all(|(j, v)| v.abs() <= j.limits.velocity * scale * (1.0 + 1e-6));
-        if !contact.contains(&true) || !reachable {
+        if !reachable {
             return Ok(());
         }
         let dt = self.params.qp.dt;
