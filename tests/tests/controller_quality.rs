@@ -318,10 +318,18 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
     // 96.7-98.4 %, the rest the first 50 ms of single support, where the
     // swing leg speeds up and the pattern's pendulum does not know its
     // inertia. With 0.3 and the ZMP reference 4 cm back
-    // (CONVENTIONAL_SWING_RAMP, CONVENTIONAL_ZMP_BACK), measured now:
-    // 99.99 (built-in), 100 (dataset-1), 99.99, 100 (dataset-2 walks 1
-    // and 2), 97.2 (turn left: late in single support, with the
-    // equalities relaxed), 98.8 (turn right), 99.7 % (C3D).
+    // (CONVENTIONAL_SWING_RAMP, CONVENTIONAL_ZMP_BACK) 99.99 (built-in),
+    // 100 (dataset-1), 99.99, 100 (dataset-2 walks 1 and 2), 97.2 (turn
+    // left), 98.8 (turn right), 99.7 % (C3D). Since the landing segment
+    // keeps a rising foot's velocity
+    // (the_conventional_landing_starts_at_the_swinging_feet_velocity) the
+    // built-in walk and dataset-2 walk 1 are at 100 %. Turn left: late in
+    // single support the swing hip's yaw is at its velocity limit (the
+    // person turns the foot 1.16 rad in 0.46 s), the equalities are
+    // relaxed and the swinging leg's momentum moves the ZMP 5 cm off the
+    // pattern's; turn right the same, 4 cm, within the sole (5 mm inside
+    // at worst); C3D: a support change without double support, where the
+    // lifted foot still carries the robot.
     for (name, rec) in every_walk() {
         let r = sim(&rec, SimOptions::new(Mode::Conventional));
         let share = balanced_share(&r);
@@ -339,7 +347,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet by the conventional baseline (share of steady ticks with the ZMP 1 cm inside): 99.99 % (built-in), 100 (dataset-1), 99.99 and 100 (dataset-2 walks 1 and 2), 97.2 (turn left), 98.8 (turn right), 99.7 % (C3D); the imitation holds on every walk (the_imitation_never_leaves_balance)"]
+#[ignore = "not met yet by the conventional baseline (share of steady ticks with the ZMP 1 cm inside): 100 % on the built-in walk, dataset-1 and dataset-2 walks 1 and 2, 97.2 (turn left), 98.8 (turn right), 99.7 % (C3D); the imitation holds on every walk (the_imitation_never_leaves_balance)"]
 fn the_conventional_baseline_never_leaves_balance() {
     // [P] V-A's baseline has all its tasks as equalities and no ZMP rows:
     // nothing in its QP keeps the multibody ZMP off the edges
@@ -351,6 +359,27 @@ fn the_conventional_baseline_never_leaves_balance() {
             r.metrics.zmp_margin_min_steady,
             100.0 * balanced_share(&r)
         );
+    }
+}
+
+#[test]
+fn the_conventional_landing_starts_at_the_swinging_feet_velocity() {
+    // The conventional QP is all equalities, without the imitation's
+    // joint acceleration bounds: a jump of the landing target's velocity
+    // is a jump of the joints'. The built-in walk's closing step ends its
+    // swing with the foot 5 mm short of the planned height, still rising
+    // at 0.1 m/s (the swing ankle at its pitch limit); a landing segment
+    // starting at rest (Fritsch-Carlson's zero tangent) dropped the swing
+    // knee by 0.5 rad/s in one tick and the plant's ZMP went 18 cm
+    // outside. Largest tick-to-tick change of a commanded joint velocity
+    // then: 0.495 (built-in), 0.114 (dataset-1), 0.355 and 0.110
+    // (dataset-2 walks 1 and 2), 0.451 (turn left), 0.275 (turn right),
+    // 0.102 rad/s (C3D); now at most 0.158 (built-in).
+    for (name, rec) in every_walk() {
+        let r = sim(&rec, SimOptions::new(Mode::Conventional));
+        let jump = r.metrics.joint_velocity_jump_max;
+        println!("{name}: largest joint velocity change {jump:.3} rad/s (conventional)");
+        assert!(jump < 0.2, "{name}: {jump:.3} rad/s (conventional)");
     }
 }
 

@@ -17,10 +17,18 @@
 //! At the start of the landing phase (the second half of single support)
 //! the foot's x and z targets become a cubic Hermite segment from the
 //! foot's current position and velocity to the footprint (velocity zero),
-//! made monotone by the Fritsch–Carlson condition: the start tangent is
-//! set to zero when it points away from the goal and limited to three
-//! times the secant slope, so the foot never overshoots the footprint nor
-//! dips below the ground ([`MonotoneCubic`]).
+//! limited by the Fritsch–Carlson condition: a start tangent towards the
+//! goal is at most three times the secant, so the foot never overshoots
+//! the footprint nor dips below the ground ([`MonotoneCubic`]). A start
+//! tangent pointing away from the goal (a foot still rising, or still
+//! moving back) is kept, limited the same way: the segment turns once,
+//! within the first third, and then runs monotonically to the goal
+//! without passing it, so the target's velocity does not jump where the
+//! landing begins. Zeroing it, as Fritsch–Carlson does, made the
+//! conventional controller's swing knee drop 0.5 rad/s in one tick where
+//! its closing step's foot, held back by an ankle at its limit, was still
+//! rising at 0.1 m/s when the landing began (the plant's ZMP then went
+//! 18 cm outside for a tick).
 use core::f64::consts::PI;
 
 /// The activation parameter `h` of \[P\] eq. 14 with its sine-shaped switch.
@@ -111,12 +119,15 @@ impl MonotoneCubic {
         };
         let delta = p1 - p0;
         let mut m0 = v0 * duration;
-        if !m0.is_finite() || delta == 0.0 || m0 * delta <= 0.0 {
+        if !m0.is_finite() || delta == 0.0 {
             m0 = 0.0;
-        } else if m0 / delta > 3.0 {
-            // Fritsch–Carlson: with the end tangent zero, α ≤ 3 keeps the
-            // cubic monotone on the segment.
-            m0 = 3.0 * delta;
+        } else {
+            // Fritsch–Carlson: with the end tangent zero, α = m0/δ ≤ 3
+            // keeps the cubic monotone on the segment. For α < 0 the
+            // velocity (1 − s)(m0 + (6δ − 3 m0) s) / T vanishes once inside
+            // at s = α / (3α − 6) < 1/3, and p approaches p1 from p0's
+            // side; α ≥ −3 bounds the excursion to 0.28 |δ| (at s = 0.2).
+            m0 = m0.clamp(-3.0 * delta.abs(), 3.0 * delta.abs());
         }
         MonotoneCubic {
             p0,
@@ -245,6 +256,57 @@ mod tests {
                     && numeric(f, 1.0 - 1e-5).1.abs() < 1e-3 * acc
             );
         }
+    }
+
+    #[test]
+    fn a_landing_segment_starts_at_the_feet_velocity_and_never_passes_its_goal() {
+        let (p0, p1, t) = (0.035, 0.0, 0.25);
+        // towards the goal, at rest, and away from it (still rising)
+        for v0 in [-0.3, -0.1, 0.0, 0.05, 0.106, 0.3] {
+            let c = MonotoneCubic::new(p0, v0, p1, t);
+            let (p, v) = c.eval(0.0);
+            assert!(
+                (p - p0).abs() < 1e-15 && (v - v0).abs() < 1e-12,
+                "{v0}: {v}"
+            );
+            assert_eq!(c.eval(t), (p1, 0.0));
+            let (mut turns, mut prev_v, mut top) = (0, v0, p0);
+            for k in 1..=1000 {
+                let s = k as f64 / 1000.0;
+                let (p, v) = c.eval(s * t);
+                assert!(p >= p1 - 1e-15, "{v0}: below the goal at {s}: {p}");
+                if v * prev_v < 0.0 {
+                    turns += 1;
+                    assert!(s < 1.0 / 3.0 + 1e-3, "{v0}: turns at {s}");
+                }
+                if v != 0.0 {
+                    prev_v = v;
+                }
+                top = top.max(p);
+            }
+            // a tangent towards the goal within 3δ: monotone; away: one turn
+            assert_eq!(turns, usize::from(v0 > 0.0), "{v0}");
+            assert!(top - p0 <= 0.28 * (p0 - p1) + 1e-12, "{v0}: up to {top}");
+        }
+        // faster than three times the secant either way: limited to it (at
+        // 3δ away, the excursion is the largest)
+        let c = MonotoneCubic::new(p0, 1.0, p1, t);
+        let top = (0..=1000)
+            .map(|k| c.eval(k as f64 * t / 1000.0).0)
+            .fold(p0, f64::max);
+        assert!((top - p0 - 0.28 * p0).abs() < 1e-6, "{top}");
+        for v0 in [-1.0, 1.0] {
+            let c = MonotoneCubic::new(p0, v0, p1, t);
+            let (_, v) = c.eval(0.0);
+            assert!((v.abs() - 3.0 * p0 / t).abs() < 1e-12, "{v0}: {v}");
+            assert_eq!(v.signum(), v0.signum());
+        }
+        // no way to go: stay
+        assert_eq!(MonotoneCubic::new(0.1, 0.5, 0.1, t).eval(0.1), (0.1, 0.0));
+        assert_eq!(
+            MonotoneCubic::new(0.1, f64::NAN, 0.0, t).eval(0.0),
+            (0.1, 0.0)
+        );
     }
 
     #[test]
