@@ -376,13 +376,24 @@ fn a_planned_swing_ramp_outside_its_range_is_refused_by_name() {
             ..
         })
     ));
+    let mut p = TrackerParams::new(com_height);
+    p.lift_off_margin = -0.01;
+    assert!(matches!(
+        Tracker::new(Mode::Conventional, p, base, q),
+        Err(ControlError::Parameter {
+            name: "lift_off_margin",
+            ..
+        })
+    ));
 }
 
 /// A foot the pattern lifts (`TrackerParams::lift_off_wait`): with the
-/// measured ZMP still on it, the imitation keeps it on the ground for the
-/// wait and then lifts it; with the ZMP on the new support foot, or
-/// without a measured ZMP (the pattern's reference, on the support foot,
-/// stands in), or in the conventional baseline, it lifts at once.
+/// measured ZMP still on it, the tracker keeps it on the ground for the
+/// wait and then lifts it; with the ZMP on the new support foot
+/// (`TrackerParams::lift_off_margin` inside it), or without a measured ZMP
+/// (the pattern's reference, on the support foot, stands in), or without
+/// a wait (the conventional baseline's on a physical robot), it lifts at
+/// once.
 #[test]
 fn a_lifting_foot_waits_for_the_measured_zmp() {
     let dt = 0.001;
@@ -393,43 +404,94 @@ fn a_lifting_foot_waits_for_the_measured_zmp() {
     enum Zmp {
         OnLifting,
         OnSupport,
+        /// On the support sole, 5 mm from its front edge.
+        SupportToe,
         Unmeasured,
     }
+    let toe = ROBOT.legs[0].sole.x_max - 0.005;
     let source = |z: Zmp, f: &PatternFrame| match z {
         Zmp::OnLifting => ZmpSource::Point(f.footprints[1].position),
         Zmp::OnSupport => ZmpSource::Point(f.footprints[0].position),
+        Zmp::SupportToe => {
+            let (p, yaw) = (f.footprints[0].position, f.footprints[0].yaw);
+            ZmpSource::Point([p[0] + toe * yaw.cos(), p[1] + toe * yaw.sin()])
+        }
         Zmp::Unmeasured => ZmpSource::None,
     };
-    // (mode, the ZMP, ticks the lifting left foot stays in contact)
+    // (mode, wait, margin, the ZMP, ticks the lifting left foot stays in
+    // contact)
     let waits = (wait / dt).round() as usize;
     let cases = [
         (
             Mode::Imitation,
+            wait,
+            0.0,
             Zmp::OnLifting,
             waits,
             "ZMP on the lifting foot",
         ),
         (
             Mode::Imitation,
+            wait,
+            0.0,
             Zmp::OnSupport,
             0,
             "ZMP on the support foot",
         ),
         (
             Mode::Imitation,
+            wait,
+            0.0,
+            Zmp::SupportToe,
+            0,
+            "ZMP 5 mm inside the support foot",
+        ),
+        (
+            Mode::Imitation,
+            wait,
+            0.0,
             Zmp::Unmeasured,
             0,
             "no measured ZMP (the reference, on the support foot, stands in)",
         ),
         (
             Mode::Conventional,
+            wait,
+            0.01,
             Zmp::OnLifting,
-            0,
+            waits,
             "conventional, ZMP on the lifting foot",
         ),
+        (
+            Mode::Conventional,
+            wait,
+            0.01,
+            Zmp::SupportToe,
+            waits,
+            "conventional, ZMP 5 mm inside the support foot, 1 cm asked",
+        ),
+        (
+            Mode::Conventional,
+            wait,
+            0.01,
+            Zmp::OnSupport,
+            0,
+            "conventional, ZMP on the support foot",
+        ),
+        (
+            Mode::Conventional,
+            0.0,
+            0.01,
+            Zmp::OnLifting,
+            0,
+            "conventional without a wait, ZMP on the lifting foot",
+        ),
     ];
-    for (mode, zmp, expected, what) in cases {
-        let mut t = tracker(mode, 0.95);
+    for (mode, wait, margin, zmp, expected, what) in cases {
+        let mut p = TrackerParams::new(0.95);
+        p.lift_off_wait = wait;
+        p.lift_off_margin = margin;
+        let mut t = tracker_with(mode, p);
         let start = standing_frame(&t);
         let fr = start.footprints[0];
         // the COM moves over the right foot in double support (1 s)
@@ -496,7 +558,8 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
     // taken against c_d + τ ċ_d (and its velocity ċ_d + τ c̈_d), so with the
     // pattern's COM moving at a steady ċ_d the command grows by K_c τ ċ_d
     use walkmimic_core::control::controller::{
-        CONVENTIONAL_SWING_RAMP, CONVENTIONAL_ZMP_BACK, ControllerParams, IMITATION_ZMP_BACK,
+        CONVENTIONAL_LIFT_OFF_MARGIN, CONVENTIONAL_SWING_RAMP, CONVENTIONAL_ZMP_BACK,
+        ControllerParams, IMITATION_ZMP_BACK, PHYSICAL_CONVENTIONAL_LIFT_OFF_WAIT,
         PHYSICAL_CONVENTIONAL_SWING_RAMP, PHYSICAL_IMITATION_K_P, PHYSICAL_IMITATION_ZMP_FILTER,
     };
     use walkmimic_core::control::stabilizer::StabilizerParams;
@@ -588,10 +651,16 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
         (kinematic.k_c * 1.01, kinematic.lean_time)
     );
     assert!(b.validate(p.com_height).is_ok());
+    let imitation_wait = (p.tracker.lift_off_wait, p.tracker.lift_off_margin);
+    assert!(imitation_wait.0 > 0.0 && imitation_wait.1 == 0.0);
     let mut p = ControllerParams::new(Mode::Conventional);
     assert_eq!(
         (p.pattern.zmp.back, p.tracker.planned_swing_ramp),
         (CONVENTIONAL_ZMP_BACK, CONVENTIONAL_SWING_RAMP)
+    );
+    assert_eq!(
+        (p.tracker.lift_off_wait, p.tracker.lift_off_margin),
+        (imitation_wait.0, CONVENTIONAL_LIFT_OFF_MARGIN)
     );
     let balance = p.tracker.balance;
     p.on_physical_robot();
@@ -599,5 +668,6 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
         (p.pattern.zmp.back, p.tracker.planned_swing_ramp),
         (CONVENTIONAL_ZMP_BACK, PHYSICAL_CONVENTIONAL_SWING_RAMP)
     );
+    assert_eq!(p.tracker.lift_off_wait, PHYSICAL_CONVENTIONAL_LIFT_OFF_WAIT);
     assert_eq!(p.tracker.balance, balance);
 }

@@ -178,7 +178,7 @@ fn table_one_knee_error_on_the_builtin_walk() {
 }
 
 #[test]
-#[ignore = "not met yet: imitation knee mu dataset-1 0.245, C3D 0.260 rad (paper 0.2154; dataset-2 walks 1 and 2 hold at 0.206 and 0.212); 0.241 / 0.196 / 0.205 / 0.192 of the conventional controller's on dataset-1, dataset-2 walks 1 and 2, C3D (at most 0.2 asked). The robot stands through its walk-in (0.9 / 1.1 s) while the recorded person is already mid-stride, at a knee error of 0.43 / 0.44 rad: from the robot's first lift-off on (knee_mu_after_walk_in) dataset-1 is at 0.213 (0.21 of the conventional's), C3D at 0.208 (0.15), dataset-2 walks 1 and 2 at 0.207 (0.21) and 0.195 (0.19)"]
+#[ignore = "not met yet: imitation knee mu dataset-1 0.245, C3D 0.260 rad (paper 0.2154; dataset-2 walks 1 and 2 hold at 0.206 and 0.212); 0.241 / 0.196 / 0.205 / 0.193 of the conventional controller's on dataset-1, dataset-2 walks 1 and 2, C3D (at most 0.2 asked). The robot stands through its walk-in (0.9 / 1.1 s) while the recorded person is already mid-stride, at a knee error of 0.43 / 0.44 rad: from the robot's first lift-off on (knee_mu_after_walk_in) dataset-1 is at 0.213 (0.21 of the conventional's), C3D at 0.208 (0.15), dataset-2 walks 1 and 2 at 0.207 (0.21) and 0.195 (0.19)"]
 fn table_one_knee_error_on_the_straight_recordings() {
     // [P] Table I on the recorded straight walks, TORO's URDF velocity
     // limits (the paper's simulation released them; the robot steps at most
@@ -323,13 +323,16 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
     // left), 98.8 (turn right), 99.7 % (C3D). Since the landing segment
     // keeps a rising foot's velocity
     // (the_conventional_landing_starts_at_the_swinging_feet_velocity) the
-    // built-in walk and dataset-2 walk 1 are at 100 %. Turn left: late in
-    // single support the swing hip's yaw is at its velocity limit (the
-    // person turns the foot 1.16 rad in 0.46 s), the equalities are
-    // relaxed and the swinging leg's momentum moves the ZMP 5 cm off the
-    // pattern's; turn right the same, 4 cm, within the sole (5 mm inside
-    // at worst); C3D: a support change without double support, where the
-    // lifted foot still carries the robot.
+    // built-in walk and dataset-2 walk 1 are at 100 %, and since the
+    // lifted foot waits for the ZMP 1 cm inside the new sole
+    // (CONVENTIONAL_LIFT_OFF_MARGIN) C3D too: one of its steps has no
+    // double support. Turn left (97.1 %): late in single support the swing
+    // hip's yaw is at its velocity limit (the person turns the foot 1.16
+    // rad in 0.46 s), the equalities are relaxed and the swinging leg's
+    // momentum moves the ZMP 5 cm off the pattern's; the foot lands late
+    // and the plant's ZMP jumps while it hovers under 1 mm above the
+    // ground. Turn right (98.6 %): the same 4 cm, within the sole (5 mm
+    // inside at worst).
     for (name, rec) in every_walk() {
         let r = sim(&rec, SimOptions::new(Mode::Conventional));
         let share = balanced_share(&r);
@@ -347,7 +350,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet by the conventional baseline (share of steady ticks with the ZMP 1 cm inside): 100 % on the built-in walk, dataset-1 and dataset-2 walks 1 and 2, 97.2 (turn left), 98.8 (turn right), 99.7 % (C3D); the imitation holds on every walk (the_imitation_never_leaves_balance)"]
+#[ignore = "not met yet by the conventional baseline on the turns (share of steady ticks with the ZMP 1 cm inside): 97.1 % (turn left, 2.4 m outside at worst), 98.6 % (turn right, 5 mm inside at worst); it holds on the straight walks (the_conventional_baseline_keeps_its_balance_on_the_straight_walks), the imitation on every walk (the_imitation_never_leaves_balance)"]
 fn the_conventional_baseline_never_leaves_balance() {
     // [P] V-A's baseline has all its tasks as equalities and no ZMP rows:
     // nothing in its QP keeps the multibody ZMP off the edges
@@ -357,6 +360,30 @@ fn the_conventional_baseline_never_leaves_balance() {
             r.metrics.zmp_margin_min_steady >= BALANCE_MARGIN,
             "{name} (conventional): ZMP {:.3} m from the support polygon edge, {:.1} % of the steady ticks balanced",
             r.metrics.zmp_margin_min_steady,
+            100.0 * balanced_share(&r)
+        );
+    }
+}
+
+#[test]
+fn the_conventional_baseline_keeps_its_balance_on_the_straight_walks() {
+    // [P] V-A compares on a straight walk. Measured: every steady tick of
+    // the built-in walk, dataset-1, dataset-2 walks 1 and 2 and C3D has the
+    // ZMP at least 1 cm inside (worst 3.0 / 2.6 / 1.4 / 1.8 / 1.5 cm).
+    for (name, rec) in every_walk()
+        .into_iter()
+        .filter(|(name, _)| !name.contains("turn"))
+    {
+        let r = sim(&rec, SimOptions::new(Mode::Conventional));
+        let m = &r.metrics;
+        println!(
+            "{name}: steady ZMP margin at least {:.4} m (conventional)",
+            m.zmp_margin_min_steady
+        );
+        assert!(
+            m.zmp_margin_min_steady >= BALANCE_MARGIN,
+            "{name} (conventional): ZMP {:.4} m from the support polygon edge, {:.2} % of the steady ticks balanced",
+            m.zmp_margin_min_steady,
             100.0 * balanced_share(&r)
         );
     }

@@ -86,6 +86,10 @@ impl ControllerParams {
             tracker: TrackerParams {
                 balance,
                 planned_swing_ramp: swing_ramp,
+                lift_off_margin: match mode {
+                    Mode::Imitation => tracker.lift_off_margin,
+                    Mode::Conventional => CONVENTIONAL_LIFT_OFF_MARGIN,
+                },
                 ..tracker
             },
         }
@@ -104,7 +108,8 @@ impl ControllerParams {
     /// larger least ground reaction
     /// ([`PHYSICAL_IMITATION_MIN_NORMAL_FORCE_SHARE`]); for the
     /// conventional baseline the short swing ramp
-    /// ([`PHYSICAL_CONVENTIONAL_SWING_RAMP`]).
+    /// ([`PHYSICAL_CONVENTIONAL_SWING_RAMP`]) and no lift-off wait
+    /// ([`PHYSICAL_CONVENTIONAL_LIFT_OFF_WAIT`]).
     pub fn on_physical_robot(&mut self) {
         let t = &mut self.tracker;
         match self.mode {
@@ -120,6 +125,7 @@ impl ControllerParams {
                 t.stabilizer = crate::control::PHYSICAL_CONVENTIONAL_STABILIZER;
                 t.com_advance = 0.0;
                 t.planned_swing_ramp = PHYSICAL_CONVENTIONAL_SWING_RAMP;
+                t.lift_off_wait = PHYSICAL_CONVENTIONAL_LIFT_OFF_WAIT;
             }
         }
     }
@@ -212,6 +218,26 @@ pub const CONVENTIONAL_SWING_RAMP: f64 = 0.3;
 /// outside the support polygon: ramp 0.1 and the 4 cm offset 30, ramp 0.3
 /// and 4 cm 244, ramp 0.3 alone 91, ramp 0.1 without the offset 20).
 pub const PHYSICAL_CONVENTIONAL_SWING_RAMP: f64 = crate::control::PLANNED_SWING_RAMP;
+
+/// How far inside the new support sole the conventional controller's
+/// measured ZMP must be before the foot the pattern lifts leaves the
+/// ground (m; [`TrackerParams::lift_off_margin`], the imitation's is 0).
+/// On the C3D walk the person's gait events leave one step without double
+/// support (2.771 s on the recording's clock): the pattern lifts the
+/// foot that carries the robot. Lifting it at once put the kinematic
+/// plant's ZMP 8 cm outside the new sole for 30 ms (99.69 % of the steady
+/// ticks balanced); waiting for the ZMP to reach the sole, 4-8 mm inside
+/// on 3 ticks (99.95 %); 1 cm inside, 100 %.
+pub const CONVENTIONAL_LIFT_OFF_MARGIN: f64 = 0.01;
+
+/// The conventional controller's [`TrackerParams::lift_off_wait`] on a
+/// physical robot (s): it lifts its feet when the pattern does. On MuJoCo
+/// its servos carry the weight over later than the kinematic plant, the
+/// foot waited at nearly every step and its swing, shortened to the
+/// phase's rest, landed harder (the seven walks' steady ticks with the
+/// sensor ZMP outside: 510 waiting for the ZMP to reach the sole, 79 with
+/// the swing kept on the phase's clock, 31 without the wait).
+pub const PHYSICAL_CONVENTIONAL_LIFT_OFF_WAIT: f64 = 0.0;
 
 /// The walk-in of the controller's pattern (s; see
 /// [`PatternParams::walk_in`]). Started from the middle of a walk (a
@@ -463,6 +489,7 @@ impl Controller {
                 double_support_release: 0.0,
                 release_zmp_margin: 0.0,
                 lift_off_wait: 0.0,
+                lift_off_margin: 0.0,
                 touchdown_from_encoders: false,
                 contact_over_tick: false,
                 knee_lead_in: 0.0,

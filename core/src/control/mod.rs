@@ -136,6 +136,16 @@ pub struct FootState {
     pub hold: [f64; 4],
     /// Heading at lift-off (for the yaw blend of the swing).
     pub liftoff_yaw: f64,
+    /// Time into the single support (s) at which the conventional
+    /// controller's foot lifted: 0, or later when it waited for the weight
+    /// to leave it ([`TrackerParams::lift_off_wait`]). Its yaw blend and
+    /// planned path run from here to the phase's end, so that they start
+    /// from rest where the foot lifts (its QP, all equalities without
+    /// acceleration bounds, would follow their jump). The imitation's
+    /// stay on the phase's clock: its acceleration bounds take up the
+    /// jump, and run from the lift-off instead its turns' ZMP went up to
+    /// 0.9 m outside on the kinematic plant (the yaw then turns faster).
+    pub lifted_at: f64,
     /// Landing trajectories in the target footprint's axes (x, y, z).
     pub landing: [MonotoneCubic; 3],
     /// Time since the landing phase began (s).
@@ -224,11 +234,15 @@ pub struct TrackerParams {
     pub release_zmp_margin: f64,
     /// How long a foot the pattern lifts may stay on the ground into the
     /// single support while the measured ZMP has not reached the new
-    /// support sole (s, default 0.05; imitation only, 0: never). A
+    /// support sole ([`TrackerParams::lift_off_margin`] inside it; s,
+    /// default 0.05; 0: never; the conventional controller's on a
+    /// physical robot: 0,
+    /// [`crate::control::controller::PHYSICAL_CONVENTIONAL_LIFT_OFF_WAIT`]). A
     /// position-controlled robot transfers its weight later than its
     /// pattern: lifting a foot that still carries the robot tips it over
     /// the other (on MuJoCo, dataset-2 walk 2 fell so at 8.6 s). The
-    /// swing then starts late and the landing keeps its time. Chosen on
+    /// swing then starts late and the landing keeps its time. The
+    /// imitation's wait was chosen on
     /// MuJoCo over 98 walks (the 14 with `K_c` scaled by 0.99 to 1.01):
     /// without the wait 91 stood, with 0.04 or 0.05 s 96. Waiting for the
     /// ZMP 1 cm inside the sole instead (the release's margin), 0.035 s
@@ -236,6 +250,12 @@ pub struct TrackerParams {
     /// then lifted every step just before the ZMP arrived (95.5 % of the
     /// ticks balanced, 99.2 % without the wait, 99.8 % now).
     pub lift_off_wait: f64,
+    /// How far inside the new support sole (m) the measured ZMP must be
+    /// for a foot the pattern lifts to stop waiting
+    /// ([`TrackerParams::lift_off_wait`]; default 0, the conventional
+    /// controller's
+    /// [`crate::control::controller::CONVENTIONAL_LIFT_OFF_MARGIN`]).
+    pub lift_off_margin: f64,
     /// Whether a foot that touches down is held where the encoders say it
     /// is, relative to the support foot (default true), rather than where
     /// the reference state put it. A position-controlled leg lags its
@@ -479,6 +499,7 @@ impl TrackerParams {
             double_support_release: 0.1,
             release_zmp_margin: 0.01,
             lift_off_wait: 0.05,
+            lift_off_margin: 0.0,
             touchdown_from_encoders: true,
             contact_over_tick: true,
             knee_lead_in: 0.4,
@@ -769,6 +790,7 @@ impl Tracker {
             ("com_advance", params.com_advance),
             ("com_yield", params.com_yield),
             ("lift_off_wait", params.lift_off_wait),
+            ("lift_off_margin", params.lift_off_margin),
             ("planned_swing_height", params.planned_swing_height),
         ])
         .map_err(bad)?;
@@ -784,6 +806,7 @@ impl Tracker {
             activation: Activation::constant(1.0),
             hold: [0.0; 4],
             liftoff_yaw: 0.0,
+            lifted_at: 0.0,
             landing: [MonotoneCubic::new(0.0, 0.0, 0.0, 1.0); 3],
             landing_elapsed: 0.0,
             contact_start: [0.0; 3],
@@ -1014,11 +1037,10 @@ impl Tracker {
             let released = trailing && self.feet[i].released;
             // a foot lifted by the pattern waits while the weight is not
             // yet on the other (see `lift_off_wait`)
-            let waits = self.mode == Mode::Imitation
-                && self.feet[i].phase == FootPhase::Contact
+            let waits = self.feet[i].phase == FootPhase::Contact
                 && frame.support == Support::Single(side.other())
                 && frame.phase_elapsed < self.params.lift_off_wait
-                && self.zmp_on(side.other(), 0.0) == Some(false);
+                && self.zmp_on(side.other(), self.params.lift_off_margin) == Some(false);
             let contact = (frame.support.in_contact(side) && !released) || waits;
             let half = (frame.phase_duration / 2.0).max(dt);
             let switch = self.params.switch_duration.min(half / 2.0);
@@ -1051,6 +1073,13 @@ impl Tracker {
                     }
                     FootPhase::Swing => {
                         foot.liftoff_yaw = yaw_now;
+                        foot.lifted_at = if self.mode == Mode::Conventional
+                            && frame.support == Support::Single(side.other())
+                        {
+                            frame.phase_elapsed
+                        } else {
+                            0.0
+                        };
                         // lift from where the sole stands (tens of µm
                         // above the pattern's ground in the reference
                         // state), not from the ground below it
@@ -1094,13 +1123,14 @@ impl Tracker {
                 }
                 FootPhase::Swing | FootPhase::Landing => {
                     let hold = [foot.hold[0], foot.hold[1], foot.hold[2]];
-                    // yaw: cosine blend from lift-off to the target over the single support
-                    let sphase =
-                        (frame.phase_elapsed / frame.phase_duration.max(dt)).clamp(0.0, 1.0);
+                    // yaw: cosine blend from lift-off to the target over
+                    // the (rest of the) single support
+                    let span = (frame.phase_duration - foot.lifted_at).max(dt);
+                    let sphase = ((frame.phase_elapsed - foot.lifted_at) / span).clamp(0.0, 1.0);
                     let (b, db) = cosine_blend(sphase);
                     let dyaw = wrap(fp.yaw - foot.liftoff_yaw);
                     t.yaw = foot.liftoff_yaw + b * dyaw;
-                    t.yaw_rate = db * dyaw / frame.phase_duration.max(dt);
+                    t.yaw_rate = db * dyaw / span;
                     t.task_yaw = fp.yaw;
                     if foot.phase == FootPhase::Swing && human_swing {
                         // the x/z equality switches off from the hold
@@ -1124,8 +1154,7 @@ impl Tracker {
                         // its footprint (the landing phase re-plans the
                         // rest); the conventional controller's equality
                         // throughout, the imitation's cost
-                        let duration = frame.phase_duration.max(dt);
-                        let sphase = frame.phase_elapsed / duration;
+                        let duration = span;
                         let (b, db) = ramped_blend(sphase, self.params.planned_swing_ramp);
                         for (k, (&from, &to)) in hold.iter().zip(&fp.position).enumerate() {
                             t.position[k] = from + b * (to - from);
