@@ -68,7 +68,7 @@ const DOCUMENTED: [&str; 9] = [
     "tick_us_max",
 ];
 
-const EXTRA: [&str; 26] = [
+const EXTRA: [&str; 28] = [
     "knee_std",
     "knee_mu_right",
     "knee_mu_left",
@@ -92,6 +92,8 @@ const EXTRA: [&str; 26] = [
     "zmp_back_m",
     "planned_swing_ramp",
     "zmp_change_weight",
+    "min_normal_force_share",
+    "com_z_velocity_weight",
     "ticks",
     "walking_ticks",
     "input",

@@ -323,6 +323,51 @@ fn saturated_knee_tracking_is_smooth() {
 }
 
 #[test]
+fn the_vertical_com_damping_slows_the_com_not_where_it_goes() {
+    // QpParams::w_com_z_velocity: standing with bent knees and asked to
+    // stretch them by 0.2 rad at once, the robot rises; damped, it rises
+    // more slowly (measured: at most 0.246 m/s free, 0.207 damped with
+    // 3 000), to the same height (the damping pulls toward no height)
+    const STRETCH: f64 = 0.2;
+    let rise = |w: f64| {
+        let mut p = TrackerParams::new(0.98);
+        p.qp.w_com_z_velocity = w;
+        // the knee reference taken over at once
+        p.knee_lead_in = 1e-3;
+        let mut t = tracker_with(Mode::Imitation, p);
+        let mut f = standing_frame(&t);
+        for (k, leg) in f.knee.iter_mut().zip(&ROBOT.legs) {
+            *k = [t.q()[leg.knee] - STRETCH, 0.0];
+        }
+        let (mut z, mut fastest) = (None::<f64>, 0.0f64);
+        for _ in 0..3000 {
+            let m = Measurement {
+                q: *t.q(),
+                zmp: ZmpSource::None,
+            };
+            let (_, r) = t.step(&f, &m).expect("tick");
+            assert!(!r.fallback);
+            if let Some(z0) = z {
+                fastest = fastest.max((r.com[2] - z0).abs() / 0.001);
+            }
+            z = Some(r.com[2]);
+        }
+        (z.unwrap(), fastest)
+    };
+    let (z_free, v_free) = rise(0.0);
+    let (z_damped, v_damped) = rise(3000.0);
+    println!(
+        "COM up to {z_free:.4} m at up to {v_free:.3} m/s free, {z_damped:.4} m at {v_damped:.3} m/s damped"
+    );
+    assert!(v_free > 0.05, "the knees stretch: {v_free} m/s");
+    assert!(v_damped < 0.9 * v_free, "{v_damped} vs {v_free} m/s");
+    assert!(
+        (z_free - z_damped).abs() < 0.001,
+        "{z_free} vs {z_damped} m"
+    );
+}
+
+#[test]
 fn a_command_changed_after_the_tracker_is_where_it_continues() {
     // The host's shaper may hold a joint back (acceleration limit); told
     // so, the tracker starts the next tick from what was commanded, and its
@@ -560,7 +605,8 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
     use walkmimic_core::control::controller::{
         CONVENTIONAL_LIFT_OFF_MARGIN, CONVENTIONAL_SWING_RAMP, CONVENTIONAL_ZMP_BACK,
         ControllerParams, IMITATION_ZMP_BACK, PHYSICAL_CONVENTIONAL_LIFT_OFF_WAIT,
-        PHYSICAL_CONVENTIONAL_SWING_RAMP, PHYSICAL_IMITATION_K_P, PHYSICAL_IMITATION_ZMP_FILTER,
+        PHYSICAL_CONVENTIONAL_SWING_RAMP, PHYSICAL_IMITATION_K_P,
+        PHYSICAL_IMITATION_W_COM_Z_VELOCITY, PHYSICAL_IMITATION_ZMP_FILTER,
     };
     use walkmimic_core::control::stabilizer::StabilizerParams;
     use walkmimic_core::control::{
@@ -638,6 +684,7 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
     // untouched; the conventional's swing ramp, its ZMP offset kept
     let mut p = ControllerParams::new(Mode::Imitation);
     let kinematic = p.tracker.balance;
+    assert_eq!(p.tracker.qp.w_com_z_velocity, 0.0, "as in [P]");
     assert_eq!(p.pattern.zmp.back, IMITATION_ZMP_BACK);
     p.tracker.balance.k_c *= 1.01;
     p.on_physical_robot();
@@ -651,6 +698,10 @@ fn the_com_advance_takes_the_pattern_com_ahead() {
         (kinematic.k_c * 1.01, kinematic.lean_time)
     );
     assert!(b.validate(p.com_height).is_ok());
+    assert_eq!(
+        p.tracker.qp.w_com_z_velocity,
+        PHYSICAL_IMITATION_W_COM_Z_VELOCITY
+    );
     let imitation_wait = (p.tracker.lift_off_wait, p.tracker.lift_off_margin);
     assert!(imitation_wait.0 > 0.0 && imitation_wait.1 == 0.0);
     let mut p = ControllerParams::new(Mode::Conventional);

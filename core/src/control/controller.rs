@@ -120,6 +120,7 @@ impl ControllerParams {
                 t.balance.zmp_filter = PHYSICAL_IMITATION_ZMP_FILTER;
                 t.qp.w_zmp_change = PHYSICAL_IMITATION_W_ZMP_CHANGE;
                 t.qp.min_normal_force_share = PHYSICAL_IMITATION_MIN_NORMAL_FORCE_SHARE;
+                t.qp.w_com_z_velocity = PHYSICAL_IMITATION_W_COM_Z_VELOCITY;
             }
             Mode::Conventional => {
                 t.stabilizer = crate::control::PHYSICAL_CONVENTIONAL_STABILIZER;
@@ -151,6 +152,24 @@ pub const PHYSICAL_IMITATION_W_ZMP_CHANGE: f64 = 0.0;
 /// plant 0.6 left 4 steady ticks with the ZMP under 1 cm inside (none at
 /// 0.2) and dataset-1's knee μ 1 % higher.
 pub const PHYSICAL_IMITATION_MIN_NORMAL_FORCE_SHARE: f64 = 0.6;
+
+/// The imitation's damping of the COM's vertical velocity on a physical
+/// robot ([`crate::control::imitation::QpParams::w_com_z_velocity`]; the
+/// kinematic plant's is 0, as in \[P\]). On the turns the stance knee, bent
+/// to 0.89 rad in the double support while the landing foot was still
+/// coming down, straightened at its velocity limit (3.07 rad/s) in the
+/// first 0.2 s of single support: the COM rose 6 cm, and braking it
+/// unloaded the sole to 44 % of the weight onto its heel. The damping
+/// lets the knee take its time where the COM would move fast. Measured on
+/// MuJoCo (the imitation's seven walks, steady ticks with the sensor ZMP
+/// outside the support polygon; in brackets the largest knee μ above the
+/// kinematic plant's): 0: 424 (12 %); 1 000: 373; 2 000: 310; 3 000: 194
+/// (22 %, dataset-2 walk 1); 5 000: 125 (30 %, beyond the 25 % asked);
+/// 10⁴: 116. The 14 walks of `mujoco_walk` (sensor / true centre of
+/// pressure outside): 428 / 250 without, 197 / 132 with 3 000, 129 / 74
+/// with 5 000. On the kinematic plant 3 000 raised knee μ 3-7 %
+/// (dataset-2 walk 2 to 0.225, over \[P\]'s 0.2154), so it stays off there.
+pub const PHYSICAL_IMITATION_W_COM_Z_VELOCITY: f64 = 3000.0;
 
 /// The imitation's ZMP error gain `K_p` on a physical robot (1/s; the
 /// kinematic plant's is [`BalanceGains::IMITATION`]'s 1.2). On MuJoCo the
@@ -450,6 +469,7 @@ impl Controller {
                     w_smooth: 0.0,
                     w_zmp_change: 0.0,
                     w_com_height: 0.0,
+                    w_com_z_velocity: 0.0,
                     regularisation: 0.0,
                     k_foot: 0.0,
                     k_body: 0.0,

@@ -192,6 +192,12 @@ pub struct QpParams {
     /// μ ≤ 0.2154 and a range under 2 cm do not hold together on TORO at
     /// its velocity limits.
     pub w_com_height: f64,
+    /// Weight of a damping of the COM's vertical velocity,
+    /// `w ‖J_com,z v‖²` (imitation only; default 0, off; on a physical
+    /// robot [`crate::control::controller::PHYSICAL_IMITATION_W_COM_Z_VELOCITY`]).
+    /// Unlike `w_com_height` it pulls toward no height: the stance knee
+    /// still sets where the COM goes, only not as fast.
+    pub w_com_z_velocity: f64,
     /// Regularisation `λ` of every velocity (default 1e-3).
     pub regularisation: f64,
     /// Position feedback gain of the foot tasks (1/s, default 20).
@@ -311,6 +317,7 @@ impl Default for QpParams {
             w_smooth: 100.0,
             w_zmp_change: 1e4,
             w_com_height: 0.0,
+            w_com_z_velocity: 0.0,
             regularisation: 1e-3,
             k_foot: 20.0,
             k_body: 20.0,
@@ -409,6 +416,7 @@ impl QpParams {
             ("w_smooth", self.w_smooth),
             ("w_zmp_change", self.w_zmp_change),
             ("w_com_height", self.w_com_height),
+            ("w_com_z_velocity", self.w_com_z_velocity),
         ])
         .map_err(not_positive)?;
         if let Some(a) = self.acceleration_max {
@@ -986,6 +994,10 @@ pub fn assemble(
                 let jz = data.j_com.fixed_rows::<1>(2).into_owned();
                 let target = params.k_com_z * (reference.com_height - data.com.z);
                 add_cost_rows(p, params.w_com_height, &jz, &[target]);
+            }
+            if params.w_com_z_velocity > 0.0 {
+                let jz = data.j_com.fixed_rows::<1>(2).into_owned();
+                add_cost_rows(p, params.w_com_z_velocity, &jz, &[0.0]);
             }
             // COM height acceleration (eq. 13).
             let c_z = (data.com.z - reference.ground).max(0.1);

@@ -210,6 +210,11 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
         Mode::Imitation => num(tracker.qp.min_normal_force_share),
         Mode::Conventional => Value::Null,
     };
+    // the vertical COM damping: an imitation cost
+    v["com_z_velocity_weight"] = match r.params.mode {
+        Mode::Imitation => num(tracker.qp.w_com_z_velocity),
+        Mode::Conventional => Value::Null,
+    };
     v
 }
 
