@@ -178,7 +178,7 @@ fn table_one_knee_error_on_the_builtin_walk() {
 }
 
 #[test]
-#[ignore = "not met yet: imitation knee mu dataset-1 0.245, C3D 0.260 rad (paper 0.2154; dataset-2 walks 1 and 2 hold at 0.206 and 0.212); 0.241 / 0.196 / 0.205 / 0.193 of the conventional controller's on dataset-1, dataset-2 walks 1 and 2, C3D (at most 0.2 asked). The robot stands through its walk-in (0.9 / 1.1 s) while the recorded person is already mid-stride, at a knee error of 0.43 / 0.44 rad: from the robot's first lift-off on (knee_mu_after_walk_in) dataset-1 is at 0.213 (0.21 of the conventional's), C3D at 0.208 (0.15), dataset-2 walks 1 and 2 at 0.207 (0.21) and 0.195 (0.19)"]
+#[ignore = "not met yet: imitation knee mu dataset-1 0.245, C3D 0.259 rad (paper 0.2154; dataset-2 walks 1 and 2 hold at 0.205 and 0.212); 0.241 / 0.195 / 0.205 / 0.192 of the conventional controller's on dataset-1, dataset-2 walks 1 and 2, C3D (at most 0.2 asked). The robot stands through its walk-in (0.9 / 1.1 s) while the recorded person is already mid-stride, at a knee error of 0.43 / 0.44 rad: from the robot's first lift-off on (knee_mu_after_walk_in) dataset-1 is at 0.213 (0.21 of the conventional's), C3D at 0.207 (0.15), dataset-2 walks 1 and 2 at 0.206 (0.21) and 0.195 (0.19)"]
 fn table_one_knee_error_on_the_straight_recordings() {
     // [P] Table I on the recorded straight walks, TORO's URDF velocity
     // limits (the paper's simulation released them; the robot steps at most
@@ -416,7 +416,7 @@ fn table_one_body_orientation_on_every_walk() {
     // (QpParams::body_tilt_max) and yaw (body_yaw_max) are each bounded at
     // 1.5 deg; the error is their combined rotation. Measured: 1.44
     // (built-in), 1.34 (dataset-1), 1.49 and 1.44 (dataset-2 walks 1 and
-    // 2), 1.61 and 1.49 (the turns), 1.38 deg (C3D); without the yaw
+    // 2), 1.61 and 1.52 (the turns), 1.37 deg (C3D); without the yaw
     // bound 4-14 deg.
     for (name, rec) in every_walk() {
         let r = sim(&rec, SimOptions::new(Mode::Imitation));

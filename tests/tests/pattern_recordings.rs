@@ -1161,3 +1161,60 @@ fn with_the_velocity_limits_released_the_steps_are_held_to_the_robots_length() {
     // the length, not the speed, held the dataset walks' long steps
     assert!(held > 10, "{held} steps held to the length");
 }
+
+#[test]
+fn a_double_support_shorter_than_the_robots_least_begins_earlier() {
+    // PatternParams::min_double_support: the C3D walk's gait events leave
+    // double supports of 0-85 ms (one at 0 on the recording's clock
+    // 2.771 s). With 30 ms each walking double support lasts at least
+    // that, begun by ending the single support before it early, by at most
+    // a tenth; the longer ones, the strikes' feet and their order stay.
+    let rec = load(C3D);
+    let d = 0.03;
+    let person = run_default(&rec);
+    let robot = run(
+        &rec,
+        &PatternParams {
+            min_double_support: d,
+            ..PatternParams::DEFAULT
+        },
+    )
+    .expect("pattern runs");
+    assert_eq!(person.phases.len(), robot.phases.len());
+    let mut lengthened = 0;
+    for (i, (p, r)) in person.phases.iter().zip(&robot.phases).enumerate() {
+        assert_eq!((p.state, p.strike), (r.state, r.strike), "phase {i}");
+        if !p.state.is_double() {
+            // a foot-off stays where the person's was
+            assert_eq!(r.t_start, p.t_start, "phase {i}");
+        }
+        // the phase's end is the next one's start
+        let Some((pn, rn)) = person.phases.get(i + 1).zip(robot.phases.get(i + 1)) else {
+            continue;
+        };
+        let walking_ds = p.state.is_double() && !p.initial && !p.standing;
+        if !walking_ds {
+            continue;
+        }
+        let (was, now) = (pn.t_start - p.t_start, rn.t_start - r.t_start);
+        let before = person.phases[i - 1].t_start;
+        println!(
+            "double support at {:.3} s: {:.0} -> {:.0} ms",
+            p.t_start,
+            was * 1e3,
+            now * 1e3
+        );
+        if was >= d {
+            assert_eq!(r.t_start, p.t_start, "phase {i}");
+        } else {
+            lengthened += 1;
+            let shortest = 0.9 * (p.t_start - before);
+            assert!(
+                now >= d - 1e-9 || (r.t_start - before - shortest).abs() < 1e-9,
+                "phase {i}: {now} s"
+            );
+            assert!(r.t_start < p.t_start && r.t_start - before >= shortest - 1e-9);
+        }
+    }
+    assert!(lengthened >= 2, "{lengthened} double supports lengthened");
+}

@@ -76,6 +76,7 @@ impl ControllerParams {
                     ..ZmpParams::DEFAULT
                 },
                 walk_in: ROBOT_WALK_IN,
+                min_double_support: ROBOT_MIN_DOUBLE_SUPPORT,
                 foot_yaw: FootYaw::Turning,
                 abduction: Abduction::LegLine,
                 lateral_from_stride: true,
@@ -257,6 +258,23 @@ pub const CONVENTIONAL_LIFT_OFF_MARGIN: f64 = 0.01;
 /// sensor ZMP outside: 510 waiting for the ZMP to reach the sole, 79 with
 /// the swing kept on the phase's clock, 31 without the wait).
 pub const PHYSICAL_CONVENTIONAL_LIFT_OFF_WAIT: f64 = 0.0;
+
+/// The shortest double support of the controller's pattern (s; see
+/// [`PatternParams::min_double_support`]). The C3D walk's gait events
+/// leave double supports of 0 to 85 ms (0 at 2.771 s on its clock, 13 and
+/// 24 ms at two more): where there is none, a position-controlled robot
+/// lands one foot as it lifts the other. On MuJoCo that landing hit at
+/// 2.6 times the weight, bounced, and the sole then stood on its inner
+/// edge; with 30 ms the C3D walk's steady ticks with the sensor ZMP
+/// outside went from 57 to 12. Measured (the imitation's seven MuJoCo
+/// walks, steady ticks with the sensor ZMP outside; the kinematic plant's
+/// steady ticks with the ZMP under 1 cm inside, none without): 0: 194;
+/// 0.03: 154, none; 0.04: 139, 2; 0.05: 103, 5 (one 3.2 cm outside, a
+/// swing shortened into its landing); 0.08 and 0.1 (with the single
+/// support allowed to end up to halfway early): 21 and 49, up to 45 m
+/// outside. `mujoco_walk`'s 14 walks (sensor / true centre of
+/// pressure outside): 232 / 149 → 191 / 106.
+pub const ROBOT_MIN_DOUBLE_SUPPORT: f64 = 0.03;
 
 /// The walk-in of the controller's pattern (s; see
 /// [`PatternParams::walk_in`]). Started from the middle of a walk (a

@@ -167,6 +167,14 @@ pub struct PatternParams {
     /// 0.2 / 0.3 / 0.4 / 0.5 s gave 404 / 444 / 369 / 371 ticks with the
     /// ZMP under 1 cm inside over the six recordings (imitation).
     pub closing_landing: f64,
+    /// The shortest double support of a walk (s, default 0: the person's;
+    /// the controller sets [`crate::control::controller::ROBOT_MIN_DOUBLE_SUPPORT`]).
+    /// A double support the person kept shorter begins earlier: the
+    /// single support before it ends this long before the next foot-off,
+    /// shortened by at most a tenth (the strike's footprint stays the
+    /// person's). Its start is moved while the preview still looks ahead
+    /// of it; a change that comes too late for that leaves it as it is.
+    pub min_double_support: f64,
 }
 
 /// Which human hip abduction the robot's hip roll (and so the marionette's
@@ -254,6 +262,7 @@ impl PatternParams {
         lateral_from_stride: false,
         closing_swing: 0.4,
         closing_landing: 0.4,
+        min_double_support: 0.0,
     };
 }
 
@@ -650,6 +659,7 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
             ("closing_swing", params.closing_swing),
             ("closing_landing", params.closing_landing),
             ("stance_width", params.stance_width),
+            ("min_double_support", params.min_double_support),
         ])
         .map_err(|(name, value)| PatternError::BadParameter { name, value })?;
         params
@@ -1050,6 +1060,9 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
     }
 
     fn apply_change(&mut self, c: &StanceChange) -> Result<(), PatternError> {
+        if !c.initial && c.state.swing().is_some() {
+            self.lengthen_double_support(c.time);
+        }
         let h = &self.history;
         let last = self.phases.last().copied();
         let mut feet = last.map_or([None; 2], |p| p.feet);
@@ -1226,6 +1239,32 @@ impl<const NQ: usize, const NV: usize> Pattern<NQ, NV> {
         };
         self.recompute_from = Some(self.recompute_from.map_or(from, |r| r.min(from)));
         Ok(())
+    }
+
+    /// Moves the start of the double support that ends at `foot_off` (the
+    /// last phase) earlier, to at least `min_double_support` before it
+    /// (see [`PatternParams::min_double_support`]).
+    fn lengthen_double_support(&mut self, foot_off: f64) {
+        let d = self.params.min_double_support;
+        let n = self.phases.len();
+        if d <= 0.0 || n < 2 {
+            return;
+        }
+        let Some(before) = self.phases.get(n - 2).map(|p| p.t_start) else {
+            return;
+        };
+        let output = self.delayed_time.unwrap_or(f64::NEG_INFINITY);
+        let Some(ds) = self.phases.get_mut(n - 1) else {
+            return;
+        };
+        if !ds.state.is_double() || ds.initial || ds.standing {
+            return;
+        }
+        let start = (foot_off - d).max(before + 0.9 * (ds.t_start - before));
+        if start < ds.t_start && start > output {
+            ds.t_start = start;
+            self.recompute_from = Some(self.recompute_from.map_or(start, |r| r.min(start)));
+        }
     }
 
     fn recompute(&mut self) {
