@@ -3,7 +3,8 @@
 use walkmimic_core::control::imitation::Mode;
 use walkmimic_core::control::pose::standing_pose;
 use walkmimic_core::control::{
-    FootPhase, Footprint, Measurement, PatternFrame, Support, Tracker, TrackerParams, ZmpSource,
+    FootPhase, Footprint, Measurement, PatternFrame, Support, TickReport, Tracker, TrackerParams,
+    ZmpSource,
 };
 use walkmimic_core::model::Side;
 use walkmimic_core::robot::{MODEL, NQ, ROBOT};
@@ -279,6 +280,18 @@ fn one_step_lands_on_the_footprint() {
 
 /// A knee reference far from the current knee (the tracking saturates at
 /// the velocity limit) must not make the commands chatter.
+/// One tick without a measured ZMP (the reference stands in), which must
+/// not fall back.
+fn unmeasured_step(t: &mut Tracker, f: &PatternFrame) -> ([f64; NQ], TickReport) {
+    let m = Measurement {
+        q: *t.q(),
+        zmp: ZmpSource::None,
+    };
+    let (q, r) = t.step(f, &m).expect("tick");
+    assert!(!r.fallback, "{:?}", r.status);
+    (q, r)
+}
+
 #[test]
 fn saturated_knee_tracking_is_smooth() {
     let mut t = tracker(Mode::Imitation, 0.98);
@@ -288,12 +301,7 @@ fn saturated_knee_tracking_is_smooth() {
     let mut prev_v: Option<[f64; NQ]> = None;
     let mut worst: f64 = 0.0;
     for k in 0..600 {
-        let m = Measurement {
-            q: *t.q(),
-            zmp: ZmpSource::None,
-        };
-        let (q, r) = t.step(&f, &m).expect("tick");
-        assert!(!r.fallback);
+        let (q, _) = unmeasured_step(&mut t, &f);
         if let Some(p) = prev {
             let v: Vec<f64> = q
                 .iter()
@@ -341,12 +349,7 @@ fn the_vertical_com_damping_slows_the_com_not_where_it_goes() {
         }
         let (mut z, mut fastest) = (None::<f64>, 0.0f64);
         for _ in 0..3000 {
-            let m = Measurement {
-                q: *t.q(),
-                zmp: ZmpSource::None,
-            };
-            let (_, r) = t.step(&f, &m).expect("tick");
-            assert!(!r.fallback);
+            let (_, r) = unmeasured_step(&mut t, &f);
             if let Some(z0) = z {
                 fastest = fastest.max((r.com[2] - z0).abs() / 0.001);
             }
@@ -412,24 +415,19 @@ fn a_planned_swing_ramp_outside_its_range_is_refused_by_name() {
             other => panic!("ramp {ramp}: {:?}", other.err()),
         }
     }
-    let mut p = TrackerParams::new(com_height);
-    p.planned_swing_height = -0.01;
-    assert!(matches!(
-        Tracker::new(Mode::Conventional, p, base, q),
-        Err(ControlError::Parameter {
-            name: "planned_swing_height",
-            ..
-        })
-    ));
-    let mut p = TrackerParams::new(com_height);
-    p.lift_off_margin = -0.01;
-    assert!(matches!(
-        Tracker::new(Mode::Conventional, p, base, q),
-        Err(ControlError::Parameter {
-            name: "lift_off_margin",
-            ..
-        })
-    ));
+    type Set = fn(&mut TrackerParams);
+    let negative: [(&str, Set); 2] = [
+        ("planned_swing_height", |p| p.planned_swing_height = -0.01),
+        ("lift_off_margin", |p| p.lift_off_margin = -0.01),
+    ];
+    for (want, set) in negative {
+        let mut p = TrackerParams::new(com_height);
+        set(&mut p);
+        match Tracker::new(Mode::Conventional, p, base, q) {
+            Err(ControlError::Parameter { name, .. }) => assert_eq!(name, want),
+            other => panic!("{want} negative: {:?}", other.err()),
+        }
+    }
 }
 
 /// A foot the pattern lifts (`TrackerParams::lift_off_wait`): with the
