@@ -331,7 +331,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
     // rad in 0.46 s), the equalities are relaxed and the swinging leg's
     // momentum moves the ZMP 5 cm off the pattern's; the foot lands late
     // and the plant's ZMP jumps while it hovers under 1 mm above the
-    // ground. Turn right (98.6 %): the same 4 cm, within the sole (5 mm
+    // ground. Turn right (98.7 %): the same 4 cm, within the sole (5 mm
     // inside at worst).
     for (name, rec) in every_walk() {
         let r = sim(&rec, SimOptions::new(Mode::Conventional));
@@ -350,7 +350,7 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
 }
 
 #[test]
-#[ignore = "not met yet by the conventional baseline on the turns (share of steady ticks with the ZMP 1 cm inside): 97.1 % (turn left, 2.4 m outside at worst), 98.6 % (turn right, 5 mm inside at worst); it holds on the straight walks (the_conventional_baseline_keeps_its_balance_on_the_straight_walks), the imitation on every walk (the_imitation_never_leaves_balance)"]
+#[ignore = "not met yet by the conventional baseline on the turns (share of steady ticks with the ZMP 1 cm inside): 97.1 % (turn left, 2.4 m outside at worst), 98.7 % (turn right, 5 mm inside at worst); it holds on the straight walks (the_conventional_baseline_keeps_its_balance_on_the_straight_walks), the imitation on every walk (the_imitation_never_leaves_balance)"]
 fn the_conventional_baseline_never_leaves_balance() {
     // [P] V-A's baseline has all its tasks as equalities and no ZMP rows:
     // nothing in its QP keeps the multibody ZMP off the edges
@@ -369,7 +369,7 @@ fn the_conventional_baseline_never_leaves_balance() {
 fn the_conventional_baseline_keeps_its_balance_on_the_straight_walks() {
     // [P] V-A compares on a straight walk. Measured: every steady tick of
     // the built-in walk, dataset-1, dataset-2 walks 1 and 2 and C3D has the
-    // ZMP at least 1 cm inside (worst 3.0 / 2.6 / 1.4 / 1.8 / 1.5 cm).
+    // ZMP at least 1 cm inside (worst 3.0 / 2.5 / 1.4 / 1.8 / 2.4 cm).
     for (name, rec) in every_walk()
         .into_iter()
         .filter(|(name, _)| !name.contains("turn"))
@@ -401,7 +401,7 @@ fn the_conventional_landing_starts_at_the_swinging_feet_velocity() {
     // outside. Largest tick-to-tick change of a commanded joint velocity
     // then: 0.495 (built-in), 0.114 (dataset-1), 0.355 and 0.110
     // (dataset-2 walks 1 and 2), 0.451 (turn left), 0.275 (turn right),
-    // 0.102 rad/s (C3D); now at most 0.158 (built-in).
+    // 0.102 rad/s (C3D); now at most 0.159 (built-in).
     for (name, rec) in every_walk() {
         let r = sim(&rec, SimOptions::new(Mode::Conventional));
         let jump = r.metrics.joint_velocity_jump_max;
