@@ -326,13 +326,14 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
     // built-in walk and dataset-2 walk 1 are at 100 %, and since the
     // lifted foot waits for the ZMP 1 cm inside the new sole
     // (CONVENTIONAL_LIFT_OFF_MARGIN) C3D too: one of its steps has no
-    // double support. Turn left (97.1 %): late in single support the swing
+    // double support. Turn left (97.4 %): late in single support the swing
     // hip's yaw is at its velocity limit (the person turns the foot 1.16
     // rad in 0.46 s), the equalities are relaxed and the swinging leg's
-    // momentum moves the ZMP 5 cm off the pattern's; the foot lands late
-    // and the plant's ZMP jumps while it hovers under 1 mm above the
-    // ground. Turn right (98.7 %): the same 4 cm, within the sole (5 mm
-    // inside at worst).
+    // momentum moves the ZMP 5 cm off the pattern's, up to 8.6 mm outside
+    // the sole (2.4 m before its landing height was kept,
+    // LANDING_HEIGHT_RELAXATION: the foot landed late, and the plant's
+    // ZMP jumped where the support passed to it). Turn right (98.7 %): the
+    // same 4 cm, within the sole (5 mm inside at worst).
     for (name, rec) in every_walk() {
         let r = sim(&rec, SimOptions::new(Mode::Conventional));
         let share = balanced_share(&r);
@@ -345,12 +346,18 @@ fn conventional_balance_holds_on_most_ticks_of_every_walk() {
             "{name}: {:.1} % balanced (conventional)",
             100.0 * share
         );
+        let worst = r.metrics.zmp_margin_min_steady;
+        assert!(
+            worst > -0.02,
+            "{name}: ZMP {:.3} m outside (conventional)",
+            -worst
+        );
         assert_ends_standing(&format!("{name} (conventional)"), &r);
     }
 }
 
 #[test]
-#[ignore = "not met yet by the conventional baseline on the turns (share of steady ticks with the ZMP 1 cm inside): 97.1 % (turn left, 2.4 m outside at worst), 98.7 % (turn right, 5 mm inside at worst); it holds on the straight walks (the_conventional_baseline_keeps_its_balance_on_the_straight_walks), the imitation on every walk (the_imitation_never_leaves_balance)"]
+#[ignore = "not met yet by the conventional baseline on the turns (share of steady ticks with the ZMP 1 cm inside): 97.4 % (turn left, 8.6 mm outside at worst), 98.7 % (turn right, 5 mm inside at worst); it holds on the straight walks (the_conventional_baseline_keeps_its_balance_on_the_straight_walks), the imitation on every walk (the_imitation_never_leaves_balance)"]
 fn the_conventional_baseline_never_leaves_balance() {
     // [P] V-A's baseline has all its tasks as equalities and no ZMP rows:
     // nothing in its QP keeps the multibody ZMP off the edges

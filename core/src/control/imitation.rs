@@ -820,6 +820,10 @@ pub enum Dynamic<'a> {
 /// The equality rows `start..end` of each foot (index [`Side::index`]).
 pub type FootEqualityRows = [(usize, usize); 2];
 
+/// Where a foot's z row is in its equality range when its x and z are
+/// equalities ([`assemble`] pushes y, the three angular rows, x, z).
+pub const FOOT_Z_ROW: usize = 5;
+
 /// Where [`assemble`] put the rows a fallback may give up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Assembled {

@@ -402,6 +402,20 @@ pub const TRACKER_MAX_ITER: u32 = 50;
 /// forward 1 270, 717 but the built-in walk's knee μ 49 % above.
 pub const PHYSICAL_COM_ADVANCE: f64 = 0.02;
 
+/// How many times heavier than the other relaxed rows a landing foot's
+/// height row weighs when the conventional controller gives up its swing
+/// foot (its equalities conflict with a joint limit). On the left turn the
+/// swing hip's yaw is at its velocity limit late in single support (the
+/// person turns that foot 1.16 rad in 0.46 s); relaxed alike, the foot's
+/// height lagged, it was still 0.6 mm up when the double support began,
+/// and the kinematic plant's ZMP jumped by up to 2.4 m when the support
+/// passed to it while it was still coming down. With 100 it lands on
+/// time: the walk's worst steady margin is −8.6 mm (97.37 % of the steady
+/// ticks 1 cm inside instead of 97.14 %; the straight walks stay at
+/// 100 %; 10⁴ the same; MuJoCo's seven conventional walks 30 ticks with
+/// the sensor ZMP outside instead of 31).
+pub const LANDING_HEIGHT_RELAXATION: f64 = 100.0;
+
 /// The default of [`TrackerParams::planned_swing_ramp`]: the planned
 /// swing speeds up over a tenth of the single support.
 pub const PLANNED_SWING_RAMP: f64 = 0.1;
@@ -1535,6 +1549,21 @@ impl Tracker {
                 // variables): give up the swing foot first, keeping the
                 // COM, the body and the feet in contact
                 let keep_balance = [keep[0], keep[1], foot_rows.balance];
+                // a landing foot still lands on time: its height row
+                // weighs LANDING_HEIGHT_RELAXATION times the others (a
+                // row scaled by √k stays the same equality, its cost
+                // k times heavier)
+                let scale = libm::sqrt(LANDING_HEIGHT_RELAXATION);
+                for f in Side::BOTH {
+                    let (s, e) = foot_rows.feet[f.index()];
+                    let r = s + imitation::FOOT_Z_ROW;
+                    if self.feet[f.index()].phase == FootPhase::Landing && r < e {
+                        for a in self.qp.a_eq[r].iter_mut() {
+                            *a *= scale;
+                        }
+                        self.qp.b_eq[r] *= scale;
+                    }
+                }
                 let s = relax_and_solve(
                     &mut self.ws_static,
                     &mut self.qp,
