@@ -271,8 +271,8 @@ pub const PHYSICAL_CONVENTIONAL_LIFT_OFF_WAIT: f64 = 0.0;
 /// steady ticks with the ZMP under 1 cm inside, none without): 0: 194;
 /// 0.03: 154, none; 0.04: 139, 2; 0.05: 103, 5 (one 3.2 cm outside, a
 /// swing shortened into its landing); 0.08 and 0.1 (with the single
-/// support allowed to end up to halfway early): 21 and 49, up to 45 m
-/// outside. `mujoco_walk`'s 14 walks (sensor / true centre of
+/// support allowed to end up to halfway early): 140, 21 and 146, 49, up
+/// to 45 m outside. `mujoco_walk`'s 14 walks (sensor / true centre of
 /// pressure outside): 232 / 149 → 191 / 106.
 pub const ROBOT_MIN_DOUBLE_SUPPORT: f64 = 0.03;
 
