@@ -135,36 +135,34 @@ fn main() {
     }
     s.push("pattern tick, same samples", pattern_ns);
 
-    // The tracker's kinematics at the commanded configurations.
+    // The tracker's kinematics at the commanded configurations: at the
+    // tick's start, and a tick ahead (contact_over_tick: FK and the
+    // contact soles' Jacobians).
     let mut data: Data<NQ, NV> = Data::new(&MODEL);
     let mut jac = nalgebra::SMatrix::<f64, 6, NV>::zeros();
-    let mut kin_ns = Vec::with_capacity(walking_q.len());
-    for q in &walking_q {
-        let q = nalgebra::SVector::<f64, NQ>::from_column_slice(q);
-        let t = Instant::now();
-        forward_kinematics(&MODEL, &mut data, &Pose::identity(), black_box(&q)).expect("fk");
-        centroidal_map(&MODEL, &mut data);
-        for leg in &ROBOT.legs {
-            frame_jacobian(&MODEL, &data, leg.sole_frame, &mut jac).expect("jacobian");
-            black_box(frame_placement(&MODEL, &data, leg.sole_frame).expect("placement"));
+    for (label, at_start) in [
+        ("kinematics: FK, A_G, 2 sole Jacobians", true),
+        ("kinematics a tick ahead: FK, 2 sole Jacobians", false),
+    ] {
+        let mut ns = Vec::with_capacity(walking_q.len());
+        for q in &walking_q {
+            let q = nalgebra::SVector::<f64, NQ>::from_column_slice(q);
+            let t = Instant::now();
+            forward_kinematics(&MODEL, &mut data, &Pose::identity(), black_box(&q)).expect("fk");
+            if at_start {
+                centroidal_map(&MODEL, &mut data);
+            }
+            for leg in &ROBOT.legs {
+                frame_jacobian(&MODEL, &data, leg.sole_frame, &mut jac).expect("jacobian");
+                if at_start {
+                    black_box(frame_placement(&MODEL, &data, leg.sole_frame).expect("placement"));
+                }
+            }
+            ns.push(t.elapsed().as_nanos() as f64);
+            black_box(&jac);
         }
-        kin_ns.push(t.elapsed().as_nanos() as f64);
-        black_box(&jac);
+        s.push(label, ns);
     }
-    s.push("kinematics: FK, A_G, 2 sole Jacobians", kin_ns);
-    // a tick ahead (contact_over_tick): FK and the contact soles' Jacobians
-    let mut ahead_ns = Vec::with_capacity(walking_q.len());
-    for q in &walking_q {
-        let q = nalgebra::SVector::<f64, NQ>::from_column_slice(q);
-        let t = Instant::now();
-        forward_kinematics(&MODEL, &mut data, &Pose::identity(), black_box(&q)).expect("fk");
-        for leg in &ROBOT.legs {
-            frame_jacobian(&MODEL, &data, leg.sole_frame, &mut jac).expect("jacobian");
-        }
-        ahead_ns.push(t.elapsed().as_nanos() as f64);
-        black_box(&jac);
-    }
-    s.push("kinematics a tick ahead: FK, 2 sole Jacobians", ahead_ns);
 
     let med = |n: &str| {
         s.rows()

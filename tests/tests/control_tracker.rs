@@ -278,8 +278,6 @@ fn one_step_lands_on_the_footprint() {
     }
 }
 
-/// A knee reference far from the current knee (the tracking saturates at
-/// the velocity limit) must not make the commands chatter.
 /// One tick without a measured ZMP (the reference stands in), which must
 /// not fall back.
 fn unmeasured_step(t: &mut Tracker, f: &PatternFrame) -> ([f64; NQ], TickReport) {
@@ -292,6 +290,8 @@ fn unmeasured_step(t: &mut Tracker, f: &PatternFrame) -> ([f64; NQ], TickReport)
     (q, r)
 }
 
+/// A knee reference far from the current knee (the tracking saturates at
+/// the velocity limit) must not make the commands chatter.
 #[test]
 fn saturated_knee_tracking_is_smooth() {
     let mut t = tracker(Mode::Imitation, 0.98);

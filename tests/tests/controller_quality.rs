@@ -201,6 +201,23 @@ fn table_one_knee_error_on_the_straight_recordings() {
     assert!(failures.is_empty(), "{}", failures.join("; "));
 }
 
+/// Asserts that every steady tick of `r` has the ZMP at least
+/// [`BALANCE_MARGIN`] inside the support polygon, and prints the margin.
+fn assert_balanced(name: &str, r: &SimResult) {
+    let m = &r.metrics;
+    println!(
+        "{name}: the ZMP at least {:.4} m inside on the steady ticks, {:.2} % balanced",
+        m.zmp_margin_min_steady,
+        100.0 * balanced_share(r)
+    );
+    assert!(
+        m.zmp_margin_min_steady >= BALANCE_MARGIN,
+        "{name}: ZMP {:.4} m from the support polygon edge, {:.2} % of the steady ticks balanced",
+        m.zmp_margin_min_steady,
+        100.0 * balanced_share(r)
+    );
+}
+
 fn balanced_share(r: &SimResult) -> f64 {
     r.metrics.zmp_balanced_fraction()
 }
@@ -291,18 +308,7 @@ fn the_imitation_never_leaves_balance() {
     // The run's tail includes the closing step and 1 s of standing after it.
     for (name, rec) in every_walk() {
         let r = sim(&rec, SimOptions::new(Mode::Imitation));
-        let m = &r.metrics;
-        println!(
-            "{name}: the ZMP at least {:.4} m inside on the steady ticks, {:.2} % balanced",
-            m.zmp_margin_min_steady,
-            100.0 * balanced_share(&r)
-        );
-        assert!(
-            m.zmp_margin_min_steady >= BALANCE_MARGIN,
-            "{name}: ZMP {:.4} m from the support polygon edge, {:.2} % of the steady ticks balanced",
-            m.zmp_margin_min_steady,
-            100.0 * balanced_share(&r)
-        );
+        assert_balanced(&name, &r);
         assert_ends_standing(&name, &r);
     }
 }
@@ -363,12 +369,7 @@ fn the_conventional_baseline_never_leaves_balance() {
     // nothing in its QP keeps the multibody ZMP off the edges
     for (name, rec) in &every_walk() {
         let r = sim(rec, SimOptions::new(Mode::Conventional));
-        assert!(
-            r.metrics.zmp_margin_min_steady >= BALANCE_MARGIN,
-            "{name} (conventional): ZMP {:.3} m from the support polygon edge, {:.1} % of the steady ticks balanced",
-            r.metrics.zmp_margin_min_steady,
-            100.0 * balanced_share(&r)
-        );
+        assert_balanced(&format!("{name} (conventional)"), &r);
     }
 }
 
@@ -382,17 +383,7 @@ fn the_conventional_baseline_keeps_its_balance_on_the_straight_walks() {
         .filter(|(name, _)| !name.contains("turn"))
     {
         let r = sim(&rec, SimOptions::new(Mode::Conventional));
-        let m = &r.metrics;
-        println!(
-            "{name}: steady ZMP margin at least {:.4} m (conventional)",
-            m.zmp_margin_min_steady
-        );
-        assert!(
-            m.zmp_margin_min_steady >= BALANCE_MARGIN,
-            "{name} (conventional): ZMP {:.4} m from the support polygon edge, {:.2} % of the steady ticks balanced",
-            m.zmp_margin_min_steady,
-            100.0 * balanced_share(&r)
-        );
+        assert_balanced(&format!("{name} (conventional)"), &r);
     }
 }
 

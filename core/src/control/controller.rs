@@ -63,9 +63,17 @@ impl ControllerParams {
             Mode::Conventional => (CONVENTIONAL_COM_HEIGHT, BalanceGains::CONVENTIONAL),
         };
         let tracker = TrackerParams::new(com_height);
-        let (zmp_back, swing_ramp) = match mode {
-            Mode::Imitation => (IMITATION_ZMP_BACK, tracker.planned_swing_ramp),
-            Mode::Conventional => (CONVENTIONAL_ZMP_BACK, CONVENTIONAL_SWING_RAMP),
+        let (zmp_back, swing_ramp, lift_off_margin) = match mode {
+            Mode::Imitation => (
+                IMITATION_ZMP_BACK,
+                tracker.planned_swing_ramp,
+                tracker.lift_off_margin,
+            ),
+            Mode::Conventional => (
+                CONVENTIONAL_ZMP_BACK,
+                CONVENTIONAL_SWING_RAMP,
+                CONVENTIONAL_LIFT_OFF_MARGIN,
+            ),
         };
         ControllerParams {
             mode,
@@ -87,10 +95,7 @@ impl ControllerParams {
             tracker: TrackerParams {
                 balance,
                 planned_swing_ramp: swing_ramp,
-                lift_off_margin: match mode {
-                    Mode::Imitation => tracker.lift_off_margin,
-                    Mode::Conventional => CONVENTIONAL_LIFT_OFF_MARGIN,
-                },
+                lift_off_margin,
                 ..tracker
             },
         }

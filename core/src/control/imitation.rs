@@ -820,9 +820,16 @@ pub enum Dynamic<'a> {
 /// The equality rows `start..end` of each foot (index [`Side::index`]).
 pub type FootEqualityRows = [(usize, usize); 2];
 
+/// The task rows (of a foot's 6-row Jacobian: x, y, z, angular x, y, z)
+/// that [`assemble`] always makes equalities, in the order it pushes them.
+const FOOT_ALWAYS_EQUAL: [usize; 4] = [1, 3, 4, 5];
+/// The task rows that follow them when the foot's x/z targets are
+/// equalities.
+const FOOT_XZ: [usize; 2] = [0, 2];
+
 /// Where a foot's z row is in its equality range when its x and z are
-/// equalities ([`assemble`] pushes y, the three angular rows, x, z).
-pub const FOOT_Z_ROW: usize = 5;
+/// equalities (after the four rows always equal, x, then z).
+pub const FOOT_Z_ROW: usize = FOOT_ALWAYS_EQUAL.len() + 1;
 
 /// Where [`assemble`] put the rows a fallback may give up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -994,14 +1001,15 @@ pub fn assemble(
                 let target = qdk + params.k_knee * (qk - rows.q[k]);
                 add_cost_rows(p, params.w_knee, &s, &[target]);
             }
-            if params.w_com_height > 0.0 {
+            if params.w_com_height > 0.0 || params.w_com_z_velocity > 0.0 {
                 let jz = data.j_com.fixed_rows::<1>(2).into_owned();
-                let target = params.k_com_z * (reference.com_height - data.com.z);
-                add_cost_rows(p, params.w_com_height, &jz, &[target]);
-            }
-            if params.w_com_z_velocity > 0.0 {
-                let jz = data.j_com.fixed_rows::<1>(2).into_owned();
-                add_cost_rows(p, params.w_com_z_velocity, &jz, &[0.0]);
+                if params.w_com_height > 0.0 {
+                    let target = params.k_com_z * (reference.com_height - data.com.z);
+                    add_cost_rows(p, params.w_com_height, &jz, &[target]);
+                }
+                if params.w_com_z_velocity > 0.0 {
+                    add_cost_rows(p, params.w_com_z_velocity, &jz, &[0.0]);
+                }
             }
             // COM height acceleration (eq. 13).
             let c_z = (data.com.z - reference.ground).max(0.1);
@@ -1053,10 +1061,10 @@ pub fn assemble(
         }
         let first = p.me;
         // y and orientation: always equalities.
-        for r in [1, 3, 4, 5] {
+        for r in FOOT_ALWAYS_EQUAL {
             push_eq(p, &row_of(&fr.jac, r), fr.vel[r]);
         }
-        let xz = [0, 2];
+        let xz = FOOT_XZ;
         if t.floor && p.mi < MI {
             // the foot stays above the ground (and its clearance)
             let [c, c_rate] = t.clearance;
@@ -1304,6 +1312,20 @@ pub fn release_com_height(mode: Mode, params: &QpParams, p: &mut Qp) -> bool {
 /// fallback when the hard QP is infeasible).
 pub fn relax_equalities(p: &mut Qp, w: f64) {
     relax_equalities_except(p, w, &[]);
+}
+
+/// Scales the equality row `r` of `p` by `√k`: the same equality while it
+/// holds, `k` times the weight of the others once relaxed into a cost
+/// ([`relax_equalities_except`]). Does nothing to a row `p` lacks.
+pub fn weigh_equality(p: &mut Qp, r: usize, k: f64) {
+    if r >= p.me.min(ME) {
+        return;
+    }
+    let scale = libm::sqrt(k);
+    for a in p.a_eq[r].iter_mut() {
+        *a *= scale;
+    }
+    p.b_eq[r] *= scale;
 }
 
 /// Like [`relax_equalities`], but the rows in the ranges `keep` stay

@@ -1168,16 +1168,15 @@ impl Tracker {
                         // its footprint (the landing phase re-plans the
                         // rest); the conventional controller's equality
                         // throughout, the imitation's cost
-                        let duration = span;
                         let (b, db) = ramped_blend(sphase, self.params.planned_swing_ramp);
                         for (k, (&from, &to)) in hold.iter().zip(&fp.position).enumerate() {
                             t.position[k] = from + b * (to - from);
-                            t.velocity[k] = db / duration * (to - from);
+                            t.velocity[k] = db / span * (to - from);
                         }
                         let (z, dz) = swing_bump(sphase);
                         let height = self.params.planned_swing_height;
                         t.position[2] = hold[2] + height * z;
-                        t.velocity[2] = height * dz / duration;
+                        t.velocity[2] = height * dz / span;
                     } else {
                         let (s, c) = (libm::sin(fp.yaw), libm::cos(fp.yaw));
                         let mut pt = [0.0; 3];
@@ -1550,18 +1549,12 @@ impl Tracker {
                 // COM, the body and the feet in contact
                 let keep_balance = [keep[0], keep[1], foot_rows.balance];
                 // a landing foot still lands on time: its height row
-                // weighs LANDING_HEIGHT_RELAXATION times the others (a
-                // row scaled by √k stays the same equality, its cost
-                // k times heavier)
-                let scale = libm::sqrt(LANDING_HEIGHT_RELAXATION);
+                // weighs LANDING_HEIGHT_RELAXATION times the others
                 for f in Side::BOTH {
                     let (s, e) = foot_rows.feet[f.index()];
                     let r = s + imitation::FOOT_Z_ROW;
                     if self.feet[f.index()].phase == FootPhase::Landing && r < e {
-                        for a in self.qp.a_eq[r].iter_mut() {
-                            *a *= scale;
-                        }
-                        self.qp.b_eq[r] *= scale;
+                        imitation::weigh_equality(&mut self.qp, r, LANDING_HEIGHT_RELAXATION);
                     }
                 }
                 let s = relax_and_solve(

@@ -205,16 +205,14 @@ pub fn controller_json(run: &Run, info: &RunInfo) -> Value {
         Mode::Imitation => tracker.qp.w_zmp_change,
         Mode::Conventional => 0.0,
     });
-    // the ZMP rows' normal-force row: imitation only
-    v["min_normal_force_share"] = match r.params.mode {
-        Mode::Imitation => num(tracker.qp.min_normal_force_share),
+    // settings of the imitation QP alone (its ZMP rows' normal-force row,
+    // its vertical COM damping): null for the conventional baseline
+    let imitation_only = |x: f64| match r.params.mode {
+        Mode::Imitation => num(x),
         Mode::Conventional => Value::Null,
     };
-    // the vertical COM damping: an imitation cost
-    v["com_z_velocity_weight"] = match r.params.mode {
-        Mode::Imitation => num(tracker.qp.w_com_z_velocity),
-        Mode::Conventional => Value::Null,
-    };
+    v["min_normal_force_share"] = imitation_only(tracker.qp.min_normal_force_share);
+    v["com_z_velocity_weight"] = imitation_only(tracker.qp.w_com_z_velocity);
     v
 }
 
